@@ -1,0 +1,8 @@
+//! ambidex: planning and parallel force/position control of redundant dual-arm/hand
+//! manipulation, after Caccavale, Lippiello, Muscio, Pierri, Ruggiero and Villani,
+//! "Grasp Planning and Parallel Control of a Redundant Dual-Arm/Hand Manipulation System",
+//! Robotica 2013. Equation numbers in the docs, written (N), are the paper's.
+//!
+//! The library never prints or draws; the `ambidex` binary does.
+
+pub mod surface;
