@@ -6,3 +6,8 @@
 //! The library never prints or draws; the `ambidex` binary does.
 
 pub mod surface;
+pub mod kinematics;
+pub mod model;
+pub mod spatial;
+pub mod contact;
+pub mod grasp;

@@ -1,0 +1,90 @@
+use nalgebra::{DMatrix, DVector, Matrix6xX};
+
+use super::{Grasp, GraspState};
+use crate::contact::ExtendedFingerKinematics;
+use crate::kinematics::{forward_kinematics, frame_jacobian, KinematicsData};
+use crate::model::{Model, ModelError};
+
+/// The differential kinematics of the whole grasp, (25), at one state: a workspace allocated
+/// once per grasp; [`GraspKinematics::update`] allocates nothing.
+#[derive(Debug, Clone)]
+pub struct GraspKinematics {
+    /// Forward kinematics of the robot.
+    pub kinematics: KinematicsData,
+    /// Per finger: the extended-finger kinematics (8)-(24).
+    pub fingers: Vec<ExtendedFingerKinematics>,
+    /// Per finger: J_{F_i} of (3)-(4), 6 × nq, zero outside the finger's support.
+    pub finger_jacobians: Vec<Matrix6xX<f64>>,
+    /// J̃ = [J  J_η] of (25) on the motion space's rows: (dim·N) × (nq + n_free).
+    pub j_tilde: DMatrix<f64>,
+    /// Gᵀ = diag(G_iᵀ) of (25) on the motion space's rows and columns: (dim·N) × (dim·N).
+    pub grasp_transpose: DMatrix<f64>,
+    /// x̃_o of (27): the object pose seen through each finger, in motion-space coordinates
+    /// (planar: x, y, ψ; spatial: o, XYZ Euler angles), dim·N.
+    pub x_o: DVector<f64>,
+}
+
+impl GraspKinematics {
+    /// A workspace for `grasp` on `model`.
+    pub fn new(model: &Model, grasp: &Grasp) -> Self {
+        let m = grasp.task_rows();
+        Self {
+            kinematics: KinematicsData::new(model),
+            fingers: vec![ExtendedFingerKinematics::default(); grasp.fingers.len()],
+            finger_jacobians: vec![Matrix6xX::zeros(model.nq()); grasp.fingers.len()],
+            j_tilde: DMatrix::zeros(m, grasp.n_tilde()),
+            grasp_transpose: DMatrix::zeros(m, m),
+            x_o: DVector::zeros(m),
+        }
+    }
+
+    /// Recomputes everything at `state`. Allocates nothing.
+    pub fn update(
+        &mut self,
+        model: &Model,
+        grasp: &Grasp,
+        state: &GraspState,
+    ) -> Result<(), ModelError> {
+        forward_kinematics(model, &mut self.kinematics, &state.q)?;
+        let rows = grasp.motion_space.twist_rows();
+        let d = rows.len();
+        self.j_tilde.fill(0.0);
+        self.grasp_transpose.fill(0.0);
+        for (i, finger) in grasp.fingers.iter().enumerate() {
+            let chart = grasp
+                .object
+                .chart(finger.chart)
+                .ok_or_else(|| ModelError::UnknownName {
+                    what: "object chart",
+                    name: format!("{:?} (finger {})", finger.chart, finger.name),
+                    known: format!("{} charts", grasp.object.chart_count()),
+                })?;
+            let fk = finger.kinematics(chart, &self.kinematics, &state.eta[i], state.delta_l[i]);
+            frame_jacobian(
+                model,
+                &self.kinematics,
+                finger.tip_frame,
+                &mut self.finger_jacobians[i],
+            );
+            let col0 = grasp.eta_offset(i);
+            for (r, &row) in rows.iter().enumerate() {
+                let out = d * i + r;
+                for c in 0..grasp.nq {
+                    self.j_tilde[(out, c)] = self.finger_jacobians[i][(row, c)];
+                }
+                for (k, idx) in finger.mask.free_indices().enumerate() {
+                    self.j_tilde[(out, col0 + k)] = fk.j_eta[(row, idx)];
+                }
+                for (s, &col) in rows.iter().enumerate() {
+                    self.grasp_transpose[(out, d * i + s)] = fk.grasp_transpose[(row, col)];
+                }
+            }
+            grasp.motion_space.pose_coordinates(
+                &fk.object_placement(),
+                &mut self.x_o.as_mut_slice()[d * i..d * (i + 1)],
+            );
+            self.fingers[i] = fk;
+        }
+        Ok(())
+    }
+}

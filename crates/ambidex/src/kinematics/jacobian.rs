@@ -1,0 +1,91 @@
+use nalgebra::{DMatrix, Dyn, Matrix, StorageMut, Vector3, U6};
+
+use super::KinematicsData;
+use crate::model::{FrameId, JointId, JointKind, Model};
+
+/// The geometric Jacobian of a frame, (3): `v_f = [ȯ_f; ω_f] = J_F q̇`, both parts in Σ_b,
+/// linear part the velocity of the frame's origin. Columns of joints that do not move the
+/// frame are zero. `data` must hold the forward kinematics of the same q. Allocates nothing.
+///
+/// For a finger frame this is J_{F_i} of (4): the arm block G_hᵀ(o_{f,h}) J_h and the finger
+/// block R̄_h J^h_f, assembled here column by column from the joint axes.
+pub fn frame_jacobian<S>(
+    model: &Model,
+    data: &KinematicsData,
+    frame: FrameId,
+    out: &mut Matrix<f64, U6, Dyn, S>,
+) where
+    S: StorageMut<f64, U6, Dyn>,
+{
+    out.fill(0.0);
+    let p = data.frame_placements[frame.0].translation.vector;
+    for &j in model.frame_support(frame) {
+        write_column(model, data, j, &p, out);
+    }
+}
+
+/// The Jacobian of a frame relative to an ancestor frame (the finger Jacobian J^h_f of (4)
+/// relative to the palm Σ_h), expressed in that ancestor frame: only the joints between the
+/// two have non-zero columns. Allocates nothing.
+pub fn frame_jacobian_in_parent<S>(
+    model: &Model,
+    data: &KinematicsData,
+    frame: FrameId,
+    ancestor: FrameId,
+    out: &mut Matrix<f64, U6, Dyn, S>,
+) where
+    S: StorageMut<f64, U6, Dyn>,
+{
+    out.fill(0.0);
+    let p = data.frame_placements[frame.0].translation.vector;
+    let r_h = data.frame_placements[ancestor.0].rotation;
+    let above = model.frame_support(ancestor);
+    for &j in model.frame_support(frame) {
+        if above.contains(&j) {
+            continue;
+        }
+        write_column(model, data, j, &p, out);
+        let mut col = out.column_mut(j.0);
+        let lin = r_h.inverse_transform_vector(&Vector3::new(col[0], col[1], col[2]));
+        let ang = r_h.inverse_transform_vector(&Vector3::new(col[3], col[4], col[5]));
+        col.fixed_rows_mut::<3>(0).copy_from(&lin);
+        col.fixed_rows_mut::<3>(3).copy_from(&ang);
+    }
+}
+
+fn write_column<S>(
+    model: &Model,
+    data: &KinematicsData,
+    j: JointId,
+    p: &Vector3<f64>,
+    out: &mut Matrix<f64, U6, Dyn, S>,
+) where
+    S: StorageMut<f64, U6, Dyn>,
+{
+    let z = data.joint_axes[j.0];
+    let mut col = out.column_mut(j.0);
+    match model.joint(j).kind {
+        JointKind::Revolute => {
+            let o = data.joint_placements[j.0].translation.vector;
+            col.fixed_rows_mut::<3>(0).copy_from(&z.cross(&(p - o)));
+            col.fixed_rows_mut::<3>(3).copy_from(&z);
+        }
+        JointKind::Prismatic => {
+            col.fixed_rows_mut::<3>(0).copy_from(&z);
+            col.fixed_rows_mut::<3>(3).fill(0.0);
+        }
+    }
+}
+
+/// The Jacobian J of the whole arm-hand system, (6)-(7): the frame Jacobians of `frames`
+/// stacked, `ṽ_f = J q̇`. `out` must be (6·frames.len()) × nq. Allocates nothing.
+pub fn system_jacobian(
+    model: &Model,
+    data: &KinematicsData,
+    frames: &[FrameId],
+    out: &mut DMatrix<f64>,
+) {
+    for (i, &f) in frames.iter().enumerate() {
+        frame_jacobian(model, data, f, &mut out.fixed_rows_mut::<6>(6 * i));
+    }
+}
