@@ -1,0 +1,93 @@
+//! `ambidex fk`: forward kinematics and Jacobians of URDF frames, as JSON.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use ambidex::kinematics::{forward_kinematics, frame_jacobian, KinematicsData};
+use ambidex::model::{model_from_urdf_file, FrameId, UrdfModel};
+use clap::Args;
+use nalgebra::{DVector, Matrix6xX};
+use serde_json::{json, Map, Value};
+
+use crate::cli_error::CliError;
+use crate::parse;
+
+/// Arguments of `ambidex fk`.
+#[derive(Debug, Args)]
+#[command(after_help = "Example:\n  ambidex fk --urdf two_gripper.urdf --q -0.5,1.2,0,0,0,0,0,0,0,0,0,0,0,0 --frame L_tipA")]
+pub struct FkArgs {
+    /// The robot's URDF file.
+    #[arg(long)]
+    urdf: PathBuf,
+    /// Joint positions (rad or m), comma separated, in the order the movable joints appear in
+    /// the URDF file.
+    #[arg(long, allow_hyphen_values = true)]
+    q: String,
+    /// A frame (URDF link name) to report; repeat for several. Default: every link.
+    #[arg(long)]
+    frame: Vec<String>,
+}
+
+/// Joint positions in model order from values given in URDF file order.
+pub fn q_from_file_order(urdf: &UrdfModel, values: &[f64]) -> Result<DVector<f64>, CliError> {
+    let n = urdf.model.nq();
+    if values.len() != n {
+        return Err(CliError::input(anyhow::anyhow!(
+            "--q has {} values, the URDF has {n} movable joints ({})",
+            values.len(),
+            joint_names(urdf).join(", ")
+        )));
+    }
+    let mut q = DVector::zeros(n);
+    for (k, id) in urdf.file_order.iter().enumerate() {
+        q[id.0] = values[k];
+    }
+    Ok(q)
+}
+
+/// The movable joints' names in URDF file order.
+pub fn joint_names(urdf: &UrdfModel) -> Vec<String> {
+    urdf.file_order
+        .iter()
+        .map(|id| urdf.model.joint(*id).name.clone())
+        .collect()
+}
+
+/// Runs `ambidex fk`.
+pub fn run(args: &FkArgs) -> Result<ExitCode, CliError> {
+    let urdf = model_from_urdf_file(&args.urdf)?;
+    let q = q_from_file_order(&urdf, &parse::numbers("q", &args.q).map_err(CliError::input)?)?;
+    let model = &urdf.model;
+    let frames: Vec<FrameId> = if args.frame.is_empty() {
+        (0..model.frames.len()).map(FrameId).collect()
+    } else {
+        args.frame
+            .iter()
+            .map(|name| model.frame_id(name))
+            .collect::<Result<_, _>>()?
+    };
+    let mut data = KinematicsData::new(model);
+    forward_kinematics(model, &mut data, &q)?;
+    let mut jac = Matrix6xX::zeros(model.nq());
+    let mut out = Map::new();
+    for f in frames {
+        frame_jacobian(model, &data, f, &mut jac);
+        let placement = &data.frame_placements[f.0];
+        let r = placement.rotation.matrix();
+        // Columns back to URDF file order.
+        let rows: Vec<Vec<f64>> = (0..6)
+            .map(|row| urdf.file_order.iter().map(|id| jac[(row, id.0)]).collect())
+            .collect();
+        out.insert(
+            model.frame(f).name.clone(),
+            json!({
+                "position": placement.translation.vector.as_slice(),
+                "rotation": (0..3).map(|i| (0..3).map(|j| r[(i, j)]).collect::<Vec<_>>()).collect::<Vec<_>>(),
+                "jacobian": rows,
+            }),
+        );
+    }
+    let doc = json!({ "joints": joint_names(&urdf), "frames": Value::Object(out) });
+    println!("{}", serde_json::to_string(&doc).map_err(CliError::input)?);
+    Ok(ExitCode::SUCCESS)
+}
