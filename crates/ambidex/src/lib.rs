@@ -11,3 +11,4 @@ pub mod model;
 pub mod spatial;
 pub mod contact;
 pub mod grasp;
+pub mod scenario;

@@ -195,9 +195,27 @@ impl ModelBuilder {
         }
     }
 
+    /// Reopens a finished model to add joints and frames.
+    pub fn from_model(model: Model) -> Self {
+        Self {
+            name: model.name,
+            joints: model.joints,
+            frames: model.frames,
+        }
+    }
+
+    /// The frame with this name, if added already.
+    pub fn frame(&self, name: &str) -> Option<&Frame> {
+        self.frames.iter().find(|f| f.name == name)
+    }
+
+    /// The joint with this name, if added already.
+    pub fn joint_id(&self, name: &str) -> Option<JointId> {
+        self.joints.iter().position(|j| j.name == name).map(JointId)
+    }
+
     /// Adds a joint under `parent` (a joint added before, or `None` for the base).
     ///
-    /// A frame with the joint's name is added too, at the joint frame.
     #[allow(clippy::too_many_arguments)]
     pub fn add_joint(
         &mut self,

@@ -1,0 +1,98 @@
+//! `ambidex classify`: the kinematic classification (Section II-C) of a scenario's initial
+//! grasp.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use ambidex::grasp::{classify, GraspClass, GraspKinematics};
+use ambidex::scenario::Scenario;
+use clap::Args;
+use serde_json::json;
+
+use crate::cli_error::CliError;
+
+/// Arguments of `ambidex classify`.
+#[derive(Debug, Args)]
+#[command(after_help = "Examples:\n  ambidex classify                       # the built-in case study\n  ambidex classify scenarios/paper.toml --json")]
+pub struct ClassifyArgs {
+    /// A scenario file (default: the built-in case study).
+    scenario: Option<PathBuf>,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Loads a scenario file, or the built-in case study.
+pub fn load_scenario(path: Option<&PathBuf>) -> Result<Scenario, CliError> {
+    Ok(match path {
+        Some(p) => Scenario::from_path(p)?,
+        None => Scenario::paper()?,
+    })
+}
+
+/// The classification of the scenario's initial grasp.
+pub fn initial_class(s: &Scenario) -> Result<GraspClass, CliError> {
+    let mut gk = GraspKinematics::new(&s.model, &s.grasp);
+    gk.update(&s.model, &s.grasp, &s.initial_state)?;
+    Ok(classify(&s.model, &s.grasp, &gk))
+}
+
+/// The classification as text.
+pub fn describe(s: &Scenario, class: &GraspClass) -> String {
+    let mut out = format!(
+        "grasp of scenario '{}' ({} fingers, {} joints, {} free contact variables, {:?} motion space)\n",
+        s.file.name,
+        s.grasp.fingers.len(),
+        s.model.nq(),
+        s.grasp.n_free(),
+        s.grasp.motion_space
+    );
+    for f in &class.fingers {
+        out += &format!(
+            "  {:<10} [J_F J_eta]: {} columns, rank {}, null space {} ({}); rank J_eta = {}\n",
+            f.finger,
+            f.columns,
+            f.rank,
+            f.null_space_dim,
+            if f.null_space_dim > 0 { "redundant" } else { "not redundant" },
+            f.j_eta_rank
+        );
+    }
+    out += &format!(
+        "  redundant: {}\n  indeterminate: {}",
+        if class.redundant { "yes" } else { "no" },
+        if class.indeterminate() {
+            format!("YES, {} object motion(s) possible with every active joint locked: {:?}", class.indeterminate_dim, class.indeterminate_motions.column_iter().map(|c| c.iter().copied().collect::<Vec<f64>>()).collect::<Vec<_>>())
+        } else {
+            "no (the planner's precondition holds)".to_string()
+        }
+    );
+    out
+}
+
+/// Runs `ambidex classify`.
+pub fn run(args: &ClassifyArgs) -> Result<ExitCode, CliError> {
+    let s = load_scenario(args.scenario.as_ref())?;
+    let class = initial_class(&s)?;
+    if args.json {
+        let doc = json!({
+            "scenario": s.file.name,
+            "redundant": class.redundant,
+            "indeterminate": class.indeterminate(),
+            "indeterminate_dim": class.indeterminate_dim,
+            "indeterminate_motions": class.indeterminate_motions.column_iter().map(|c| c.iter().copied().collect::<Vec<f64>>()).collect::<Vec<_>>(),
+            "fingers": class.fingers.iter().map(|f| json!({
+                "finger": f.finger,
+                "columns": f.columns,
+                "rank": f.rank,
+                "null_space_dim": f.null_space_dim,
+                "redundant": f.null_space_dim > 0,
+                "j_eta_rank": f.j_eta_rank,
+            })).collect::<Vec<_>>(),
+        });
+        println!("{}", serde_json::to_string_pretty(&doc).map_err(CliError::input)?);
+    } else {
+        println!("{}", describe(&s, &class));
+    }
+    Ok(ExitCode::SUCCESS)
+}

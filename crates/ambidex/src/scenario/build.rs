@@ -1,0 +1,450 @@
+//! From a parsed [`ScenarioFile`] to the library's objects: the robot [`Model`], the
+//! [`Grasp`], the initial [`GraspState`] — checking every value on the way.
+
+use std::path::Path;
+
+use nalgebra::{DVector, Matrix3, Vector2, Vector3};
+
+use super::file::{
+    ContactSection, JointKindName, MotionSpaceName, OriginSection, RobotSection, ScenarioFile,
+    ShapeSection,
+};
+use super::{Scenario, ScenarioError};
+use crate::contact::{ContactMask, ContactVariable, ElasticPad, ExtendedFinger};
+use crate::grasp::{initial_contacts, solve_grasp_configuration, Grasp, GraspState};
+use crate::kinematics::{forward_kinematics, KinematicsData, MotionSpace};
+use crate::model::{
+    model_from_urdf_file, Inertia, JointKind, JointLimits, Model, ModelBuilder,
+};
+use crate::spatial::{euler_xyz, placement, Placement};
+use crate::surface::{BoxFace, BoxShape, Shape};
+
+/// Range checks that name the file and the field.
+pub(crate) struct Check<'a> {
+    pub file: &'a str,
+}
+
+impl Check<'_> {
+    pub fn invalid(&self, field: impl Into<String>, value: impl std::fmt::Display, expected: impl Into<String>) -> ScenarioError {
+        ScenarioError::Invalid {
+            file: self.file.to_string(),
+            field: field.into(),
+            value: value.to_string(),
+            expected: expected.into(),
+        }
+    }
+
+    pub fn positive(&self, field: impl Into<String>, x: f64) -> Result<f64, ScenarioError> {
+        if x.is_finite() && x > 0.0 {
+            Ok(x)
+        } else {
+            Err(self.invalid(field, x, "a finite number > 0"))
+        }
+    }
+
+    pub fn non_negative(&self, field: impl Into<String>, x: f64) -> Result<f64, ScenarioError> {
+        if x.is_finite() && x >= 0.0 {
+            Ok(x)
+        } else {
+            Err(self.invalid(field, x, "a finite number >= 0"))
+        }
+    }
+
+    pub fn finite(&self, field: impl Into<String>, x: f64) -> Result<f64, ScenarioError> {
+        if x.is_finite() {
+            Ok(x)
+        } else {
+            Err(self.invalid(field, x, "a finite number"))
+        }
+    }
+
+    pub fn finite_all(&self, field: &str, xs: &[f64]) -> Result<(), ScenarioError> {
+        for (k, x) in xs.iter().enumerate() {
+            self.finite(format!("{field}[{k}]"), *x)?;
+        }
+        Ok(())
+    }
+
+    pub fn len(&self, field: impl Into<String>, got: usize, expected: usize, what: &str) -> Result<(), ScenarioError> {
+        if got == expected {
+            Ok(())
+        } else {
+            Err(self.invalid(
+                field,
+                format!("a list of {got}"),
+                format!("{expected} entries ({what})"),
+            ))
+        }
+    }
+
+    fn origin(&self, field: &str, o: &OriginSection) -> Result<Placement, ScenarioError> {
+        self.finite_all(&format!("{field}.xyz"), &o.xyz)?;
+        self.finite_all(&format!("{field}.rpy"), &o.rpy)?;
+        Ok(origin_placement(o))
+    }
+}
+
+/// The placement of an [`OriginSection`] (URDF roll-pitch-yaw: R = R_z R_y R_x).
+pub fn origin_placement(o: &OriginSection) -> Placement {
+    let rx = euler_xyz(&Vector3::new(o.rpy[0], 0.0, 0.0));
+    let ry = euler_xyz(&Vector3::new(0.0, o.rpy[1], 0.0));
+    let rz = euler_xyz(&Vector3::new(0.0, 0.0, o.rpy[2]));
+    placement(rz * ry * rx, Vector3::from(o.xyz))
+}
+
+/// Builds everything a run needs from a parsed file. `base_dir` resolves relative paths.
+pub fn build(file: ScenarioFile, name: &str, base_dir: &Path) -> Result<Scenario, ScenarioError> {
+    let c = Check { file: name };
+    c.finite_all("gravity", &file.gravity)?;
+    let model = build_model(&c, &file.robot, base_dir)?;
+    let motion_space = match file.motion_space {
+        MotionSpaceName::Planar => MotionSpace::Planar,
+        MotionSpaceName::Spatial => MotionSpace::Spatial,
+    };
+    let object = build_shape(&c, &file.object.shape)?;
+    c.positive("object.mass", file.object.mass)?;
+    c.non_negative("object.friction", file.object.friction)?;
+    let object_pose = c.origin("object.pose", &file.object.pose)?;
+    let object_inertia = match file.object.inertia {
+        Some(i) => {
+            for (k, x) in i.iter().enumerate() {
+                c.positive(format!("object.inertia[{k}]"), *x)?;
+            }
+            Vector3::from(i)
+        }
+        None => solid_inertia(&object, file.object.mass),
+    };
+    if file.contacts.is_empty() {
+        return Err(c.invalid("contacts", "[]", "at least one [[contacts]] entry"));
+    }
+    let fingers = file
+        .contacts
+        .iter()
+        .enumerate()
+        .map(|(i, s)| build_finger(&c, i, s, &model, &object))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut grasp = Grasp {
+        object,
+        fingers,
+        motion_space,
+        nq: model.nq(),
+    };
+    let desired_forces: Vec<f64> = file.contacts.iter().map(|s| s.desired_force).collect();
+    for (i, f) in desired_forces.iter().enumerate() {
+        c.finite(format!("contacts[{i}].desired_force"), *f)?;
+    }
+    let delta_l_d: Vec<f64> = grasp
+        .fingers
+        .iter()
+        .zip(&desired_forces)
+        .map(|(f, fd)| f.pad.compression_for(*fd))
+        .collect();
+    for (i, (f, dl)) in grasp.fingers.iter().zip(&delta_l_d).enumerate() {
+        if *dl >= f.pad.rest_length {
+            return Err(c.invalid(
+                format!("contacts[{i}].desired_force"),
+                desired_forces[i],
+                format!(
+                    "a force whose compression |f_d|/k is below the pad's rest length {} m",
+                    f.pad.rest_length
+                ),
+            ));
+        }
+    }
+
+    // The initial configuration: given, or solved so each tip touches its ξ.
+    c.len("initial.q", file.initial.q.len(), model.nq(), "one per joint")?;
+    c.finite_all("initial.q", &file.initial.q)?;
+    let mut q = DVector::from_column_slice(&file.initial.q);
+    if file.initial.solve {
+        let xi = file
+            .contacts
+            .iter()
+            .enumerate()
+            .map(|(i, s)| {
+                s.xi.map(Vector2::from).ok_or_else(|| {
+                    c.invalid(
+                        format!("contacts[{i}].xi"),
+                        "(missing)",
+                        "the initial contact point [u, v], needed by initial.solve = true",
+                    )
+                })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        for (i, x) in xi.iter().enumerate() {
+            c.finite_all(&format!("contacts[{i}].xi"), x.as_slice())?;
+        }
+        q = solve_grasp_configuration(&model, &grasp, &object_pose, &xi, &delta_l_d, &q)
+            .map_err(|source| ScenarioError::Grasp {
+                file: name.to_string(),
+                source,
+            })?;
+    }
+    let mut data = KinematicsData::new(&model);
+    forward_kinematics(&model, &mut data, &q).map_err(|source| ScenarioError::Model {
+        file: name.to_string(),
+        source,
+    })?;
+    let contacts =
+        initial_contacts(&grasp, &data, &object_pose).map_err(|source| ScenarioError::Grasp {
+            file: name.to_string(),
+            source,
+        })?;
+    for (finger, contact) in grasp.fingers.iter_mut().zip(&contacts) {
+        finger.alignment = contact.alignment;
+    }
+    let initial_state = GraspState {
+        q,
+        eta: contacts.iter().map(|k| k.eta).collect(),
+        delta_l: contacts.iter().map(|k| k.delta_l).collect(),
+    };
+    Ok(Scenario {
+        name: name.to_string(),
+        gravity: Vector3::from(file.gravity),
+        object_pose,
+        object_inertia,
+        desired_forces,
+        desired_compressions: delta_l_d,
+        model,
+        grasp,
+        initial_state,
+        file,
+    })
+}
+
+fn build_model(c: &Check, robot: &RobotSection, base_dir: &Path) -> Result<Model, ScenarioError> {
+    let model_err = |source| ScenarioError::Model {
+        file: c.file.to_string(),
+        source,
+    };
+    let mut builder = match (&robot.urdf, robot.joints.is_empty()) {
+        (Some(_), false) => {
+            return Err(c.invalid(
+                "robot",
+                "both `urdf` and [[robot.joints]]",
+                "either a URDF file or inline joints, not both",
+            ))
+        }
+        (None, true) => {
+            return Err(c.invalid(
+                "robot",
+                "neither `urdf` nor [[robot.joints]]",
+                "a URDF file (robot.urdf = \"...\") or inline [[robot.joints]]",
+            ))
+        }
+        (Some(path), true) => {
+            let urdf = model_from_urdf_file(&base_dir.join(path)).map_err(model_err)?;
+            ModelBuilder::from_model(urdf.model)
+        }
+        (None, false) => ModelBuilder::new("inline"),
+    };
+    for (k, j) in robot.joints.iter().enumerate() {
+        let field = format!("robot.joints[{k}]");
+        let parent = match &j.parent {
+            None => None,
+            Some(p) => Some(builder.joint_id(p).ok_or_else(|| {
+                c.invalid(
+                    format!("{field}.parent"),
+                    format!("\"{p}\""),
+                    "the name of a joint defined above this one",
+                )
+            })?),
+        };
+        let origin = c.origin(&format!("{field}.origin"), &j.origin)?;
+        c.finite_all(&format!("{field}.axis"), &j.axis)?;
+        let limits = match &j.limits {
+            None => JointLimits::NONE,
+            Some(l) => {
+                c.finite(format!("{field}.limits.lower"), l.lower)?;
+                c.finite(format!("{field}.limits.upper"), l.upper)?;
+                if l.lower > l.upper {
+                    return Err(c.invalid(
+                        format!("{field}.limits"),
+                        format!("[{}, {}]", l.lower, l.upper),
+                        "lower <= upper",
+                    ));
+                }
+                JointLimits {
+                    lower: l.lower,
+                    upper: l.upper,
+                    effort: l
+                        .effort
+                        .map(|e| c.positive(format!("{field}.limits.effort"), e))
+                        .transpose()?
+                        .unwrap_or(f64::INFINITY),
+                    velocity: l
+                        .velocity
+                        .map(|v| c.positive(format!("{field}.limits.velocity"), v))
+                        .transpose()?
+                        .unwrap_or(f64::INFINITY),
+                }
+            }
+        };
+        let inertia = match &j.inertia {
+            None => Inertia::zero(),
+            Some(i) => {
+                c.non_negative(format!("{field}.inertia.mass"), i.mass)?;
+                c.finite_all(&format!("{field}.inertia.com"), &i.com)?;
+                for (n, x) in i.diagonal.iter().enumerate() {
+                    c.non_negative(format!("{field}.inertia.diagonal[{n}]"), *x)?;
+                }
+                Inertia {
+                    mass: i.mass,
+                    com: Vector3::from(i.com),
+                    rotational: Matrix3::from_diagonal(&Vector3::from(i.diagonal)),
+                }
+            }
+        };
+        let kind = match j.kind {
+            JointKindName::Revolute => JointKind::Revolute,
+            JointKindName::Prismatic => JointKind::Prismatic,
+        };
+        builder
+            .add_joint(&j.name, kind, parent, origin, Vector3::from(j.axis), limits, inertia)
+            .map_err(model_err)?;
+    }
+    for (k, f) in robot.frames.iter().enumerate() {
+        let field = format!("robot.frames[{k}]");
+        let origin = c.origin(&format!("{field}.origin"), &f.origin)?;
+        let (parent, base) = if let Some(frame) = builder.frame(&f.parent) {
+            (frame.parent, frame.placement)
+        } else if let Some(joint) = builder.joint_id(&f.parent) {
+            (Some(joint), Placement::identity())
+        } else {
+            return Err(c.invalid(
+                format!("{field}.parent"),
+                format!("\"{}\"", f.parent),
+                "the name of a joint, a URDF link or a frame defined above",
+            ));
+        };
+        builder
+            .add_frame(&f.name, parent, base * origin)
+            .map_err(model_err)?;
+    }
+    Ok(builder.build())
+}
+
+fn build_shape(c: &Check, s: &ShapeSection) -> Result<Shape, ScenarioError> {
+    let surf = |source| ScenarioError::Surface {
+        file: c.file.to_string(),
+        source,
+    };
+    match s {
+        ShapeSection::Box {
+            half_extents,
+            face_origins,
+        } => {
+            let mut b = BoxShape::new(Vector3::from(*half_extents)).map_err(surf)?;
+            for (face, u0) in face_origins {
+                let f = BoxFace::from_name(face).ok_or_else(|| {
+                    c.invalid(
+                        format!("object.shape.face_origins.\"{face}\""),
+                        u0,
+                        "a face name: \"+x\", \"-x\", \"+y\", \"-y\", \"+z\" or \"-z\"",
+                    )
+                })?;
+                b = b.with_face_origin(f, *u0).map_err(surf)?;
+            }
+            Ok(Shape::Box(b))
+        }
+        ShapeSection::Sphere { radius } => Shape::sphere(*radius).map_err(surf),
+        ShapeSection::Ellipsoid { semi_axes } => {
+            Shape::ellipsoid(Vector3::from(*semi_axes)).map_err(surf)
+        }
+        ShapeSection::Cylinder {
+            radius,
+            half_length,
+        } => Shape::cylinder(*radius, *half_length).map_err(surf),
+    }
+}
+
+/// Principal moments of a homogeneous solid of the shape (kg m²).
+fn solid_inertia(shape: &Shape, m: f64) -> Vector3<f64> {
+    match shape {
+        Shape::Box(b) => {
+            let e = b.half_extents() * 2.0;
+            Vector3::new(e.y * e.y + e.z * e.z, e.x * e.x + e.z * e.z, e.x * e.x + e.y * e.y)
+                * (m / 12.0)
+        }
+        Shape::Sphere(s) => Vector3::repeat(0.4 * m * s.radius() * s.radius()),
+        Shape::Ellipsoid(e) => {
+            let a = e.semi_axes();
+            Vector3::new(a.y * a.y + a.z * a.z, a.x * a.x + a.z * a.z, a.x * a.x + a.y * a.y)
+                * (m / 5.0)
+        }
+        Shape::Cylinder(cyl) => {
+            let (r, l) = (cyl.radius(), 2.0 * cyl.half_length());
+            let side = m * (3.0 * r * r + l * l) / 12.0;
+            Vector3::new(side, side, 0.5 * m * r * r)
+        }
+    }
+}
+
+fn build_finger(
+    c: &Check,
+    i: usize,
+    s: &ContactSection,
+    model: &Model,
+    object: &Shape,
+) -> Result<ExtendedFinger, ScenarioError> {
+    let field = format!("contacts[{i}]");
+    let frame = |what: &str, name: &str| {
+        model.frame_id(name).map_err(|_| {
+            c.invalid(
+                format!("{field}.{what}"),
+                format!("\"{name}\""),
+                format!(
+                    "a frame of the robot: {}",
+                    model.frames.iter().map(|f| f.name.as_str()).collect::<Vec<_>>().join(", ")
+                ),
+            )
+        })
+    };
+    let tip_frame = frame("tip_frame", &s.tip_frame)?;
+    let palm_frame = frame("palm_frame", &s.palm_frame)?;
+    let chart = object.chart_by_name(&s.chart).ok_or_else(|| {
+        c.invalid(
+            format!("{field}.chart"),
+            format!("\"{}\"", s.chart),
+            format!(
+                "a chart of the object: {}",
+                object
+                    .charts()
+                    .filter_map(|(id, _)| object.chart_name(id))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        )
+    })?;
+    let pad = ElasticPad {
+        rest_length: c.positive(format!("{field}.pad.rest_length"), s.pad.rest_length)?,
+        stiffness: c.positive(format!("{field}.pad.stiffness"), s.pad.stiffness)?,
+        damping: c.non_negative(format!("{field}.pad.damping"), s.pad.damping)?,
+    };
+    let mut vars = Vec::new();
+    for (k, name) in s.free.iter().enumerate() {
+        let v = ContactVariable::ALL
+            .iter()
+            .find(|v| v.name() == name)
+            .ok_or_else(|| {
+                c.invalid(
+                    format!("{field}.free[{k}]"),
+                    format!("\"{name}\""),
+                    "one of \"u\", \"v\", \"theta1\", \"theta2\", \"theta3\"",
+                )
+            })?;
+        if vars.contains(v) {
+            return Err(c.invalid(format!("{field}.free[{k}]"), format!("\"{name}\""), "each variable once"));
+        }
+        vars.push(*v);
+    }
+    Ok(ExtendedFinger {
+        name: s.finger.clone(),
+        tip_frame,
+        palm_frame,
+        alignment: Matrix3::identity(),
+        chart,
+        pad,
+        mask: ContactMask::new(&vars),
+    })
+}

@@ -1,0 +1,416 @@
+//! The scenario file format (TOML), as serde structures. Every table rejects unknown fields;
+//! values are range-checked by [`super::validate`]. The README documents each field.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+/// A whole scenario file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    /// A short name (used in reports).
+    pub name: String,
+    /// What the scenario is.
+    #[serde(default)]
+    pub description: String,
+    /// `"planar"` (vx, vy, ωz: the paper's case study) or `"spatial"`.
+    pub motion_space: MotionSpaceName,
+    /// Gravity in Σ_b (m/s²).
+    #[serde(default = "default_gravity")]
+    pub gravity: [f64; 3],
+    /// The robot.
+    pub robot: RobotSection,
+    /// The object.
+    pub object: ObjectSection,
+    /// One entry per finger, in the paper's finger order.
+    pub contacts: Vec<ContactSection>,
+    /// The initial configuration.
+    pub initial: InitialSection,
+    /// The motion planner (39).
+    #[serde(default)]
+    pub planner: Option<PlannerSection>,
+    /// The parallel force/position controller (40).
+    #[serde(default)]
+    pub controller: Option<ControllerSection>,
+    /// The dynamic simulation.
+    #[serde(default)]
+    pub simulation: Option<SimulationSection>,
+}
+
+fn default_gravity() -> [f64; 3] {
+    [0.0, 0.0, -9.81]
+}
+
+/// The motion space by name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MotionSpaceName {
+    /// (vx, vy, ωz).
+    Planar,
+    /// All six twist components.
+    Spatial,
+}
+
+/// The robot: a URDF file or an inline tree.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotSection {
+    /// A URDF file, relative to the scenario file. Exclusive with `joints`.
+    #[serde(default)]
+    pub urdf: Option<String>,
+    /// Inline joints, parents before children.
+    #[serde(default)]
+    pub joints: Vec<JointSection>,
+    /// Extra named frames (palms, fingertips) on inline or URDF bodies.
+    #[serde(default)]
+    pub frames: Vec<FrameSection>,
+}
+
+/// A placement: translation and URDF-style roll-pitch-yaw.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct OriginSection {
+    /// Translation (m).
+    #[serde(default)]
+    pub xyz: [f64; 3],
+    /// Fixed-axis roll, pitch, yaw (rad), as in URDF.
+    #[serde(default)]
+    pub rpy: [f64; 3],
+}
+
+/// An inline joint.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JointSection {
+    /// Unique name.
+    pub name: String,
+    /// `"revolute"` or `"prismatic"`.
+    #[serde(rename = "type")]
+    pub kind: JointKindName,
+    /// The parent joint's name; omitted for a joint on the base.
+    #[serde(default)]
+    pub parent: Option<String>,
+    /// Placement in the parent joint's frame at q = 0.
+    #[serde(default)]
+    pub origin: OriginSection,
+    /// Joint axis in the joint frame.
+    pub axis: [f64; 3],
+    /// Position limits (rad or m) and effort/velocity limits.
+    #[serde(default)]
+    pub limits: Option<LimitsSection>,
+    /// The moved body's inertia.
+    #[serde(default)]
+    pub inertia: Option<InertiaSection>,
+}
+
+/// Joint kinds by name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum JointKindName {
+    /// Rotation about the axis.
+    Revolute,
+    /// Translation along the axis.
+    Prismatic,
+}
+
+/// Joint limits.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LimitsSection {
+    /// Lower position limit.
+    pub lower: f64,
+    /// Upper position limit.
+    pub upper: f64,
+    /// Largest |τ| (N m or N).
+    #[serde(default)]
+    pub effort: Option<f64>,
+    /// Largest |q̇|.
+    #[serde(default)]
+    pub velocity: Option<f64>,
+}
+
+/// A body's inertia.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InertiaSection {
+    /// Mass (kg).
+    pub mass: f64,
+    /// Centre of mass in the joint frame (m).
+    #[serde(default)]
+    pub com: [f64; 3],
+    /// Principal moments about the centre of mass, joint-frame axes (kg m²):
+    /// [ixx, iyy, izz].
+    pub diagonal: [f64; 3],
+}
+
+/// A named frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrameSection {
+    /// Unique name.
+    pub name: String,
+    /// The joint (inline) or frame/link (URDF or inline) it is fixed to.
+    pub parent: String,
+    /// Placement relative to the parent.
+    #[serde(default)]
+    pub origin: OriginSection,
+}
+
+/// The object.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectSection {
+    /// Its surface.
+    pub shape: ShapeSection,
+    /// Mass (kg).
+    pub mass: f64,
+    /// Principal moments of inertia about the centre of mass (kg m²); default: those of a
+    /// solid of the shape and mass.
+    #[serde(default)]
+    pub inertia: Option<[f64; 3]>,
+    /// Initial pose of Σ_o in Σ_b; also the desired pose unless `trajectory` says otherwise.
+    pub pose: OriginSection,
+    /// Coulomb friction coefficient between pads and object.
+    #[serde(default = "default_friction")]
+    pub friction: f64,
+}
+
+fn default_friction() -> f64 {
+    0.8
+}
+
+/// Object shapes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ShapeSection {
+    /// A box with half extents (m); optional per-face chart origin offsets along c_u (m).
+    Box {
+        /// Half extents [a, b, c] (m).
+        half_extents: [f64; 3],
+        /// Face name ("+x", "-y", ...) to the offset of its chart origin along ĉ_u (m).
+        #[serde(default)]
+        face_origins: BTreeMap<String, f64>,
+    },
+    /// A sphere.
+    Sphere {
+        /// Radius (m).
+        radius: f64,
+    },
+    /// An ellipsoid.
+    Ellipsoid {
+        /// Semi-axes (m).
+        semi_axes: [f64; 3],
+    },
+    /// The side of a cylinder about z.
+    Cylinder {
+        /// Radius (m).
+        radius: f64,
+        /// Half length (m).
+        half_length: f64,
+    },
+}
+
+/// One finger's contact.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactSection {
+    /// The finger's name (e.g. "finger1").
+    pub finger: String,
+    /// The robot frame at the finger's rigid tip, o_f of (8).
+    pub tip_frame: String,
+    /// The palm frame Σ_h the finger's controller works in.
+    pub palm_frame: String,
+    /// The object chart it touches (box: "+x", "-x", "+y", "-y", "+z", "-z"; other shapes:
+    /// their chart's name).
+    pub chart: String,
+    /// The elastic pad.
+    pub pad: PadSection,
+    /// Desired normal force f_d (N); the sign follows the paper's convention for opposite
+    /// sides and does not change the magnitude pressed.
+    pub desired_force: f64,
+    /// The free contact variables: any of "u", "v", "theta1", "theta2", "theta3".
+    pub free: Vec<String>,
+    /// Where the tip touches initially, ξ = [u, v] on the chart (used with
+    /// `initial.solve = true`).
+    #[serde(default)]
+    pub xi: Option<[f64; 2]>,
+}
+
+/// Pad parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PadSection {
+    /// Rest length l (m).
+    pub rest_length: f64,
+    /// Stiffness k (N/m).
+    pub stiffness: f64,
+    /// Damping (N s/m).
+    pub damping: f64,
+}
+
+/// The initial configuration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialSection {
+    /// Joint positions (rad or m) in model order; with `solve`, the initial guess.
+    pub q: Vec<f64>,
+    /// Solve for q so that every tip touches its `xi` with the desired pad compression.
+    #[serde(default)]
+    pub solve: bool,
+}
+
+/// The planner (39).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlannerSection {
+    /// Task duration (s).
+    pub duration: f64,
+    /// Planner period T (s), the integration step of q̃_d.
+    pub period: f64,
+    /// K_o = object_gain · I of (26).
+    pub object_gain: f64,
+    /// Weights of W in J̃† = W⁻¹J̃ᵀ(J̃W⁻¹J̃ᵀ)⁻¹ by joint name; others weigh `default_weight`.
+    #[serde(default)]
+    pub joint_weights: BTreeMap<String, f64>,
+    /// Weight of every joint not in `joint_weights` and of every contact variable.
+    #[serde(default = "one")]
+    pub default_weight: f64,
+    /// Damping λ of the pseudo-inverses (0: the paper's exact inverse).
+    #[serde(default)]
+    pub damping: f64,
+    /// k_∇ of (31).
+    pub constraint_gain: f64,
+    /// Supervisor thresholds and transition rate, (33), (37), (38).
+    pub supervisor: SupervisorSection,
+    /// Secondary tasks in priority order (the main task is priority 1; these are 2, 3, ...).
+    #[serde(default)]
+    pub tasks: Vec<TaskSection>,
+    /// Constraints, (30).
+    #[serde(default)]
+    pub constraints: Vec<ConstraintSection>,
+    /// Smallest tip-to-tip distance allowed anywhere in the run (m), a check on the result.
+    #[serde(default)]
+    pub physical_clearance: Option<f64>,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// The task supervisor.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SupervisorSection {
+    /// C̄ of (33): remove a task when the predicted cost reaches it.
+    pub remove_threshold: f64,
+    /// C̲ of (37): reinsert a task when its predicted cost stays at or below it.
+    pub insert_threshold: f64,
+    /// μ of (38) (1/s); 0 switches instantly.
+    pub transition_rate: f64,
+}
+
+/// A secondary task.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum TaskSection {
+    /// Unit frictionless equilibrium (68)-(70): drive ε_f and/or ε_m to zero.
+    FrictionlessEquilibrium {
+        /// Which residuals: "force", "moment" or both.
+        residuals: Vec<String>,
+        /// k_t (scalar gain).
+        gain: f64,
+    },
+    /// Grasp quality by symmetric placement (71).
+    SymmetricPlacement {
+        /// The sliding fingers.
+        fingers: Vec<String>,
+        /// ξ_d per finger (first chart coordinate, m).
+        desired: Vec<f64>,
+        /// Activation thresholds ξ̄ (m).
+        thresholds: Vec<f64>,
+        /// K_t = gain · I.
+        gain: f64,
+    },
+    /// Manipulability (72)-(74).
+    Manipulability {
+        /// "full" (72) or "simplified" (73).
+        index: String,
+        /// Per index: the fingers (full) or the joints whose sines enter (simplified).
+        groups: Vec<Vec<String>>,
+        /// w_d per index.
+        desired: Vec<f64>,
+        /// Activation thresholds w̄.
+        thresholds: Vec<f64>,
+        /// K_t = gain · I.
+        gain: f64,
+    },
+}
+
+/// A constraint cost.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ConstraintSection {
+    /// Joint limits (75).
+    JointLimits {
+        /// Safe lower bound q̲ (rad), all joints.
+        lower: f64,
+        /// Safe upper bound q̄ (rad), all joints.
+        upper: f64,
+        /// δ of (75).
+        delta: f64,
+        /// k_j of (75).
+        k: f64,
+        /// γ of (30).
+        #[serde(default = "one")]
+        weight: f64,
+    },
+    /// Finger collision avoidance (76)-(77).
+    FingerCollision {
+        /// d_s (m).
+        safety_distance: f64,
+        /// k_{ii'} for every pair.
+        gain: f64,
+        /// γ of (30).
+        #[serde(default = "one")]
+        weight: f64,
+    },
+}
+
+/// The controller (40).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerSection {
+    /// K_P = kp · I (N/m).
+    pub kp: f64,
+    /// K_D = kd · I (N s/m).
+    pub kd: f64,
+    /// k_F per finger.
+    pub force_gains: Vec<f64>,
+    /// k_I (1/s).
+    pub integral_gain: f64,
+    /// Joint PD of the arm joints: stiffness (N m/rad).
+    pub arm_kp: f64,
+    /// Joint PD of the arm joints: damping (N m s/rad).
+    pub arm_kd: f64,
+    /// Optional |τ| limit applied to every joint (N m).
+    #[serde(default)]
+    pub torque_limit: Option<f64>,
+}
+
+/// The simulation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationSection {
+    /// RK4 step (s).
+    pub step: f64,
+    /// Control period (s); a multiple of the step.
+    pub control_period: f64,
+    /// Record every this many control periods.
+    #[serde(default = "one_usize")]
+    pub record_every: usize,
+}
+
+fn one_usize() -> usize {
+    1
+}

@@ -1,0 +1,73 @@
+//! Scenario files (TOML): the robot, the object, the contacts, the initial configuration and
+//! the planner, controller and simulation settings; validated with errors that name the
+//! file, the field and the fix. The paper's case study is built in.
+
+mod build;
+mod error;
+pub mod file;
+mod syntax;
+
+use std::path::Path;
+
+use nalgebra::Vector3;
+
+pub use build::origin_placement;
+pub use error::ScenarioError;
+pub use file::ScenarioFile;
+
+use crate::grasp::{Grasp, GraspState};
+use crate::model::Model;
+use crate::spatial::Placement;
+
+/// The reconstructed case study of the paper, Section IV (`scenarios/paper.toml`).
+pub const PAPER_SCENARIO: &str = include_str!("../../../../scenarios/paper.toml");
+
+/// A scenario ready to run.
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    /// The file name it came from (for messages).
+    pub name: String,
+    /// The parsed file.
+    pub file: ScenarioFile,
+    /// The robot.
+    pub model: Model,
+    /// The grasp, with finger frames aligned at the initial configuration.
+    pub grasp: Grasp,
+    /// The initial configuration: q, η and Δl consistent with the object pose.
+    pub initial_state: GraspState,
+    /// The initial (and desired) object pose T_o.
+    pub object_pose: Placement,
+    /// Principal moments of inertia of the object (kg m²).
+    pub object_inertia: Vector3<f64>,
+    /// Desired normal forces f_d per finger (N), the paper's signs.
+    pub desired_forces: Vec<f64>,
+    /// Δl_d = |f_d| / k per finger (m).
+    pub desired_compressions: Vec<f64>,
+    /// Gravity in Σ_b (m/s²).
+    pub gravity: Vector3<f64>,
+}
+
+impl Scenario {
+    /// Parses and builds a scenario from TOML text; `name` names it in messages and
+    /// `base_dir` resolves relative paths (a URDF).
+    pub fn from_toml(text: &str, name: &str, base_dir: &Path) -> Result<Self, ScenarioError> {
+        let file: ScenarioFile = syntax::parse_toml(text, name)?;
+        build::build(file, name, base_dir)
+    }
+
+    /// Reads and builds a scenario file.
+    pub fn from_path(path: &Path) -> Result<Self, ScenarioError> {
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
+            file: name.clone(),
+            message: e.to_string(),
+        })?;
+        let base = path.parent().unwrap_or(Path::new("."));
+        Self::from_toml(&text, &name, base)
+    }
+
+    /// The built-in case study.
+    pub fn paper() -> Result<Self, ScenarioError> {
+        Self::from_toml(PAPER_SCENARIO, "scenarios/paper.toml (built in)", Path::new("."))
+    }
+}
