@@ -12,3 +12,5 @@ pub mod spatial;
 pub mod contact;
 pub mod grasp;
 pub mod scenario;
+pub mod planner;
+pub mod record;

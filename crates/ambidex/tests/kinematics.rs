@@ -176,3 +176,36 @@ fn system_jacobian_stacks_finger_jacobians_with_zero_blocks() {
         }
     }
 }
+
+#[test]
+fn jacobian_derivative_matches_finite_differences_of_the_jacobian() {
+    use ambidex::kinematics::frame_jacobian_derivative;
+    for seed in 0..6 {
+        let model = random_tree(8, 40 + seed);
+        let q = seeded_q(&model, seed);
+        let mut data = KinematicsData::new(&model);
+        for f in 0..model.frames.len() {
+            let frame = FrameId(f);
+            let support = model.frame_support(frame).to_vec();
+            for &k in &support {
+                let h = 1e-6;
+                let jac_at = |dq: f64| {
+                    let mut qq = q.clone();
+                    qq[k.0] += dq;
+                    let mut d = KinematicsData::new(&model);
+                    forward_kinematics(&model, &mut d, &qq).unwrap();
+                    let mut j = Matrix6xX::zeros(model.nq());
+                    frame_jacobian(&model, &d, frame, &mut j);
+                    j
+                };
+                let fd = (jac_at(h) - jac_at(-h)) / (2.0 * h);
+                forward_kinematics(&model, &mut data, &q).unwrap();
+                let p = data.frame_placements[f].translation.vector;
+                for &j in &support {
+                    let analytic = frame_jacobian_derivative(&model, &data, &p, j, k);
+                    assert_relative_eq!(analytic, fd.column(j.0).into_owned(), epsilon = 1e-7);
+                }
+            }
+        }
+    }
+}

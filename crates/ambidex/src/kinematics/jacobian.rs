@@ -89,3 +89,44 @@ pub fn system_jacobian(
         frame_jacobian(model, data, f, &mut out.fixed_rows_mut::<6>(6 * i));
     }
 }
+
+/// One column of the derivative of a frame Jacobian (the kinematic Hessian):
+/// `∂J_j/∂q_k`, the change of the column of joint `j` with joint `k`, for a frame at `p` (Σ_b)
+/// supported by both. On a chain, k ≤ j means k moves j's axis:
+/// - revolute k below j: axes and lever arms turn with ω = z_k, so
+///   `∂[z_j × r; z_j] = [z_k × (z_j × r); z_k × z_j]` (r = p − o_j; Jacobi identity), and
+///   `[z_k × z_j; 0]` for a prismatic j; a prismatic k translates everything: 0;
+/// - k above j: only p moves, by J_k's linear part: `[z_j × J_{P,k}; 0]` (0 for prismatic j).
+pub fn frame_jacobian_derivative(
+    model: &Model,
+    data: &KinematicsData,
+    p: &Vector3<f64>,
+    j: JointId,
+    k: JointId,
+) -> nalgebra::Vector6<f64> {
+    let z_j = data.joint_axes[j.0];
+    let z_k = data.joint_axes[k.0];
+    let o_j = data.joint_placements[j.0].translation.vector;
+    let r = p - o_j;
+    let mut out = nalgebra::Vector6::zeros();
+    let revolute = |id: JointId| model.joint(id).kind == JointKind::Revolute;
+    if k <= j {
+        if !revolute(k) {
+            return out;
+        }
+        if revolute(j) {
+            out.fixed_rows_mut::<3>(0).copy_from(&z_k.cross(&z_j.cross(&r)));
+            out.fixed_rows_mut::<3>(3).copy_from(&z_k.cross(&z_j));
+        } else {
+            out.fixed_rows_mut::<3>(0).copy_from(&z_k.cross(&z_j));
+        }
+    } else if revolute(j) {
+        let lin_k = if revolute(k) {
+            z_k.cross(&(p - data.joint_placements[k.0].translation.vector))
+        } else {
+            z_k
+        };
+        out.fixed_rows_mut::<3>(0).copy_from(&z_j.cross(&lin_k));
+    }
+    out
+}

@@ -65,7 +65,9 @@ impl Check<'_> {
         Ok(())
     }
 
-    pub fn len(&self, field: impl Into<String>, got: usize, expected: usize, what: &str) -> Result<(), ScenarioError> {
+    pub fn len(
+        &self,
+        field: impl Into<String>, got: usize, expected: usize, what: &str) -> Result<(), ScenarioError> {
         if got == expected {
             Ok(())
         } else {

@@ -279,6 +279,9 @@ pub struct PlannerSection {
     /// Damping λ of the pseudo-inverses (0: the paper's exact inverse).
     #[serde(default)]
     pub damping: f64,
+    /// Damping λ_t of secondary-task rows in the null projectors (0: exact).
+    #[serde(default)]
+    pub task_damping: f64,
     /// k_∇ of (31).
     pub constraint_gain: f64,
     /// Supervisor thresholds and transition rate, (33), (37), (38).

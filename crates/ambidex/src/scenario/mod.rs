@@ -4,6 +4,7 @@
 
 mod build;
 mod error;
+mod planner;
 pub mod file;
 mod syntax;
 

@@ -1,0 +1,503 @@
+//! The closed-loop inverse kinematics of the extended fingers, (26)-(31) and (39), with the
+//! two-layer supervisor (32)-(37) and smooth transitions (38): one planner step.
+
+use nalgebra::{DMatrix, DVector};
+use thiserror::Error;
+
+use super::constraints::Constraint;
+use super::row_space::RowSpace;
+use super::tasks::{SecondaryTask, TaskContext};
+use super::trajectory::ObjectTrajectory;
+use super::transition::TaskStatus;
+use crate::grasp::{Grasp, GraspKinematics, GraspState};
+use crate::model::{Model, ModelError};
+
+/// Relative size below which a row of an augmented Jacobian counts as dependent on the rows
+/// before it (the truncation of [`RowSpace`]).
+pub const RANK_TOLERANCE: f64 = 1e-9;
+
+/// Supervisor settings, (33), (37), (38).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SupervisorSettings {
+    /// C̄ of (33).
+    pub remove_threshold: f64,
+    /// C̲ of (37), below C̄.
+    pub insert_threshold: f64,
+    /// μ of (38) (1/s); 0: instant switching.
+    pub transition_rate: f64,
+}
+
+/// The planner (39): gains, weights, tasks in priority order, constraints, supervisor.
+#[derive(Debug)]
+pub struct Planner {
+    /// Planner period T (s).
+    pub period: f64,
+    /// Task duration (s).
+    pub duration: f64,
+    /// K_o = object_gain · I.
+    pub object_gain: f64,
+    /// The diagonal of W in J̃† = W⁻¹J̃ᵀ(J̃W⁻¹J̃ᵀ)⁻¹ (n_tilde).
+    pub weights: DVector<f64>,
+    /// Damping λ of the main task's pseudo-inverse, J̃ᵀ(J̃W⁻¹J̃ᵀ + λ²I)⁻¹ in W-scaled form; 0
+    /// gives the paper's exact inverse (truncated at dependent rows).
+    pub damping: f64,
+    /// Damping λ_t of the secondary tasks' rows in the augmented projectors N(J^A) (W-scaled
+    /// units): a task row of norm s projects with weight s²/(s² + λ_t²), so a fading task
+    /// releases its directions continuously; 0 gives exact projectors.
+    pub task_damping: f64,
+    /// k_∇ of (31).
+    pub constraint_gain: f64,
+    /// Supervisor settings.
+    pub supervisor: SupervisorSettings,
+    /// Secondary tasks, priority 2, 3, ... (the main task is 1).
+    pub tasks: Vec<Box<dyn SecondaryTask>>,
+    /// Constraints of (30).
+    pub constraints: Vec<Box<dyn Constraint>>,
+    /// The desired object motion.
+    pub trajectory: ObjectTrajectory,
+    /// Δl_d = f_d / k per finger (m).
+    pub desired_compressions: Vec<f64>,
+}
+
+/// The planner's state: time, q̃_d and the stack.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlannerState {
+    /// Time (s).
+    pub t: f64,
+    /// q_d, η_d and Δl_d.
+    pub grasp: GraspState,
+    /// q̃_d packed (n_tilde).
+    pub q_tilde: DVector<f64>,
+    /// q̃̇_d of the last step (n_tilde).
+    pub q_tilde_dot: DVector<f64>,
+    /// Stack status per secondary task.
+    pub tasks: Vec<TaskStatus>,
+}
+
+/// A change of the stack.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StackEvent {
+    /// The task's priority number (2 = the first secondary task).
+    pub task: usize,
+    /// When (s).
+    pub t: f64,
+    /// Removed (true) or reinserted (false).
+    pub removed: bool,
+}
+
+/// What one step did besides integrating.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StepReport {
+    /// A task removed at this step (its priority number).
+    pub removed: Option<usize>,
+    /// A task reinserted at this step (its priority number).
+    pub inserted: Option<usize>,
+    /// The main task's Jacobian was (near) singular: the smallest ratio of a row's part
+    /// independent of the rows before it to its norm, below [`RANK_TOLERANCE`]·10³.
+    pub singular_ratio: Option<f64>,
+    /// C_Σ at the step's start.
+    pub cost: f64,
+}
+
+/// Numerical trouble that stops the planner.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum PlannerError {
+    /// The model rejected the state (wrong sizes).
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    /// A reference became non-finite.
+    #[error("t = {t:.4} s: the planned {field} became non-finite (NaN or inf); the step before it was the last valid one")]
+    NonFinite {
+        /// Time.
+        t: f64,
+        /// Which quantity.
+        field: &'static str,
+    },
+    /// A sliding contact left its chart (e.g. slid off a box face).
+    #[error("t = {t:.4} s: finger '{finger}' left its chart (margin {margin:.3e}): its contact point slid off the surface patch; lower the task gains or move the targets inside the face")]
+    LeftChart {
+        /// Time.
+        t: f64,
+        /// The finger.
+        finger: String,
+        /// Domain margin (negative outside).
+        margin: f64,
+    },
+}
+
+/// Every buffer a step needs, allocated once (n = n_tilde, m = main-task rows).
+#[derive(Debug, Clone)]
+pub struct PlannerWorkspace {
+    /// Grasp kinematics at q̃_d.
+    pub kinematics: GraspKinematics,
+    /// Grasp kinematics at a predicted q̃ (32), (36).
+    prediction: GraspKinematics,
+    /// The predicted state.
+    predicted: GraspState,
+    /// Row space of the augmented Jacobian (29) in W-scaled coordinates.
+    rows: RowSpace,
+    /// Row space of one task's own Jacobian, for J_h†.
+    task_rows: RowSpace,
+    /// W^{-1/2} and W^{1/2} (n).
+    w_inv_sqrt: DVector<f64>,
+    w_sqrt: DVector<f64>,
+    /// J̃ W^{-1/2} (m × n).
+    j_scaled: DMatrix<f64>,
+    /// The main task's right-hand side Gᵀ Γ̃ (ẋ_od + K_o ẽ_o) (m).
+    b: DVector<f64>,
+    /// ẽ_o of (27) (m).
+    pub e_o: DVector<f64>,
+    /// x_od, ẋ_od (dim).
+    x_od: Vec<f64>,
+    x_od_dot: Vec<f64>,
+    /// Per task: σ, J (dim × n), the W-scaled J (dim × n), e = σ_d − σ.
+    pub sigma: Vec<DVector<f64>>,
+    jac: Vec<DMatrix<f64>>,
+    jac_scaled: Vec<DMatrix<f64>>,
+    err: Vec<DVector<f64>>,
+    /// Scratch (n): the composed ŷ, one term, the gradient.
+    y: DVector<f64>,
+    u: DVector<f64>,
+    grad: DVector<f64>,
+    /// Scratch (dim_max) for K e.
+    ke: DVector<f64>,
+}
+
+impl PlannerWorkspace {
+    /// A workspace for this planner and grasp.
+    pub fn new(model: &Model, grasp: &Grasp, planner: &Planner) -> Self {
+        let n = grasp.n_tilde();
+        let m = grasp.task_rows();
+        let dims: Vec<usize> = planner.tasks.iter().map(|t| t.dim()).collect();
+        let dim_max = dims.iter().copied().max().unwrap_or(1).max(1);
+        let total = m + dims.iter().sum::<usize>();
+        Self {
+            kinematics: GraspKinematics::new(model, grasp),
+            prediction: GraspKinematics::new(model, grasp),
+            predicted: grasp.zero_state(),
+            rows: RowSpace::new(n, total, RANK_TOLERANCE),
+            task_rows: RowSpace::new(n, dim_max, RANK_TOLERANCE),
+            w_inv_sqrt: planner.weights.map(|w| 1.0 / w.sqrt()),
+            w_sqrt: planner.weights.map(f64::sqrt),
+            j_scaled: DMatrix::zeros(m, n),
+            b: DVector::zeros(m),
+            e_o: DVector::zeros(m),
+            x_od: vec![0.0; grasp.motion_space.dim()],
+            x_od_dot: vec![0.0; grasp.motion_space.dim()],
+            sigma: dims.iter().map(|d| DVector::zeros(*d)).collect(),
+            jac: dims.iter().map(|d| DMatrix::zeros(*d, n)).collect(),
+            jac_scaled: dims.iter().map(|d| DMatrix::zeros(*d, n)).collect(),
+            err: dims.iter().map(|d| DVector::zeros(*d)).collect(),
+            y: DVector::zeros(n),
+            u: DVector::zeros(n),
+            grad: DVector::zeros(n),
+            ke: DVector::zeros(dim_max),
+        }
+    }
+}
+
+impl Planner {
+    /// The initial planner state at a grasp state, with Δl set to Δl_d and every task in the
+    /// stack (gains rising from 0 per (38)).
+    pub fn initial_state(&self, grasp: &Grasp, start: &GraspState) -> PlannerState {
+        let mut state = start.clone();
+        state.delta_l.clone_from(&self.desired_compressions);
+        let mut q_tilde = DVector::zeros(grasp.n_tilde());
+        grasp.pack(&state, &mut q_tilde);
+        PlannerState {
+            t: 0.0,
+            grasp: state,
+            q_tilde_dot: DVector::zeros(q_tilde.len()),
+            q_tilde,
+            tasks: vec![TaskStatus::inserted_at_start(); self.tasks.len()],
+        }
+    }
+
+    /// One planner step: (39) at q̃_d(κ), the supervisor's removal (33) and reinsertion
+    /// (37), then q̃_d(κ+1) = q̃_d(κ) + T q̃̇_d(κ) and the gains (38). Allocates nothing.
+    pub fn step(
+        &self,
+        model: &Model,
+        grasp: &Grasp,
+        ws: &mut PlannerWorkspace,
+        st: &mut PlannerState,
+    ) -> Result<StepReport, PlannerError> {
+        let mut report = StepReport::default();
+        ws.kinematics.update(model, grasp, &st.grasp)?;
+        self.check_charts(grasp, st)?;
+        self.main_task_rhs(grasp, ws, st.t);
+        self.evaluate_tasks(model, grasp, ws, st);
+        report.cost = self.compose(model, grasp, ws, st, &mut report);
+
+        // Layer 1 (32)-(35): remove the least compatible task if the next step would reach C̄.
+        let predicted = self.predicted_cost(model, grasp, ws, st, None)?;
+        if predicted >= self.supervisor.remove_threshold {
+            if let Some(h) = self.least_compatible(ws, st) {
+                st.tasks[h].in_stack = false;
+                report.removed = Some(h + 2);
+                self.compose(model, grasp, ws, st, &mut report);
+            }
+        }
+        // Layer 2 (36)-(37): reinsert, at its old priority, a removed task whose own step
+        // keeps the cost at or below C̲.
+        for h in 0..self.tasks.len() {
+            if st.tasks[h].in_stack || report.removed == Some(h + 2) {
+                continue;
+            }
+            if self.predicted_cost(model, grasp, ws, st, Some(h))? <= self.supervisor.insert_threshold {
+                st.tasks[h].in_stack = true;
+                report.inserted = Some(h + 2);
+                self.compose(model, grasp, ws, st, &mut report);
+                break;
+            }
+        }
+
+        if !st.q_tilde_dot.iter().all(|x| x.is_finite()) {
+            return Err(PlannerError::NonFinite {
+                t: st.t,
+                field: "joint and contact velocity q̃̇_d",
+            });
+        }
+        st.q_tilde.axpy(self.period, &st.q_tilde_dot, 1.0);
+        grasp.unpack(&st.q_tilde, &mut st.grasp);
+        for s in &mut st.tasks {
+            s.advance(self.supervisor.transition_rate, self.period);
+        }
+        st.t += self.period;
+        Ok(report)
+    }
+
+    fn check_charts(&self, grasp: &Grasp, st: &PlannerState) -> Result<(), PlannerError> {
+        for (i, f) in grasp.fingers.iter().enumerate() {
+            if !f.mask.slides() {
+                continue;
+            }
+            if let Some(chart) = grasp.object.chart(f.chart) {
+                let eta = &st.grasp.eta[i];
+                let margin = chart.domain().margin(&nalgebra::Vector2::new(eta[0], eta[1]));
+                if margin.is_nan() || margin < 0.0 {
+                    return Err(PlannerError::LeftChart {
+                        t: st.t,
+                        finger: f.name.clone(),
+                        margin,
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// b = Gᵀ Γ̃(x̃_o) (ẋ̃_od + K_o ẽ_o) of (26), and ẽ_o.
+    fn main_task_rhs(&self, grasp: &Grasp, ws: &mut PlannerWorkspace, t: f64) {
+        let space = grasp.motion_space;
+        let d = space.dim();
+        self.trajectory.sample(t, &mut ws.x_od, &mut ws.x_od_dot);
+        let mut rate = [0.0f64; 6];
+        for i in 0..grasp.fingers.len() {
+            let x = &ws.kinematics.x_o.as_slice()[d * i..d * (i + 1)];
+            space.pose_error(&ws.x_od, x, &mut ws.e_o.as_mut_slice()[d * i..d * (i + 1)]);
+            let gamma = space.pose_rate_map(x);
+            for r in 0..d {
+                rate[r] = ws.x_od_dot[r] + self.object_gain * ws.e_o[d * i + r];
+            }
+            // v_i = Γ(x_oi) ẋ (planar Γ = I); then b_i = G_iᵀ v_i (the reduced block).
+            let mut v = [0.0f64; 6];
+            for r in 0..d {
+                v[r] = (0..d).map(|c| gamma[(r, c)] * rate[c]).sum();
+            }
+            for r in 0..d {
+                ws.b[d * i + r] = (0..d)
+                    .map(|c| ws.kinematics.grasp_transpose[(d * i + r, d * i + c)] * v[c])
+                    .sum();
+            }
+        }
+    }
+
+    fn evaluate_tasks(&self, model: &Model, grasp: &Grasp, ws: &mut PlannerWorkspace, st: &PlannerState) {
+        let ctx = TaskContext {
+            model,
+            grasp,
+            state: &st.grasp,
+            kinematics: &ws.kinematics,
+        };
+        for (h, task) in self.tasks.iter().enumerate() {
+            ws.jac[h].fill(0.0);
+            task.evaluate(&ctx, ws.sigma[h].as_mut_slice(), &mut ws.jac[h]);
+            for k in 0..task.dim() {
+                ws.err[h][k] = task.desired()[k] - ws.sigma[h][k];
+            }
+            scale_columns(&ws.jac[h], &ws.w_inv_sqrt, &mut ws.jac_scaled[h]);
+        }
+    }
+
+    /// Composes q̃̇_d of (39) in W-scaled coordinates from the current stack; returns C_Σ.
+    fn compose(
+        &self,
+        model: &Model,
+        grasp: &Grasp,
+        ws: &mut PlannerWorkspace,
+        st: &mut PlannerState,
+        report: &mut StepReport,
+    ) -> f64 {
+        let m = grasp.task_rows();
+        // Main task: ŷ = Ĵ⁺ b, Ĵ = J̃ W^{-1/2}.
+        scale_columns(&ws.kinematics.j_tilde, &ws.w_inv_sqrt, &mut ws.j_scaled);
+        ws.rows.clear();
+        ws.rows.add_rows(&ws.j_scaled, m, true, 0.0);
+        if ws.rows.first_block_min_ratio < RANK_TOLERANCE * 1e3 {
+            report.singular_ratio = Some(ws.rows.first_block_min_ratio);
+        }
+        if self.damping > 0.0 {
+            damped_solve(&ws.j_scaled, &ws.b, self.damping, &mut ws.y);
+        } else {
+            ws.rows.solve_first_block(&ws.b, &mut ws.y);
+        }
+        // Secondary tasks (28): ρ_h N(J^A_h) J_h† K_h e_h, J^A_h the main task and the tasks
+        // above h that are in the stack.
+        for (h, task) in self.tasks.iter().enumerate() {
+            let status = st.tasks[h];
+            if !status.active() {
+                continue;
+            }
+            let dim = task.dim();
+            for k in 0..dim {
+                ws.ke[k] = task.gain()[k] * ws.err[h][k];
+            }
+            own_pseudo_inverse_times(&mut ws.task_rows, &ws.jac_scaled[h], dim, &ws.ke, &mut ws.u);
+            ws.rows.project_out(&mut ws.u);
+            ws.y.axpy(status.rho, &ws.u, 1.0);
+            if status.in_stack {
+                ws.rows.add_rows(&ws.jac_scaled[h], dim, false, self.task_damping);
+            }
+        }
+        // Constraints (31): −k_∇ N(J^A_{m+1}) ∇C_Σᵀ, i.e. −k_∇ P W^{1/2} ∇C_Σ when scaled.
+        let cost = self.constraint_gradient(model, grasp, &ws.kinematics, &st.grasp, &mut ws.grad);
+        for c in 0..ws.u.len() {
+            ws.u[c] = ws.w_sqrt[c] * ws.grad[c];
+        }
+        ws.rows.project_out(&mut ws.u);
+        ws.y.axpy(-self.constraint_gain, &ws.u, 1.0);
+        for c in 0..ws.y.len() {
+            st.q_tilde_dot[c] = ws.w_inv_sqrt[c] * ws.y[c];
+        }
+        cost
+    }
+
+    /// C_Σ and ∇C_Σ (30) at a state.
+    fn constraint_gradient(
+        &self,
+        model: &Model,
+        grasp: &Grasp,
+        kinematics: &GraspKinematics,
+        state: &GraspState,
+        grad: &mut DVector<f64>,
+    ) -> f64 {
+        let ctx = TaskContext {
+            model,
+            grasp,
+            state,
+            kinematics,
+        };
+        grad.fill(0.0);
+        let mut cost = 0.0;
+        for c in &self.constraints {
+            cost += c.weight() * c.cost(&ctx);
+            c.add_gradient(&ctx, c.weight(), grad);
+        }
+        cost
+    }
+
+    /// C_Σ at the state predicted by (32) (`task = None`: q̃ + T q̃̇) or by (36)
+    /// (`Some(h)`: q̃ + J_h† e_h).
+    fn predicted_cost(
+        &self,
+        model: &Model,
+        grasp: &Grasp,
+        ws: &mut PlannerWorkspace,
+        st: &PlannerState,
+        task: Option<usize>,
+    ) -> Result<f64, PlannerError> {
+        match task {
+            None => ws.u.copy_from(&st.q_tilde_dot),
+            Some(h) => {
+                let dim = self.tasks[h].dim();
+                own_pseudo_inverse_times(&mut ws.task_rows, &ws.jac_scaled[h], dim, &ws.err[h], &mut ws.u);
+                for c in 0..ws.u.len() {
+                    ws.u[c] *= ws.w_inv_sqrt[c];
+                }
+            }
+        }
+        let step = if task.is_none() { self.period } else { 1.0 };
+        ws.predicted.clone_from(&st.grasp);
+        // Unpack q̃ + step·u without allocating: reuse y as the packed buffer.
+        ws.y.copy_from(&st.q_tilde);
+        ws.y.axpy(step, &ws.u, 1.0);
+        grasp.unpack(&ws.y, &mut ws.predicted);
+        ws.prediction.update(model, grasp, &ws.predicted)?;
+        let ctx = TaskContext {
+            model,
+            grasp,
+            state: &ws.predicted,
+            kinematics: &ws.prediction,
+        };
+        Ok(self
+            .constraints
+            .iter()
+            .map(|c| c.weight() * c.cost(&ctx))
+            .sum())
+    }
+
+    /// The task in the stack with the largest compatibility metric (35),
+    /// M_h = ‖∇C_Σ J_h†‖ (the current gradient, in ws.grad).
+    fn least_compatible(&self, ws: &mut PlannerWorkspace, st: &PlannerState) -> Option<usize> {
+        let mut best: Option<(usize, f64)> = None;
+        for (h, task) in self.tasks.iter().enumerate() {
+            if !st.tasks[h].in_stack {
+                continue;
+            }
+            // ∇C J_h† e_k = (W^{-1/2} ∇C) · (Ĵ_h⁺ e_k) for each column k.
+            let mut sq = 0.0;
+            for k in 0..task.dim() {
+                ws.ke.fill(0.0);
+                ws.ke[k] = 1.0;
+                own_pseudo_inverse_times(&mut ws.task_rows, &ws.jac_scaled[h], task.dim(), &ws.ke, &mut ws.u);
+                let dot: f64 = (0..ws.u.len()).map(|c| ws.grad[c] * ws.w_inv_sqrt[c] * ws.u[c]).sum();
+                sq += dot * dot;
+            }
+            let metric = sq.sqrt();
+            if best.is_none_or(|(_, m)| metric > m) {
+                best = Some((h, metric));
+            }
+        }
+        best.map(|(h, _)| h)
+    }
+}
+
+/// out = J · diag(s) (column scaling), same shape.
+fn scale_columns(j: &DMatrix<f64>, s: &DVector<f64>, out: &mut DMatrix<f64>) {
+    for c in 0..j.ncols() {
+        for r in 0..j.nrows() {
+            out[(r, c)] = j[(r, c)] * s[c];
+        }
+    }
+}
+
+/// u = Ĵ⁺ v for a task's own W-scaled Jacobian (its first `dim` rows), rank-robust.
+fn own_pseudo_inverse_times(rows: &mut RowSpace, j: &DMatrix<f64>, dim: usize, v: &DVector<f64>, u: &mut DVector<f64>) {
+    rows.clear();
+    rows.add_rows(j, dim, true, 0.0);
+    rows.solve_first_block(v, u);
+}
+
+/// y = Ĵᵀ(ĴĴᵀ + λ²I)⁻¹ b, the damped least-squares solution.
+fn damped_solve(j: &DMatrix<f64>, b: &DVector<f64>, lambda: f64, y: &mut DVector<f64>) {
+    let m = j.nrows();
+    let mut a = j * j.transpose();
+    for k in 0..m {
+        a[(k, k)] += lambda * lambda;
+    }
+    match a.cholesky() {
+        Some(ch) => y.copy_from(&(j.transpose() * ch.solve(b))),
+        None => y.fill(f64::NAN),
+    }
+}

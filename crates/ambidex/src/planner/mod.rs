@@ -1,0 +1,21 @@
+//! The motion planner of Section III-A: closed-loop inverse kinematics of the extended
+//! fingers (26) with a weighted pseudo-inverse, prioritized secondary tasks by the augmented
+//! projection method (28)-(29), constraint costs (30)-(31), the two-layer task supervisor
+//! (32)-(37) and smooth transitions (38), all composed in (39).
+
+mod clik;
+pub mod constraints;
+mod plan;
+mod row_space;
+pub mod tasks;
+mod trajectory;
+mod transition;
+
+pub use clik::{
+    Planner, PlannerError, PlannerState, PlannerWorkspace, StackEvent, StepReport,
+    SupervisorSettings, RANK_TOLERANCE,
+};
+pub use plan::{plan, PlanRecord, SingularStep};
+pub use row_space::RowSpace;
+pub use trajectory::ObjectTrajectory;
+pub use transition::TaskStatus;

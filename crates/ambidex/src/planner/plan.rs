@@ -1,0 +1,178 @@
+//! A planner-only run: q̃_d integrated over the task duration at the planner period, with the
+//! time histories of Figs. 5-6 recorded.
+
+use nalgebra::DVector;
+
+use super::constraints::FingerCollision;
+use super::tasks::TaskContext;
+use super::{Planner, PlannerError, PlannerState, PlannerWorkspace, StackEvent};
+use crate::grasp::{Grasp, GraspState};
+use crate::kinematics::MotionSpace;
+use crate::model::Model;
+use crate::record::TimeSeries;
+
+/// A step whose main-task Jacobian was (near) singular.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SingularStep {
+    /// When (s).
+    pub t: f64,
+    /// The conditioning indicator (smallest independent-part ratio of a row).
+    pub ratio: f64,
+}
+
+/// The outcome of a planner run.
+#[derive(Debug, Clone)]
+pub struct PlanRecord {
+    /// The recorded time histories (columns documented in the README).
+    pub series: TimeSeries,
+    /// Every removal and insertion.
+    pub events: Vec<StackEvent>,
+    /// Steps with a (near) singular main-task Jacobian (the first 100) and their count.
+    pub singular_steps: Vec<SingularStep>,
+    /// Number of singular steps in all.
+    pub singular_count: usize,
+    /// The planned q̃_d at every planner sample (n_tilde each), for the controller.
+    pub q_tilde: Vec<DVector<f64>>,
+    /// The planned q̃̇_d at every planner sample.
+    pub q_tilde_dot: Vec<DVector<f64>>,
+}
+
+/// The column names of a planner run's time history.
+pub fn plan_columns(model: &Model, grasp: &Grasp, planner: &Planner) -> Vec<String> {
+    let n = grasp.fingers.len();
+    let mut c = vec!["t".to_string()];
+    c.extend((1..=n).map(|i| format!("obj_err_pos_{i}")));
+    c.extend((1..=n).map(|i| format!("obj_err_ori_{i}")));
+    c.extend((0..planner.tasks.len()).map(|h| format!("stack_{}", h + 2)));
+    c.extend((0..planner.tasks.len()).map(|h| format!("rho_{}", h + 2)));
+    c.extend(planner.constraints.iter().map(|k| format!("cost_{}", k.name())));
+    for t in &planner.tasks {
+        c.extend(t.channels());
+    }
+    c.extend((1..=model.nq()).map(|j| format!("q_{j}")));
+    c.extend((1..=model.nq()).map(|j| format!("qdot_{j}")));
+    c.extend((model.nq()..grasp.n_tilde()).map(|k| {
+        format!("eta_{}", grasp.eta_name(k).unwrap_or_else(|| k.to_string()))
+    }));
+    c.push("min_finger_distance".into());
+    c
+}
+
+/// Runs the planner from `start` over its duration, recording every `record_every`-th
+/// sample (and the last one).
+pub fn plan(
+    model: &Model,
+    grasp: &Grasp,
+    planner: &Planner,
+    start: &GraspState,
+    record_every: usize,
+) -> Result<PlanRecord, PlannerError> {
+    let steps = (planner.duration / planner.period).round() as usize;
+    let every = record_every.max(1);
+    let columns = plan_columns(model, grasp, planner);
+    let mut row = vec![0.0; columns.len()];
+    let mut series = TimeSeries::new(columns, steps / every + 2);
+    let mut ws = PlannerWorkspace::new(model, grasp, planner);
+    let mut st = planner.initial_state(grasp, start);
+    let mut before: PlannerState = st.clone();
+    let mut events = Vec::with_capacity(64);
+    let mut singular_steps = Vec::with_capacity(100);
+    let mut singular_count = 0;
+    let mut q_tilde = Vec::with_capacity(steps + 1);
+    let mut q_tilde_dot = Vec::with_capacity(steps + 1);
+    for k in 0..=steps {
+        before.clone_from(&st);
+        let report = planner.step(model, grasp, &mut ws, &mut st)?;
+        if let Some(task) = report.removed {
+            events.push(StackEvent { task, t: before.t, removed: true });
+        }
+        if let Some(task) = report.inserted {
+            events.push(StackEvent { task, t: before.t, removed: false });
+        }
+        if let Some(ratio) = report.singular_ratio {
+            singular_count += 1;
+            if singular_steps.len() < 100 {
+                singular_steps.push(SingularStep { t: before.t, ratio });
+            }
+        }
+        q_tilde.push(before.q_tilde.clone());
+        q_tilde_dot.push(st.q_tilde_dot.clone());
+        if k % every == 0 || k == steps {
+            fill_row(model, grasp, planner, &ws, &before, &st, &mut row);
+            series.push_row(&row);
+        }
+    }
+    Ok(PlanRecord {
+        series,
+        events,
+        singular_steps,
+        singular_count,
+        q_tilde,
+        q_tilde_dot,
+    })
+}
+
+/// One row of [`plan_columns`] for the state `at` (whose kinematics `ws` holds) and the
+/// velocity and stack of `after`.
+fn fill_row(
+    model: &Model,
+    grasp: &Grasp,
+    planner: &Planner,
+    ws: &PlannerWorkspace,
+    at: &PlannerState,
+    after: &PlannerState,
+    row: &mut [f64],
+) {
+    let n = grasp.fingers.len();
+    let d = grasp.motion_space.dim();
+    let (lin, ang) = match grasp.motion_space {
+        MotionSpace::Planar => (0..2, 2..3),
+        MotionSpace::Spatial => (0..3, 3..6),
+    };
+    let mut c = 0;
+    let mut put = |x: f64| {
+        row[c] = x;
+        c += 1;
+    };
+    put(at.t);
+    let e = ws.e_o.as_slice();
+    for i in 0..n {
+        put(e[d * i..d * (i + 1)][lin.clone()].iter().map(|x| x * x).sum::<f64>().sqrt());
+    }
+    for i in 0..n {
+        put(e[d * i..d * (i + 1)][ang.clone()].iter().map(|x| x * x).sum::<f64>().sqrt());
+    }
+    for s in &after.tasks {
+        put(if s.in_stack { 1.0 } else { 0.0 });
+    }
+    for s in &at.tasks {
+        put(s.rho);
+    }
+    let ctx = TaskContext {
+        model,
+        grasp,
+        state: &at.grasp,
+        kinematics: &ws.kinematics,
+    };
+    for k in &planner.constraints {
+        put(k.cost(&ctx));
+    }
+    let mut buf = [0.0f64; 32];
+    for t in &planner.tasks {
+        let nc = t.channels().len().min(buf.len());
+        t.record(&ctx, &mut buf[..nc]);
+        for x in &buf[..nc] {
+            put(*x);
+        }
+    }
+    for j in 0..model.nq() {
+        put(at.q_tilde[j]);
+    }
+    for j in 0..model.nq() {
+        put(after.q_tilde_dot[j]);
+    }
+    for k in model.nq()..grasp.n_tilde() {
+        put(at.q_tilde[k]);
+    }
+    put(FingerCollision::min_distance(&ctx));
+}

@@ -1,0 +1,220 @@
+//! The planner of a scenario, from its `[planner]` table.
+
+use nalgebra::DVector;
+
+use super::build::Check;
+use super::file::{ConstraintSection, TaskSection};
+use super::{Scenario, ScenarioError};
+use crate::planner::constraints::{Constraint, FingerCollision, JointLimitCost};
+use crate::planner::tasks::{
+    FrictionlessEquilibrium, Manipulability, ManipulabilityIndex, SecondaryTask,
+    SymmetricPlacement,
+};
+use crate::planner::{ObjectTrajectory, Planner, SupervisorSettings};
+
+impl Scenario {
+    /// The planner (39) the scenario describes, every value checked.
+    pub fn planner(&self) -> Result<Planner, ScenarioError> {
+        let c = Check { file: &self.name };
+        let p = self.file.planner.as_ref().ok_or_else(|| {
+            c.invalid("planner", "(missing)", "a [planner] table (see scenarios/paper.toml)")
+        })?;
+        c.positive("planner.duration", p.duration)?;
+        c.positive("planner.period", p.period)?;
+        if p.period > p.duration {
+            return Err(c.invalid("planner.period", p.period, "a period no longer than planner.duration"));
+        }
+        c.positive("planner.object_gain", p.object_gain)?;
+        c.positive("planner.default_weight", p.default_weight)?;
+        c.non_negative("planner.damping", p.damping)?;
+        c.non_negative("planner.constraint_gain", p.constraint_gain)?;
+        c.non_negative("planner.task_damping", p.task_damping)?;
+        let s = &p.supervisor;
+        c.non_negative("planner.supervisor.remove_threshold", s.remove_threshold)?;
+        c.non_negative("planner.supervisor.insert_threshold", s.insert_threshold)?;
+        c.non_negative("planner.supervisor.transition_rate", s.transition_rate)?;
+        if s.insert_threshold >= s.remove_threshold {
+            return Err(c.invalid(
+                "planner.supervisor.insert_threshold",
+                s.insert_threshold,
+                format!("a value below remove_threshold = {} (C̲ < C̄)", s.remove_threshold),
+            ));
+        }
+        if let Some(d) = p.physical_clearance {
+            c.positive("planner.physical_clearance", d)?;
+        }
+        let mut weights = DVector::from_element(self.grasp.n_tilde(), p.default_weight);
+        for (name, w) in &p.joint_weights {
+            let field = format!("planner.joint_weights.{name}");
+            let j = self.model.joint_id(name).map_err(|_| {
+                c.invalid(&field, w, format!("a joint name: {}", joint_names(self)))
+            })?;
+            weights[j.0] = c.positive(&field, *w)?;
+        }
+        let tasks = p
+            .tasks
+            .iter()
+            .enumerate()
+            .map(|(k, t)| self.task(&c, k, t))
+            .collect::<Result<Vec<_>, _>>()?;
+        let constraints = p
+            .constraints
+            .iter()
+            .enumerate()
+            .map(|(k, s)| self.constraint(&c, k, s))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Planner {
+            period: p.period,
+            duration: p.duration,
+            object_gain: p.object_gain,
+            weights,
+            damping: p.damping,
+            task_damping: p.task_damping,
+            constraint_gain: p.constraint_gain,
+            supervisor: SupervisorSettings {
+                remove_threshold: s.remove_threshold,
+                insert_threshold: s.insert_threshold,
+                transition_rate: s.transition_rate,
+            },
+            tasks,
+            constraints,
+            trajectory: ObjectTrajectory::hold(self.grasp.motion_space, &self.object_pose),
+            desired_compressions: self.desired_compressions.clone(),
+        })
+    }
+
+    fn finger_index(&self, c: &Check, field: &str, name: &str) -> Result<usize, ScenarioError> {
+        self.grasp
+            .fingers
+            .iter()
+            .position(|f| f.name == name)
+            .ok_or_else(|| {
+                c.invalid(
+                    field,
+                    format!("\"{name}\""),
+                    format!(
+                        "a finger of [[contacts]]: {}",
+                        self.grasp.fingers.iter().map(|f| f.name.as_str()).collect::<Vec<_>>().join(", ")
+                    ),
+                )
+            })
+    }
+
+    fn task(&self, c: &Check, k: usize, t: &TaskSection) -> Result<Box<dyn SecondaryTask>, ScenarioError> {
+        let field = format!("planner.tasks[{k}]");
+        let lengths = |name: &str, got: usize, want: usize| {
+            c.len(format!("{field}.{name}"), got, want, "one per finger or index of the task")
+        };
+        Ok(match t {
+            TaskSection::FrictionlessEquilibrium { residuals, gain } => {
+                c.positive(format!("{field}.gain"), *gain)?;
+                let mut force = false;
+                let mut moment = false;
+                for (r, name) in residuals.iter().enumerate() {
+                    match name.as_str() {
+                        "force" => force = true,
+                        "moment" => moment = true,
+                        _ => {
+                            return Err(c.invalid(
+                                format!("{field}.residuals[{r}]"),
+                                format!("\"{name}\""),
+                                "\"force\" (ε_f) or \"moment\" (ε_m)",
+                            ))
+                        }
+                    }
+                }
+                if !force && !moment {
+                    return Err(c.invalid(format!("{field}.residuals"), "[]", "at least one of \"force\", \"moment\""));
+                }
+                Box::new(FrictionlessEquilibrium::new(force, moment, *gain))
+            }
+            TaskSection::SymmetricPlacement { fingers, desired, thresholds, gain } => {
+                c.positive(format!("{field}.gain"), *gain)?;
+                lengths("desired", desired.len(), fingers.len())?;
+                lengths("thresholds", thresholds.len(), fingers.len())?;
+                c.finite_all(&format!("{field}.desired"), desired)?;
+                for (r, x) in thresholds.iter().enumerate() {
+                    c.non_negative(format!("{field}.thresholds[{r}]"), *x)?;
+                }
+                let mut idx = Vec::new();
+                for (r, name) in fingers.iter().enumerate() {
+                    let f = format!("{field}.fingers[{r}]");
+                    let i = self.finger_index(c, &f, name)?;
+                    if !self.grasp.fingers[i].mask.is_free(crate::contact::ContactVariable::U) {
+                        return Err(c.invalid(f, format!("\"{name}\""), "a finger whose contact variable \"u\" is free (a sliding finger)"));
+                    }
+                    idx.push(i);
+                }
+                Box::new(SymmetricPlacement::new(idx, desired.clone(), thresholds.clone(), *gain))
+            }
+            TaskSection::Manipulability { index, groups, desired, thresholds, gain } => {
+                c.positive(format!("{field}.gain"), *gain)?;
+                lengths("desired", desired.len(), groups.len())?;
+                lengths("thresholds", thresholds.len(), groups.len())?;
+                c.finite_all(&format!("{field}.desired"), desired)?;
+                for (r, x) in thresholds.iter().enumerate() {
+                    c.non_negative(format!("{field}.thresholds[{r}]"), *x)?;
+                }
+                let index = match index.as_str() {
+                    "simplified" => {
+                        let mut out = Vec::new();
+                        for (g, group) in groups.iter().enumerate() {
+                            let mut ids = Vec::new();
+                            for (r, name) in group.iter().enumerate() {
+                                let f = format!("{field}.groups[{g}][{r}]");
+                                ids.push(self.model.joint_id(name).map_err(|_| {
+                                    c.invalid(f, format!("\"{name}\""), format!("a joint name: {}", joint_names(self)))
+                                })?);
+                            }
+                            out.push(ids);
+                        }
+                        ManipulabilityIndex::Simplified(out)
+                    }
+                    "full" => {
+                        let mut out = Vec::new();
+                        for (g, group) in groups.iter().enumerate() {
+                            let f = format!("{field}.groups[{g}]");
+                            let [name] = group.as_slice() else {
+                                return Err(c.invalid(f, format!("{group:?}"), "one finger name per group for the full index (72)"));
+                            };
+                            out.push(self.finger_index(c, &f, name)?);
+                        }
+                        ManipulabilityIndex::Full(out)
+                    }
+                    other => {
+                        return Err(c.invalid(format!("{field}.index"), format!("\"{other}\""), "\"full\" (72) or \"simplified\" (73)"))
+                    }
+                };
+                Box::new(Manipulability::new(index, desired.clone(), thresholds.clone(), *gain))
+            }
+        })
+    }
+
+    fn constraint(&self, c: &Check, k: usize, s: &ConstraintSection) -> Result<Box<dyn Constraint>, ScenarioError> {
+        let field = format!("planner.constraints[{k}]");
+        Ok(match s {
+            ConstraintSection::JointLimits { lower, upper, delta, k: kj, weight } => {
+                c.finite(format!("{field}.lower"), *lower)?;
+                c.finite(format!("{field}.upper"), *upper)?;
+                if lower >= upper {
+                    return Err(c.invalid(format!("{field}.lower"), lower, format!("a value below upper = {upper}")));
+                }
+                c.positive(format!("{field}.delta"), *delta)?;
+                c.positive(format!("{field}.k"), *kj)?;
+                c.positive(format!("{field}.weight"), *weight)?;
+                let n = self.model.nq();
+                Box::new(JointLimitCost { lower: vec![*lower; n], upper: vec![*upper; n], delta: *delta, k: *kj, weight: *weight })
+            }
+            ConstraintSection::FingerCollision { safety_distance, gain, weight } => {
+                c.positive(format!("{field}.safety_distance"), *safety_distance)?;
+                c.positive(format!("{field}.gain"), *gain)?;
+                c.positive(format!("{field}.weight"), *weight)?;
+                Box::new(FingerCollision { safety_distance: *safety_distance, gain: *gain, weight: *weight })
+            }
+        })
+    }
+}
+
+fn joint_names(s: &Scenario) -> String {
+    s.model.joints.iter().map(|j| j.name.as_str()).collect::<Vec<_>>().join(", ")
+}
