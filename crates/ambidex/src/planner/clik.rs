@@ -27,6 +27,20 @@ pub struct SupervisorSettings {
     pub transition_rate: f64,
 }
 
+/// How a secondary task is placed below the tasks above it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PriorityScheme {
+    /// The augmented projection method of (28): `ρ_h N(J^A_h) J_h† K_h e_h`. Never disturbs
+    /// the tasks above; a task poorly aligned with the null space N(J^A_h) progresses only by
+    /// its projection (slowly, for the sliding tasks of the case study).
+    #[default]
+    Augmented,
+    /// The successive (Nakamura-Siciliano) form: `ρ_h (J_h N(J^A_h))† (K_h e_h − J_h q̃̇_above)`,
+    /// the task's exact rate within the null space above it, damped by λ_t where J_h N(J^A_h)
+    /// loses rank (an algorithmic singularity). Equally never disturbs the tasks above.
+    Successive,
+}
+
 /// The planner (39): gains, weights, tasks in priority order, constraints, supervisor.
 #[derive(Debug)]
 pub struct Planner {
@@ -45,6 +59,8 @@ pub struct Planner {
     /// units): a task row of norm s projects with weight s²/(s² + λ_t²), so a fading task
     /// releases its directions continuously; 0 gives exact projectors.
     pub task_damping: f64,
+    /// How secondary tasks are projected below the ones above.
+    pub priority: PriorityScheme,
     /// k_∇ of (31).
     pub constraint_gain: f64,
     /// Supervisor settings.
@@ -161,6 +177,10 @@ pub struct PlannerWorkspace {
     grad: DVector<f64>,
     /// Scratch (dim_max) for K e.
     ke: DVector<f64>,
+    /// Scratch: a task's rows projected into N(J^A_h) (dim_max × n) and their Gram matrix
+    /// (dim_max × dim_max), for the successive scheme.
+    projected: DMatrix<f64>,
+    gram: DMatrix<f64>,
 }
 
 impl PlannerWorkspace {
@@ -192,6 +212,8 @@ impl PlannerWorkspace {
             u: DVector::zeros(n),
             grad: DVector::zeros(n),
             ke: DVector::zeros(dim_max),
+            projected: DMatrix::zeros(dim_max, n),
+            gram: DMatrix::zeros(dim_max, dim_max),
         }
     }
 }
@@ -238,10 +260,13 @@ impl Planner {
                 self.compose(model, grasp, ws, st, &mut report);
             }
         }
-        // Layer 2 (36)-(37): reinsert, at its old priority, a removed task whose own step
-        // keeps the cost at or below C̲.
+        // Layer 2 (36)-(37): once the system is safe (the next sample's predicted cost is at
+        // or below C̲ too, so a reinsertion cannot be undone at the next step), reinsert, at
+        // its old priority, a removed task whose own step keeps the cost at or below C̲.
+        let safe = report.removed.is_none()
+            && self.predicted_cost(model, grasp, ws, st, None)? <= self.supervisor.insert_threshold;
         for h in 0..self.tasks.len() {
-            if st.tasks[h].in_stack || report.removed == Some(h + 2) {
+            if !safe || st.tasks[h].in_stack {
                 continue;
             }
             if self.predicted_cost(model, grasp, ws, st, Some(h))? <= self.supervisor.insert_threshold {
@@ -363,8 +388,26 @@ impl Planner {
             for k in 0..dim {
                 ws.ke[k] = task.gain()[k] * ws.err[h][k];
             }
-            own_pseudo_inverse_times(&mut ws.task_rows, &ws.jac_scaled[h], dim, &ws.ke, &mut ws.u);
-            ws.rows.project_out(&mut ws.u);
+            match self.priority {
+                PriorityScheme::Augmented => {
+                    own_pseudo_inverse_times(&mut ws.task_rows, &ws.jac_scaled[h], dim, &ws.ke, &mut ws.u);
+                    ws.rows.project_out(&mut ws.u);
+                }
+                PriorityScheme::Successive => {
+                    // r = K e − Ĵ_h ŷ (what the tasks above leave to do), rows A = Ĵ_h P.
+                    for k in 0..dim {
+                        ws.ke[k] -= (0..ws.y.len()).map(|c| ws.jac_scaled[h][(k, c)] * ws.y[c]).sum::<f64>();
+                        for c in 0..ws.u.len() {
+                            ws.u[c] = ws.jac_scaled[h][(k, c)];
+                        }
+                        ws.rows.project_out(&mut ws.u);
+                        for c in 0..ws.u.len() {
+                            ws.projected[(k, c)] = ws.u[c];
+                        }
+                    }
+                    damped_rows_solve(&ws.projected, dim, &ws.ke, self.task_damping, &mut ws.gram, &mut ws.u);
+                }
+            }
             ws.y.axpy(status.rho, &ws.u, 1.0);
             if status.in_stack {
                 ws.rows.add_rows(&ws.jac_scaled[h], dim, false, self.task_damping);
@@ -487,6 +530,58 @@ fn own_pseudo_inverse_times(rows: &mut RowSpace, j: &DMatrix<f64>, dim: usize, v
     rows.clear();
     rows.add_rows(j, dim, true, 0.0);
     rows.solve_first_block(v, u);
+}
+
+/// u = Aᵀ(AAᵀ + λ²I)⁻¹ r over the first `dim` rows of `a`, by an in-place Cholesky of the
+/// small Gram matrix (allocation-free). A zero Gram matrix (no row left) gives u = 0.
+fn damped_rows_solve(a: &DMatrix<f64>, dim: usize, r: &DVector<f64>, lambda: f64, gram: &mut DMatrix<f64>, u: &mut DVector<f64>) {
+    let n = a.ncols();
+    for i in 0..dim {
+        for k in 0..=i {
+            let g: f64 = (0..n).map(|c| a[(i, c)] * a[(k, c)]).sum();
+            gram[(i, k)] = g + if i == k { lambda * lambda } else { 0.0 };
+        }
+    }
+    // Cholesky G = L Lᵀ in the lower triangle; a pivot ≤ 0 marks a dropped (null) row.
+    for j in 0..dim {
+        let mut d = gram[(j, j)];
+        for k in 0..j {
+            d -= gram[(j, k)] * gram[(j, k)];
+        }
+        let pivot = if d > 1e-300 { d.sqrt() } else { 0.0 };
+        gram[(j, j)] = pivot;
+        for i in j + 1..dim {
+            let mut s = gram[(i, j)];
+            for k in 0..j {
+                s -= gram[(i, k)] * gram[(j, k)];
+            }
+            gram[(i, j)] = if pivot > 0.0 { s / pivot } else { 0.0 };
+        }
+    }
+    // Solve L z = r, Lᵀ x = z (x stored in the upper triangle's last column is not needed:
+    // reuse the diagonal-free upper part as scratch via a small fixed loop).
+    let mut x = [0.0f64; 16];
+    let m = dim.min(x.len());
+    for i in 0..m {
+        let mut s = r[i];
+        for k in 0..i {
+            s -= gram[(i, k)] * x[k];
+        }
+        x[i] = if gram[(i, i)] > 0.0 { s / gram[(i, i)] } else { 0.0 };
+    }
+    for i in (0..m).rev() {
+        let mut s = x[i];
+        for k in i + 1..m {
+            s -= gram[(k, i)] * x[k];
+        }
+        x[i] = if gram[(i, i)] > 0.0 { s / gram[(i, i)] } else { 0.0 };
+    }
+    u.fill(0.0);
+    for (i, xi) in x.iter().enumerate().take(m) {
+        for c in 0..n {
+            u[c] += a[(i, c)] * xi;
+        }
+    }
 }
 
 /// y = Ĵᵀ(ĴĴᵀ + λ²I)⁻¹ b, the damped least-squares solution.

@@ -12,7 +12,7 @@ mod trajectory;
 mod transition;
 
 pub use clik::{
-    Planner, PlannerError, PlannerState, PlannerWorkspace, StackEvent, StepReport,
+    Planner, PlannerError, PlannerState, PlannerWorkspace, PriorityScheme, StackEvent, StepReport,
     SupervisorSettings, RANK_TOLERANCE,
 };
 pub use plan::{plan, PlanRecord, SingularStep};

@@ -273,12 +273,19 @@ pub struct PlannerSection {
     /// Weights of W in J̃† = W⁻¹J̃ᵀ(J̃W⁻¹J̃ᵀ)⁻¹ by joint name; others weigh `default_weight`.
     #[serde(default)]
     pub joint_weights: BTreeMap<String, f64>,
-    /// Weight of every joint not in `joint_weights` and of every contact variable.
+    /// Weight of every joint not in `joint_weights`.
     #[serde(default = "one")]
     pub default_weight: f64,
+    /// Weight of every free contact variable; default: `default_weight`.
+    #[serde(default)]
+    pub contact_weight: Option<f64>,
     /// Damping λ of the pseudo-inverses (0: the paper's exact inverse).
     #[serde(default)]
     pub damping: f64,
+    /// "augmented" (28) or "successive": how a secondary task is projected below the tasks
+    /// above it.
+    #[serde(default = "augmented")]
+    pub priority: String,
     /// Damping λ_t of secondary-task rows in the null projectors (0: exact).
     #[serde(default)]
     pub task_damping: f64,
@@ -295,6 +302,10 @@ pub struct PlannerSection {
     /// Smallest tip-to-tip distance allowed anywhere in the run (m), a check on the result.
     #[serde(default)]
     pub physical_clearance: Option<f64>,
+}
+
+fn augmented() -> String {
+    "augmented".to_string()
 }
 
 fn one() -> f64 {

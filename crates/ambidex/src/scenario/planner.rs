@@ -10,7 +10,7 @@ use crate::planner::tasks::{
     FrictionlessEquilibrium, Manipulability, ManipulabilityIndex, SecondaryTask,
     SymmetricPlacement,
 };
-use crate::planner::{ObjectTrajectory, Planner, SupervisorSettings};
+use crate::planner::{ObjectTrajectory, Planner, PriorityScheme, SupervisorSettings};
 
 impl Scenario {
     /// The planner (39) the scenario describes, every value checked.
@@ -44,6 +44,10 @@ impl Scenario {
             c.positive("planner.physical_clearance", d)?;
         }
         let mut weights = DVector::from_element(self.grasp.n_tilde(), p.default_weight);
+        if let Some(w) = p.contact_weight {
+            c.positive("planner.contact_weight", w)?;
+            weights.rows_mut(self.model.nq(), self.grasp.n_free()).fill(w);
+        }
         for (name, w) in &p.joint_weights {
             let field = format!("planner.joint_weights.{name}");
             let j = self.model.joint_id(name).map_err(|_| {
@@ -63,7 +67,19 @@ impl Scenario {
             .enumerate()
             .map(|(k, s)| self.constraint(&c, k, s))
             .collect::<Result<Vec<_>, _>>()?;
+        let priority = match p.priority.as_str() {
+            "augmented" => PriorityScheme::Augmented,
+            "successive" => PriorityScheme::Successive,
+            other => {
+                return Err(c.invalid(
+                    "planner.priority",
+                    format!("\"{other}\""),
+                    "\"augmented\" (the paper's (28)) or \"successive\"",
+                ))
+            }
+        };
         Ok(Planner {
+            priority,
             period: p.period,
             duration: p.duration,
             object_gain: p.object_gain,
