@@ -71,7 +71,8 @@ impl TimeSeries {
     }
 
     /// Writes the series as CSV: a header of column names, then one line per row. Numbers use
-    /// Rust's shortest round-trip formatting, so the same data always give the same bytes.
+    /// Rust's shortest round-trip formatting (with an exponent for small and large values),
+    /// so the same data always give the same bytes and parse back to the same numbers.
     pub fn write_csv<W: Write>(&self, mut w: W) -> io::Result<()> {
         writeln!(w, "{}", self.columns.join(","))?;
         for r in 0..self.len() {
@@ -80,7 +81,7 @@ impl TimeSeries {
                 if k > 0 {
                     w.write_all(b",")?;
                 }
-                write!(w, "{x}")?;
+                write!(w, "{x:?}")?;
             }
             w.write_all(b"\n")?;
         }
@@ -99,7 +100,7 @@ mod tests {
         s.push_row(&[0.1, -2.0]);
         let mut out = Vec::new();
         s.write_csv(&mut out).unwrap();
-        assert_eq!(String::from_utf8(out).unwrap(), "t,x\n0,1.5\n0.1,-2\n");
+        assert_eq!(String::from_utf8(out).unwrap(), "t,x\n0.0,1.5\n0.1,-2.0\n");
         assert_eq!(s.column("x").unwrap(), vec![1.5, -2.0]);
         assert_eq!(s.last("t"), Some(0.1));
     }

@@ -30,6 +30,15 @@ pub struct GraspState {
     pub delta_l: Vec<f64>,
 }
 
+impl GraspState {
+    /// Copies another state of the same sizes into this one without allocating.
+    pub fn copy_from(&mut self, other: &GraspState) {
+        self.q.copy_from(&other.q);
+        self.eta.copy_from_slice(&other.eta);
+        self.delta_l.copy_from_slice(&other.delta_l);
+    }
+}
+
 impl Grasp {
     /// Number of free contact variables over all fingers.
     pub fn n_free(&self) -> usize {

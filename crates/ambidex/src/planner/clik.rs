@@ -251,9 +251,11 @@ impl Planner {
         self.evaluate_tasks(model, grasp, ws, st);
         report.cost = self.compose(model, grasp, ws, st, &mut report);
 
-        // Layer 1 (32)-(35): remove the least compatible task if the next step would reach C̄.
+        // Layer 1 (32)-(35): remove the least compatible task if the next step would reach C̄
+        // — and the cost is rising: a cost above C̄ that the current stack already brings down
+        // (a start inside a constraint's margin) needs no task removed.
         let predicted = self.predicted_cost(model, grasp, ws, st, None)?;
-        if predicted >= self.supervisor.remove_threshold {
+        if predicted >= self.supervisor.remove_threshold && predicted > report.cost {
             if let Some(h) = self.least_compatible(ws, st) {
                 st.tasks[h].in_stack = false;
                 report.removed = Some(h + 2);
@@ -368,7 +370,7 @@ impl Planner {
         // Main task: ŷ = Ĵ⁺ b, Ĵ = J̃ W^{-1/2}.
         scale_columns(&ws.kinematics.j_tilde, &ws.w_inv_sqrt, &mut ws.j_scaled);
         ws.rows.clear();
-        ws.rows.add_rows(&ws.j_scaled, m, true, 0.0);
+        ws.rows.add_rows(&ws.j_scaled, m, true, 0.0, 1.0);
         if ws.rows.first_block_min_ratio < RANK_TOLERANCE * 1e3 {
             report.singular_ratio = Some(ws.rows.first_block_min_ratio);
         }
@@ -409,9 +411,10 @@ impl Planner {
                 }
             }
             ws.y.axpy(status.rho, &ws.u, 1.0);
-            if status.in_stack {
-                ws.rows.add_rows(&ws.jac_scaled[h], dim, false, self.task_damping);
-            }
+            // The task's rows enter the projectors below it with its gain ρ_h, so the tasks
+            // below and the constraint term see it fade in and out as smoothly as (38) makes
+            // its own term (a task in the stack at full gain projects exactly).
+            ws.rows.add_rows(&ws.jac_scaled[h], dim, false, self.task_damping, status.rho);
         }
         // Constraints (31): −k_∇ N(J^A_{m+1}) ∇C_Σᵀ, i.e. −k_∇ P W^{1/2} ∇C_Σ when scaled.
         let cost = self.constraint_gradient(model, grasp, &ws.kinematics, &st.grasp, &mut ws.grad);
@@ -471,7 +474,7 @@ impl Planner {
             }
         }
         let step = if task.is_none() { self.period } else { 1.0 };
-        ws.predicted.clone_from(&st.grasp);
+        ws.predicted.copy_from(&st.grasp);
         // Unpack q̃ + step·u without allocating: reuse y as the packed buffer.
         ws.y.copy_from(&st.q_tilde);
         ws.y.axpy(step, &ws.u, 1.0);
@@ -528,7 +531,7 @@ fn scale_columns(j: &DMatrix<f64>, s: &DVector<f64>, out: &mut DMatrix<f64>) {
 /// u = Ĵ⁺ v for a task's own W-scaled Jacobian (its first `dim` rows), rank-robust.
 fn own_pseudo_inverse_times(rows: &mut RowSpace, j: &DMatrix<f64>, dim: usize, v: &DVector<f64>, u: &mut DVector<f64>) {
     rows.clear();
-    rows.add_rows(j, dim, true, 0.0);
+    rows.add_rows(j, dim, true, 0.0, 1.0);
     rows.solve_first_block(v, u);
 }
 

@@ -74,9 +74,18 @@ impl RowSpace {
         self.rank
     }
 
-    /// Adds the rows of `rows` (already W-scaled) with damping `lambda` (0: exact); returns
-    /// how many were independent. `first` marks the main task's block, whose R factor is kept.
-    pub fn add_rows(&mut self, rows: &DMatrix<f64>, nrows: usize, first: bool, lambda: f64) -> usize {
+    /// Adds the rows of `rows` (already W-scaled) with damping `lambda` (0: exact) and a
+    /// projection `weight` in [0, 1] (1: a full row; a task fading in or out by (38) enters
+    /// with its gain ρ, so the projectors below it change continuously); returns how many rows
+    /// were independent. `first` marks the main task's block, whose R factor is kept.
+    pub fn add_rows(
+        &mut self,
+        rows: &DMatrix<f64>,
+        nrows: usize,
+        first: bool,
+        lambda: f64,
+        weight: f64,
+    ) -> usize {
         let mut kept = 0;
         for i in 0..nrows {
             for c in 0..self.scratch.len() {
@@ -110,7 +119,7 @@ impl RowSpace {
             if keep {
                 self.scratch /= norm;
                 self.q.set_column(self.rank, &self.scratch);
-                self.alpha[self.rank] = norm * norm / (norm * norm + lambda * lambda);
+                self.alpha[self.rank] = weight * norm * norm / (norm * norm + lambda * lambda);
                 self.rank += 1;
                 kept += 1;
             }
@@ -162,7 +171,7 @@ mod tests {
     fn solves_and_projects_like_the_pseudo_inverse() {
         let j = DMatrix::from_fn(3, 6, |i, k| ((i * 7 + k * 3) as f64).sin());
         let mut rs = RowSpace::new(6, 8, 1e-10);
-        rs.add_rows(&j, 3, true, 0.0);
+        rs.add_rows(&j, 3, true, 0.0, 1.0);
         let b = DVector::from_vec(vec![0.3, -1.0, 0.5]);
         let mut y = DVector::zeros(6);
         rs.solve_first_block(&b, &mut y);
@@ -181,7 +190,7 @@ mod tests {
         let r1 = j.row(1).into_owned();
         j.set_row(2, &(r0 * 2.0 - r1));
         let mut rs = RowSpace::new(5, 8, 1e-10);
-        assert_eq!(rs.add_rows(&j, 3, true, 0.0), 2);
+        assert_eq!(rs.add_rows(&j, 3, true, 0.0, 1.0), 2);
         // A consistent right-hand side is still solved exactly.
         let b = &j * DVector::from_fn(5, |i, _| i as f64);
         let mut y = DVector::zeros(5);

@@ -1,0 +1,133 @@
+//! `ambidex run`: the main job. Runs a scenario (default: the built-in case study) and writes
+//! its time histories and summary.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+use ambidex::planner::{plan, PlanRecord};
+use ambidex::record::TimeSeries;
+use ambidex::scenario::Scenario;
+use anyhow::Context;
+use clap::Args;
+use serde_json::{json, Map, Value};
+
+use super::classify::load_scenario;
+use crate::cli_error::CliError;
+
+/// Arguments of `ambidex run`.
+#[derive(Debug, Args, Default)]
+#[command(after_help = "Examples:\n  ambidex run                                  # the paper's case study into out/paper/\n  ambidex run --planner-only --out out/plan    # the planner alone (Figs. 5-6)\n  ambidex run my_scenario.toml --duration 2")]
+pub struct RunArgs {
+    /// A scenario file (default: the built-in case study).
+    pub scenario: Option<PathBuf>,
+    /// Output folder (default: out/<scenario name>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Run the planner only (Figs. 5-6), no simulation.
+    #[arg(long)]
+    pub planner_only: bool,
+    /// Override the task duration (s).
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// No progress output.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Runs `ambidex run`.
+pub fn run(args: &RunArgs) -> Result<ExitCode, CliError> {
+    let scenario = load_scenario(args.scenario.as_ref())?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new("out").join(&scenario.file.name));
+    let mut planner = scenario.planner()?;
+    if let Some(d) = args.duration {
+        if !(d.is_finite() && d > 0.0) {
+            return Err(CliError::input(anyhow::anyhow!(
+                "--duration {d} is invalid: expected a positive number of seconds"
+            )));
+        }
+        planner.duration = d;
+    }
+    let started = Instant::now();
+    let record = plan(&scenario.model, &scenario.grasp, &planner, &scenario.initial_state, 1)
+        .map_err(|e| CliError::check(anyhow::anyhow!("{}: planner: {e}", scenario.name)))?;
+    let wall = started.elapsed().as_secs_f64();
+    fs::create_dir_all(&out)
+        .with_context(|| format!("cannot create the output folder {}", out.display()))
+        .map_err(CliError::input)?;
+    write_csv(&record.series, &out.join("timeseries.csv"))?;
+    let summary = planner_summary(&scenario, &record, wall);
+    let text = serde_json::to_string_pretty(&summary).map_err(CliError::input)?;
+    fs::write(out.join("summary.json"), text + "\n")
+        .with_context(|| format!("cannot write {}", out.join("summary.json").display()))
+        .map_err(CliError::input)?;
+    if !args.quiet {
+        println!("{}", text_summary(&record, wall, &out));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn write_csv(series: &TimeSeries, path: &Path) -> Result<(), CliError> {
+    let file = fs::File::create(path)
+        .with_context(|| format!("cannot write {}", path.display()))
+        .map_err(CliError::input)?;
+    series
+        .write_csv(std::io::BufWriter::new(file))
+        .with_context(|| format!("cannot write {}", path.display()))
+        .map_err(CliError::input)
+}
+
+/// The planner part of `summary.json`: stack events, final values, wall time.
+fn planner_summary(scenario: &Scenario, record: &PlanRecord, wall: f64) -> Value {
+    let series = &record.series;
+    let mut finals = Map::new();
+    for name in series.columns() {
+        if let Some(v) = series.last(name) {
+            finals.insert(name.clone(), json!(v));
+        }
+    }
+    json!({
+        "scenario": scenario.file.name,
+        "events": record.events.iter().map(|e| json!({
+            "task": e.task,
+            "t": e.t,
+            "kind": if e.removed { "removal" } else { "insertion" },
+        })).collect::<Vec<_>>(),
+        "removals": record.events.iter().filter(|e| e.removed).map(|e| json!({"task": e.task, "t": e.t})).collect::<Vec<_>>(),
+        "insertions": record.events.iter().filter(|e| !e.removed).map(|e| json!({"task": e.task, "t": e.t})).collect::<Vec<_>>(),
+        "singular_steps": record.singular_count,
+        "final": Value::Object(finals),
+        "wall_time_s": wall,
+    })
+}
+
+fn text_summary(record: &PlanRecord, wall: f64, out: &Path) -> String {
+    let s = &record.series;
+    let last = |n: &str| s.last(n).unwrap_or(f64::NAN);
+    let peak = |n: &str| {
+        s.column(n)
+            .map(|c| c.iter().copied().fold(0.0, f64::max))
+            .unwrap_or(f64::NAN)
+    };
+    let events: Vec<String> = record
+        .events
+        .iter()
+        .map(|e| format!("task {} {} at {:.3} s", e.task, if e.removed { "removed" } else { "reinserted" }, e.t))
+        .collect();
+    format!(
+        "planner: {} samples in {:.3} s wall\n  final object pose error (max over fingers): {:.2e} m, {:.2e} rad\n  stack changes: {}\n  constraint peaks: joint limits {:.3e}, collision {:.3e}\n  files: {}/timeseries.csv, {}/summary.json",
+        s.len(),
+        wall,
+        (1..=4).map(|i| last(&format!("obj_err_pos_{i}"))).fold(0.0, f64::max),
+        (1..=4).map(|i| last(&format!("obj_err_ori_{i}"))).fold(0.0, f64::max),
+        if events.is_empty() { "none".to_string() } else { events.join(", ") },
+        peak("cost_joint_limits"),
+        peak("cost_collision"),
+        out.display(),
+        out.display()
+    )
+}
