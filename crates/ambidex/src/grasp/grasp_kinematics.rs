@@ -38,6 +38,24 @@ impl GraspKinematics {
         }
     }
 
+    /// Forward kinematics and the finger frames Σ_f only (`fingers[i].finger_position` and
+    /// `finger_rotation`); everything else keeps its last value. What the constraint costs
+    /// need at a predicted state (32), at a fraction of [`Self::update`]'s cost.
+    pub fn update_finger_frames(
+        &mut self,
+        model: &Model,
+        grasp: &Grasp,
+        state: &GraspState,
+    ) -> Result<(), ModelError> {
+        forward_kinematics(model, &mut self.kinematics, &state.q)?;
+        for (i, finger) in grasp.fingers.iter().enumerate() {
+            let tip = &self.kinematics.frame_placements[finger.tip_frame.0];
+            self.fingers[i].finger_position = tip.translation.vector;
+            self.fingers[i].finger_rotation = tip.rotation.matrix() * finger.alignment;
+        }
+        Ok(())
+    }
+
     /// Recomputes everything at `state`. Allocates nothing.
     pub fn update(
         &mut self,

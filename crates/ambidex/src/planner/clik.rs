@@ -479,7 +479,7 @@ impl Planner {
         ws.y.copy_from(&st.q_tilde);
         ws.y.axpy(step, &ws.u, 1.0);
         grasp.unpack(&ws.y, &mut ws.predicted);
-        ws.prediction.update(model, grasp, &ws.predicted)?;
+        ws.prediction.update_finger_frames(model, grasp, &ws.predicted)?;
         let ctx = TaskContext {
             model,
             grasp,

@@ -87,20 +87,32 @@ impl RowSpace {
         weight: f64,
     ) -> usize {
         let mut kept = 0;
+        let n = self.scratch.len();
         for i in 0..nrows {
-            for c in 0..self.scratch.len() {
+            for c in 0..n {
                 self.scratch[c] = rows[(i, c)];
             }
             let norm0 = self.scratch.norm();
-            // Two passes of modified Gram-Schmidt.
+            // Modified Gram-Schmidt, repeated once when the first pass cancelled most of the
+            // row ("twice is enough", Kahan-Parlett): the second pass restores orthogonality.
             self.coeffs.fill(0.0);
+            let mut before = norm0;
             for _ in 0..2 {
+                let q = self.q.as_slice();
+                let x = self.scratch.as_mut_slice();
                 for k in 0..self.rank {
-                    let col = self.q.column(k);
-                    let dot = col.dot(&self.scratch);
-                    self.scratch.axpy(-dot, &col, 1.0);
+                    let col = &q[k * n..(k + 1) * n];
+                    let dot: f64 = col.iter().zip(x.iter()).map(|(a, b)| a * b).sum();
+                    for (xc, qc) in x.iter_mut().zip(col) {
+                        *xc -= dot * qc;
+                    }
                     self.coeffs[k] += dot;
                 }
+                let after = self.scratch.norm();
+                if after > 0.5 * before {
+                    break;
+                }
+                before = after;
             }
             let norm = self.scratch.norm();
             let keep = norm0 > 0.0 && norm > self.tolerance * norm0 && self.rank < self.q.ncols();
@@ -130,16 +142,23 @@ impl RowSpace {
     /// `y ← y − Q diag(α) Qᵀ y`: the projection onto the null space of every row added
     /// (exact for undamped rows).
     pub fn project_out(&self, y: &mut DVector<f64>) {
+        let n = y.len();
+        let q = self.q.as_slice();
+        let y = y.as_mut_slice();
         for k in 0..self.rank {
-            let col = self.q.column(k);
-            let dot = col.dot(y);
-            y.axpy(-dot * self.alpha[k], &col, 1.0);
+            let col = &q[k * n..(k + 1) * n];
+            let dot: f64 = col.iter().zip(y.iter()).map(|(a, b)| a * b).sum();
+            let s = dot * self.alpha[k];
+            for (yc, qc) in y.iter_mut().zip(col) {
+                *yc -= s * qc;
+            }
         }
     }
 
     /// The minimum-norm solution ŷ of `Ĵ ŷ = b` for the first block (the main task), `Ĵᵀ = Q R`:
-    /// `ŷ = Q R⁻ᵀ b` over the kept rows; dropped (dependent) rows are satisfied in the
-    /// least-squares sense. Writes into `out`.
+    /// `ŷ = Q R⁻ᵀ b` over the kept rows; a dropped (dependent) row is ignored, so it is met
+    /// exactly when `b` is consistent and otherwise left over (the truncated solution).
+    /// Writes into `out`.
     pub fn solve_first_block(&mut self, b: &DVector<f64>, out: &mut DVector<f64>) {
         // Forward substitution on the kept rows: Rᵀ z = b, R upper triangular in (basis, row).
         let z = &mut self.z;
@@ -169,7 +188,7 @@ mod tests {
 
     #[test]
     fn solves_and_projects_like_the_pseudo_inverse() {
-        let j = DMatrix::from_fn(3, 6, |i, k| ((i * 7 + k * 3) as f64).sin());
+        let j = DMatrix::from_fn(3, 6, |i, k| ((i * 7 + k * 3) as f64).sin() + ((i * k) as f64).cos());
         let mut rs = RowSpace::new(6, 8, 1e-10);
         rs.add_rows(&j, 3, true, 0.0, 1.0);
         let b = DVector::from_vec(vec![0.3, -1.0, 0.5]);

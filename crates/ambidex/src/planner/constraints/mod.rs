@@ -18,7 +18,8 @@ pub trait Constraint: std::fmt::Debug + Send + Sync {
     fn name(&self) -> &str;
     /// γ_s of (30).
     fn weight(&self) -> f64;
-    /// C_s at the context's state.
+    /// C_s at the context's state. May read only q̃ (the state) and the finger frames of the
+    /// kinematics: at predicted states (32), (36) only those are updated.
     fn cost(&self, ctx: &TaskContext) -> f64;
     /// Adds `scale · ∇_q̃ C_s` into `gradient` (n_tilde). Allocates nothing.
     fn add_gradient(&self, ctx: &TaskContext, scale: f64, gradient: &mut DVector<f64>);
