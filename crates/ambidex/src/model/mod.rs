@@ -6,8 +6,10 @@ mod inertia;
 pub mod random;
 mod tree;
 mod urdf;
+mod urdf_export;
 
 pub use error::ModelError;
 pub use inertia::Inertia;
 pub use tree::{Frame, FrameId, Joint, JointId, JointKind, JointLimits, Model, ModelBuilder};
 pub use urdf::{model_from_urdf_file, model_from_urdf_str, UrdfModel};
+pub use urdf_export::model_to_urdf;
