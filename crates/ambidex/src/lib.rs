@@ -14,3 +14,4 @@ pub mod grasp;
 pub mod scenario;
 pub mod planner;
 pub mod record;
+pub mod claims;

@@ -148,3 +148,17 @@ fn final_tips_3_and_4_lie_on_one_line_symmetric_to_tips_1_and_2() {
     assert!((x3 - x4).abs() < 5e-4, "{x3} {x4}");
     assert!((x3 + x1).abs() < 5e-4, "{x3} {x1}");
 }
+
+#[test]
+fn the_claims_table_agrees_with_these_tests() {
+    use ambidex::claims::{planner_claims, ClaimSettings};
+    let (_, r) = case_study();
+    let claims = planner_claims(&r.series, &r.events, &ClaimSettings::paper());
+    assert_eq!(claims.len(), 8, "{claims:#?}");
+    for c in &claims {
+        // Fig. 6(c)'s "first rises" is the one claim this reconstruction does not give (see
+        // the README); its "returns to zero" half is asserted above.
+        let expected = c.figure != "Fig. 6(c)";
+        assert_eq!(c.pass, expected, "{c:?}");
+    }
+}

@@ -1,0 +1,259 @@
+//! The case study's claims (`../shared/CASE-STUDY.md`, Figs. 5-10) evaluated on a run's
+//! recorded time history: one definition shared by the tests and the report, so the report's
+//! table says what the tests assert.
+
+use crate::planner::StackEvent;
+use crate::record::TimeSeries;
+
+/// One claim of the paper, checked on a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Claim {
+    /// The figure it belongs to ("Fig. 5", "Fig. 6(a)", ...).
+    pub figure: &'static str,
+    /// What the paper shows, as the test states it.
+    pub statement: String,
+    /// What this run measured.
+    pub measured: String,
+    /// Whether the run meets it.
+    pub pass: bool,
+}
+
+/// Numbers the claims need besides the time history.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClaimSettings {
+    /// Desired manipulabilities w_di of the manipulability task.
+    pub desired_manipulability: Vec<f64>,
+    /// Mechanical joint limit (rad).
+    pub mechanical_limit: f64,
+    /// Smallest tip-to-tip distance allowed (m).
+    pub clearance: f64,
+    /// Desired normal forces f_d per finger (N, the paper's signs).
+    pub desired_forces: Vec<f64>,
+    /// Largest |τ| a servo delivers (N m).
+    pub torque_limit: f64,
+}
+
+impl ClaimSettings {
+    /// The case study's numbers.
+    pub fn paper() -> Self {
+        Self {
+            desired_manipulability: vec![1.80, 1.30, 1.80, 1.30],
+            mechanical_limit: 1.74,
+            clearance: 0.02,
+            desired_forces: vec![2.0, -2.0, 0.2, -0.2],
+            torque_limit: 1.5,
+        }
+    }
+}
+
+struct Columns<'a>(&'a TimeSeries);
+
+impl Columns<'_> {
+    fn get(&self, name: &str) -> Option<Vec<f64>> {
+        self.0.column(name)
+    }
+    fn last(&self, name: &str) -> Option<f64> {
+        self.0.last(name)
+    }
+    fn peak(&self, name: &str) -> Option<(usize, f64)> {
+        let c = self.get(name)?;
+        c.iter()
+            .enumerate()
+            .fold(None, |b: Option<(usize, f64)>, (i, x)| match b {
+                Some((_, m)) if *x <= m => b,
+                _ => Some((i, *x)),
+            })
+    }
+    fn abs_max(&self, name: &str) -> Option<f64> {
+        Some(self.get(name)?.iter().map(|x| x.abs()).fold(0.0, f64::max))
+    }
+}
+
+fn claim(figure: &'static str, statement: impl Into<String>, measured: String, pass: bool) -> Claim {
+    Claim {
+        figure,
+        statement: statement.into(),
+        measured,
+        pass,
+    }
+}
+
+/// The planner's claims (Figs. 5, 6, no constraint violated) on a planner history (the
+/// columns of `ambidex run --planner-only`). Claims whose columns are missing are left out.
+pub fn planner_claims(series: &TimeSeries, events: &[StackEvent], settings: &ClaimSettings) -> Vec<Claim> {
+    let c = Columns(series);
+    let mut out = Vec::new();
+    let fingers = (1..).take_while(|i| c.get(&format!("obj_err_pos_{i}")).is_some()).count();
+    if fingers > 0 {
+        let worst_end = (1..=fingers)
+            .flat_map(|i| [format!("obj_err_pos_{i}"), format!("obj_err_ori_{i}")])
+            .filter_map(|n| c.last(&n))
+            .fold(0.0, f64::max);
+        let worst_peak = (1..=fingers)
+            .flat_map(|i| [format!("obj_err_pos_{i}"), format!("obj_err_ori_{i}")])
+            .filter_map(|n| c.abs_max(&n))
+            .fold(0.0, f64::max);
+        out.push(claim(
+            "Fig. 5",
+            "every extended finger's object pose error stays small (< 1e-4) and ends below 1e-6 m and 1e-6 rad",
+            format!("peak {worst_peak:.2e}, final {worst_end:.2e}"),
+            worst_peak < 1e-4 && worst_end < 1e-6,
+        ));
+    }
+    let removed = |h: usize| events.iter().filter(|e| e.task == h && e.removed).count();
+    let inserted = |h: usize| events.iter().filter(|e| e.task == h && !e.removed).count();
+    if c.get("stack_2").is_some() {
+        let list: Vec<String> = events
+            .iter()
+            .map(|e| format!("{}{}@{:.3}s", if e.removed { "-" } else { "+" }, e.task, e.t))
+            .collect();
+        out.push(claim(
+            "Fig. 6(a)",
+            "tasks 2 and 4 are removed and reinserted, task 3 never removed; the main task is never removed",
+            if list.is_empty() { "no stack change".into() } else { list.join(" ") },
+            removed(2) >= 1 && inserted(2) == removed(2) && removed(4) >= 1 && inserted(4) == removed(4) && removed(3) == 0,
+        ));
+    }
+    if let (Some((k, peak)), Some(first), Some(end)) = (
+        c.peak("cost_joint_limits"),
+        c.get("cost_joint_limits").and_then(|v| v.first().copied()),
+        c.last("cost_joint_limits"),
+    ) {
+        out.push(claim(
+            "Fig. 6(b)",
+            "the joint-limit cost first rises, then returns below 1e-3 of its peak",
+            format!("{first:.2e} at start, peak {peak:.2e} at sample {k}, final {end:.2e}"),
+            peak > first && k > 0 && end < 1e-3 * peak,
+        ));
+    }
+    if let (Some((k, peak)), Some(first), Some(end)) = (
+        c.peak("cost_collision"),
+        c.get("cost_collision").and_then(|v| v.first().copied()),
+        c.last("cost_collision"),
+    ) {
+        out.push(claim(
+            "Fig. 6(c)",
+            "the collision cost first rises, then returns below 1e-3 of its peak",
+            format!("{first:.2e} at start, peak {peak:.2e} at sample {k}, final {end:.2e}"),
+            peak > first && k > 0 && end < 1e-3 * peak,
+        ));
+    }
+    if let (Some(v), Some(end)) = (c.get("eps_m"), c.last("eps_m")) {
+        let first = v.first().copied().unwrap_or(0.0);
+        out.push(claim(
+            "Fig. 6(d)",
+            "the moment residual ε_m converges (final below 1e-3 of its initial value)",
+            format!("{first:.2e} → {end:.2e}"),
+            end < 1e-3 * first,
+        ));
+    }
+    if let (Some(a), Some(b)) = (c.last("sigma_s3"), c.last("sigma_s4")) {
+        out.push(claim(
+            "Fig. 6(e)",
+            "σ_s3 and σ_s4 converge to zero (below 0.5 mm)",
+            format!("{a:.2e} m, {b:.2e} m"),
+            a < 5e-4 && b < 5e-4,
+        ));
+    }
+    let w: Vec<(f64, f64)> = settings
+        .desired_manipulability
+        .iter()
+        .enumerate()
+        .filter_map(|(i, wd)| c.last(&format!("w_{}", i + 1)).map(|w| (w, *wd)))
+        .collect();
+    if !w.is_empty() {
+        out.push(claim(
+            "Fig. 6(f)",
+            "every manipulability w_i ends at or above its desired w_di (within 0.01)",
+            w.iter().map(|(w, wd)| format!("{w:.3}/{wd:.2}")).collect::<Vec<_>>().join(", "),
+            w.iter().all(|(w, wd)| *w >= wd - 0.01),
+        ));
+    }
+    let joints: Vec<f64> = (1..)
+        .map_while(|j| c.abs_max(&format!("q_{j}")))
+        .collect();
+    if let Some(min_d) = c.get("min_finger_distance").map(|v| v.iter().copied().fold(f64::INFINITY, f64::min)) {
+        let q_max = joints.iter().copied().fold(0.0, f64::max);
+        out.push(claim(
+            "no violation",
+            format!(
+                "no joint passes ±{} rad, tips never closer than {} m",
+                settings.mechanical_limit, settings.clearance
+            ),
+            format!("max |q| {q_max:.3} rad, min tip distance {min_d:.4} m"),
+            q_max < settings.mechanical_limit && min_d > settings.clearance,
+        ));
+    }
+    out
+}
+
+/// The closed loop's claims (Figs. 7-9) on a closed-loop history.
+pub fn closed_loop_claims(series: &TimeSeries, contact_breaks: usize, settings: &ClaimSettings) -> Vec<Claim> {
+    let c = Columns(series);
+    let mut out = Vec::new();
+    let t = c.get("t").unwrap_or_default();
+    let t_end = t.last().copied().unwrap_or(0.0);
+    let tail = |name: &str| -> Option<Vec<f64>> {
+        let v = c.get(name)?;
+        Some(v.iter().zip(&t).filter(|(_, ti)| **ti >= t_end - 0.5).map(|(x, _)| *x).collect())
+    };
+    out.push(claim(
+        "Fig. 8",
+        "every contact holds for the whole task",
+        format!("{contact_breaks} contact breaks"),
+        contact_breaks == 0,
+    ));
+    let errs: Vec<(f64, f64)> = settings
+        .desired_forces
+        .iter()
+        .enumerate()
+        .filter_map(|(i, fd)| {
+            let worst = tail(&format!("force_err_{}", i + 1))?.iter().map(|x| x.abs()).fold(0.0, f64::max);
+            Some((worst, fd.abs()))
+        })
+        .collect();
+    if !errs.is_empty() {
+        out.push(claim(
+            "Fig. 8",
+            "every normal-force error over the last 0.5 s is below 5 % of |f_d|",
+            errs.iter().map(|(e, fd)| format!("{:.1}%", 100.0 * e / fd)).collect::<Vec<_>>().join(", "),
+            errs.iter().all(|(e, fd)| *e < 0.05 * fd),
+        ));
+    }
+    if let (Some(pos), Some(ori)) = (tail("obj_sim_err_pos"), tail("obj_sim_err_ori")) {
+        let spread = |v: &[f64]| {
+            let max = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let min = v.iter().copied().fold(f64::INFINITY, f64::min);
+            (max - min, max)
+        };
+        let (dp, p) = spread(&pos);
+        let (da, a) = spread(&ori);
+        out.push(claim(
+            "Fig. 7",
+            "the object pose error settles to a small constant offset (last 0.5 s: varies by < 10 % of its size, below 5 mm and 0.05 rad)",
+            format!("{p:.2e} m (±{dp:.1e}), {a:.2e} rad (±{da:.1e})"),
+            p < 5e-3 && a < 0.05 && dp <= 0.1 * p.max(1e-9) && da <= 0.1 * a.max(1e-9),
+        ));
+    }
+    let taus: Vec<f64> = (1..).map_while(|j| c.abs_max(&format!("tau_{j}"))).collect();
+    if !taus.is_empty() {
+        let max = taus.iter().copied().fold(0.0, f64::max);
+        out.push(claim(
+            "Fig. 9",
+            format!("joint torques within a servo's range (|τ| ≤ {} N m)", settings.torque_limit),
+            format!("max |τ| {max:.3} N m"),
+            max <= settings.torque_limit,
+        ));
+    }
+    let q_sim: Vec<f64> = (1..).map_while(|j| c.abs_max(&format!("q_sim_{j}"))).collect();
+    if !q_sim.is_empty() {
+        let max = q_sim.iter().copied().fold(0.0, f64::max);
+        out.push(claim(
+            "no violation",
+            format!("no simulated joint passes ±{} rad", settings.mechanical_limit),
+            format!("max |q| {max:.3} rad"),
+            max < settings.mechanical_limit,
+        ));
+    }
+    out
+}
