@@ -43,6 +43,19 @@ pub enum ModelError {
         /// The parser's message.
         message: String,
     },
+    /// A value in a URDF file is out of range or not finite.
+    #[error("{file}: {element}: {attribute} is invalid: expected {expected}")]
+    BadUrdfValue {
+        /// The file (or "<string>").
+        file: String,
+        /// The element and its name, e.g. "joint 'j1'" or "link 'l1'".
+        element: String,
+        /// The tags and attribute holding the value, with the value as ambidex read it, e.g.
+        /// `<origin xyz="0 NaN 0">` or `<inertial><mass value="-1">`.
+        attribute: String,
+        /// What would be accepted, and how to fix it.
+        expected: &'static str,
+    },
     /// A URDF feature ambidex does not support.
     #[error("{file}: joint '{joint}' has type '{kind}', which ambidex does not support; use revolute, continuous, prismatic or fixed")]
     UnsupportedJoint {
@@ -52,6 +65,12 @@ pub enum ModelError {
         joint: String,
         /// Its type.
         kind: String,
+    },
+    /// The URDF has no joint that moves.
+    #[error("{file}: the robot has no movable joint (revolute, continuous or prismatic), so it has no configuration q; add one, or check that the <joint> elements are inside <robot>")]
+    NoMovableJoint {
+        /// The file.
+        file: String,
     },
     /// The URDF's links do not form a tree.
     #[error("{file}: {message}")]

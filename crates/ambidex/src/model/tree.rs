@@ -243,15 +243,14 @@ impl ModelBuilder {
             }
         }
         check_placement("joint", name, &placement)?;
-        let bad = |field: &'static str, value: String, expected: &'static str| {
-            ModelError::BadValue {
+        let bad =
+            |field: &'static str, value: String, expected: &'static str| ModelError::BadValue {
                 element: "joint",
                 name: name.to_string(),
                 field,
                 value,
                 expected,
-            }
-        };
+            };
         let norm = axis.norm();
         if !norm.is_finite() || norm < 1e-9 {
             return Err(bad(
@@ -359,8 +358,12 @@ fn check_placement(element: &'static str, name: &str, p: &Placement) -> Result<(
             element,
             name: name.to_string(),
             field: "origin",
-            value: format!("{p:?}"),
-            expected: "finite numbers",
+            value: format!(
+                "translation {:?}, rotation {:?}",
+                p.translation.vector.as_slice(),
+                p.rotation.matrix().as_slice()
+            ),
+            expected: "finite numbers (check the origins of this element and its parents)",
         })
     }
 }
@@ -377,16 +380,25 @@ fn check_inertia(element: &'static str, name: &str, i: &Inertia) -> Result<(), M
         return Err(bad("mass", i.mass.to_string(), "a finite value >= 0 (kg)"));
     }
     if !i.com.iter().all(|x| x.is_finite()) {
-        return Err(bad("com", format!("{:?}", i.com.as_slice()), "finite numbers"));
+        return Err(bad(
+            "com",
+            format!("{:?}", i.com.as_slice()),
+            "finite numbers",
+        ));
     }
     let r = &i.rotational;
-    let symmetric = (r - r.transpose()).abs().max() <= 1e-9 * (1.0 + r.abs().max());
     let finite = r.iter().all(|x| x.is_finite());
-    let psd = finite
-        && symmetric
-        && r.symmetric_eigenvalues()
-            .iter()
-            .all(|&e| e >= -1e-12 * (1.0 + r.abs().max()));
+    let scale = r.abs().max();
+    let symmetric = finite && (r - r.transpose()).abs().max() <= 1e-9 * (1.0 + scale);
+    // Eigenvalues of the matrix scaled to entries of at most 1, with a bounded iteration: a
+    // finite but huge tensor can neither overflow nor loop.
+    let psd = symmetric
+        && (scale == 0.0
+            || nalgebra::SymmetricEigen::try_new(r / scale, 1e-14, 1000).is_some_and(|e| {
+                e.eigenvalues
+                    .iter()
+                    .all(|&x| x >= -1e-12 * (1.0 + 1.0 / scale))
+            }));
     if !psd {
         return Err(bad(
             "inertia",

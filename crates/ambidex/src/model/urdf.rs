@@ -1,8 +1,11 @@
 //! URDF import with `urdf-rs`: revolute, continuous and prismatic joints become tree joints;
 //! fixed joints are merged, their links becoming frames and their inertias joining the body
-//! they are fixed to. Floating, planar, spherical and mimic joints are refused.
+//! they are fixed to. Floating, planar, spherical and mimic joints are refused. Every number
+//! ambidex uses is checked first (finite origins, non-zero axes, ordered finite limits,
+//! non-negative mass, positive semi-definite inertia) with an error naming the file, the
+//! element and the attribute; so are the names and the tree (one root, no cycle, unique names).
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::path::Path;
 
 use nalgebra::{Matrix3, Vector3};
@@ -36,7 +39,24 @@ pub fn model_from_urdf_str(text: &str, file: &str) -> Result<UrdfModel, ModelErr
         file: file.to_string(),
         message: e.to_string(),
     })?;
-    build(&robot, file)
+    check_values(&robot, file)?;
+    build(&robot, file).map_err(|e| in_file(e, file))
+}
+
+/// Names the file in a builder error that does not name it already (the checks above leave
+/// only the unexpected ones, e.g. an origin that overflows once composed with its parents').
+fn in_file(e: ModelError, file: &str) -> ModelError {
+    match e {
+        ModelError::DuplicateName { .. }
+        | ModelError::UnknownParent { .. }
+        | ModelError::BadValue { .. }
+        | ModelError::UnknownName { .. }
+        | ModelError::WrongLength { .. } => ModelError::Urdf {
+            file: file.to_string(),
+            message: e.to_string(),
+        },
+        other => other,
+    }
 }
 
 /// The URDF `rpy` convention: fixed-axis roll, pitch, yaw, i.e. `R = R_z(y) R_y(p) R_x(r)`.
@@ -75,10 +95,46 @@ fn build(robot: &urdf_rs::Robot, file: &str) -> Result<UrdfModel, ModelError> {
         file: file.to_string(),
         message,
     };
-    let links: HashMap<&str, &urdf_rs::Link> =
-        robot.links.iter().map(|l| (l.name.as_str(), l)).collect();
-    if links.len() != robot.links.len() {
-        return Err(not_a_tree("two links share a name".into()));
+    if robot.links.is_empty() {
+        return Err(not_a_tree(
+            "the robot has no <link>: a URDF needs at least its root link, \
+             e.g. <robot name=\"r\"><link name=\"base\"/></robot>"
+                .into(),
+        ));
+    }
+    let mut links: HashMap<&str, &urdf_rs::Link> = HashMap::new();
+    for l in &robot.links {
+        if links.insert(l.name.as_str(), l).is_some() {
+            return Err(not_a_tree(format!(
+                "two <link> elements are named '{}': every link needs a unique name",
+                l.name
+            )));
+        }
+    }
+    let mut joint_names: HashSet<&str> = HashSet::new();
+    for j in &robot.joints {
+        if !joint_names.insert(j.name.as_str()) {
+            return Err(not_a_tree(format!(
+                "two <joint> elements are named '{}': every joint needs a unique name",
+                j.name
+            )));
+        }
+        if j.parent.link == j.child.link {
+            return Err(not_a_tree(format!(
+                "joint '{}' has link '{}' as both its <parent> and its <child>: \
+                 a joint connects two different links",
+                j.name, j.child.link
+            )));
+        }
+    }
+    if !robot.joints.iter().any(|j| movable_kind(j).is_some()) {
+        // Unsupported kinds are reported by name before this.
+        for j in &robot.joints {
+            check_joint(j, file)?;
+        }
+        return Err(ModelError::NoMovableJoint {
+            file: file.to_string(),
+        });
     }
     let mut parent_joint: HashMap<&str, usize> = HashMap::new();
     for (k, j) in robot.joints.iter().enumerate() {
@@ -106,7 +162,13 @@ fn build(robot: &urdf_rs::Robot, file: &str) -> Result<UrdfModel, ModelError> {
         .collect();
     let root = match roots.as_slice() {
         [r] => *r,
-        [] => return Err(not_a_tree("no root link: the joints form a cycle".into())),
+        [] => {
+            return Err(not_a_tree(
+                "no root link: the joints form a cycle (every link is some joint's child); \
+                 one link must be the child of no joint"
+                    .into(),
+            ))
+        }
         many => {
             return Err(not_a_tree(format!(
                 "several root links ({}): a URDF must be one tree",
@@ -146,6 +208,15 @@ fn build(robot: &urdf_rs::Robot, file: &str) -> Result<UrdfModel, ModelError> {
         let j = &robot.joints[k];
         let parent = bodies[j.parent.link.as_str()];
         let origin = parent.placement * pose(&j.origin);
+        if !origin.translation.vector.iter().all(|x| x.is_finite()) {
+            return Err(ModelError::BadUrdfValue {
+                file: file.to_string(),
+                element: format!("joint '{}'", j.name),
+                attribute: format!("<origin xyz=\"{}\">", vec3_text(&j.origin.xyz.0)),
+                expected: "an origin that stays finite once added to the fixed joints' origins \
+                           above it",
+            });
+        }
         let child = j.child.link.as_str();
         let body = match movable_kind(j) {
             Some(kind) => {
@@ -171,7 +242,10 @@ fn build(robot: &urdf_rs::Robot, file: &str) -> Result<UrdfModel, ModelError> {
             },
         };
         if let Some(joint) = body.joint {
-            builder.add_inertia(joint, &link_inertia(links[child]).transformed(&body.placement))?;
+            builder.add_inertia(
+                joint,
+                &link_inertia(links[child]).transformed(&body.placement),
+            )?;
         }
         builder.add_frame(child, body.joint, body.placement)?;
         bodies.insert(child, body);
@@ -215,13 +289,176 @@ fn check_joint(j: &urdf_rs::Joint, file: &str) -> Result<(), ModelError> {
 }
 
 fn limits(j: &urdf_rs::Joint) -> JointLimits {
+    // URDF files often write effort="0" or velocity="0" for "unknown"; negative and
+    // non-finite values were refused by `check_values`.
     let positive_or_inf = |x: f64| if x > 0.0 { x } else { f64::INFINITY };
     let l = &j.limit;
-    let unbounded = j.joint_type == urdf_rs::JointType::Continuous || (l.lower == 0.0 && l.upper == 0.0);
+    let unbounded =
+        j.joint_type == urdf_rs::JointType::Continuous || (l.lower == 0.0 && l.upper == 0.0);
     JointLimits {
-        lower: if unbounded { f64::NEG_INFINITY } else { l.lower },
+        lower: if unbounded {
+            f64::NEG_INFINITY
+        } else {
+            l.lower
+        },
         upper: if unbounded { f64::INFINITY } else { l.upper },
         effort: positive_or_inf(l.effort),
         velocity: positive_or_inf(l.velocity),
     }
+}
+
+/// Range checks of every number ambidex uses, naming the file, the element, the tag and the
+/// attribute; run before the tree is built so no bad value reaches it.
+fn check_values(robot: &urdf_rs::Robot, file: &str) -> Result<(), ModelError> {
+    for l in &robot.links {
+        let bad = |place: &str, value: String, expected| ModelError::BadUrdfValue {
+            file: file.to_string(),
+            element: format!("link '{}'", l.name),
+            attribute: format!("<{place}=\"{value}\">"),
+            expected,
+        };
+        let inertial = &l.inertial;
+        let origin = &inertial.origin;
+        check_vec3(&origin.xyz.0, || {
+            bad(
+                "inertial><origin xyz",
+                vec3_text(&origin.xyz.0),
+                FINITE_VEC3,
+            )
+        })?;
+        check_vec3(&origin.rpy.0, || {
+            bad(
+                "inertial><origin rpy",
+                vec3_text(&origin.rpy.0),
+                FINITE_VEC3,
+            )
+        })?;
+        let mass = inertial.mass.value;
+        if !(mass.is_finite() && mass >= 0.0) {
+            return Err(bad(
+                "inertial><mass value",
+                number(mass),
+                "a finite mass >= 0 (kg)",
+            ));
+        }
+        let i = &inertial.inertia;
+        let moments = [
+            ("inertial><inertia ixx", i.ixx),
+            ("inertial><inertia ixy", i.ixy),
+            ("inertial><inertia ixz", i.ixz),
+            ("inertial><inertia iyy", i.iyy),
+            ("inertial><inertia iyz", i.iyz),
+            ("inertial><inertia izz", i.izz),
+        ];
+        for (place, x) in moments {
+            if !x.is_finite() {
+                return Err(bad(place, number(x), "a finite number (kg m^2)"));
+            }
+        }
+        let rotational = Matrix3::new(
+            i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
+        );
+        if !positive_semi_definite(&rotational) {
+            return Err(bad(
+                "inertial><inertia ixx..izz",
+                [i.ixx, i.ixy, i.ixz, i.iyy, i.iyz, i.izz]
+                    .map(number)
+                    .join(" "),
+                "a positive semi-definite inertia tensor (ixx, iyy, izz >= 0 and large \
+                 enough for the products ixy, ixz, iyz)",
+            ));
+        }
+    }
+    for j in &robot.joints {
+        let bad = |place: &str, value: String, expected| ModelError::BadUrdfValue {
+            file: file.to_string(),
+            element: format!("joint '{}'", j.name),
+            attribute: format!("<{place}=\"{value}\">"),
+            expected,
+        };
+        let origin = &j.origin;
+        check_vec3(&origin.xyz.0, || {
+            bad("origin xyz", vec3_text(&origin.xyz.0), FINITE_VEC3)
+        })?;
+        check_vec3(&origin.rpy.0, || {
+            bad("origin rpy", vec3_text(&origin.rpy.0), FINITE_VEC3)
+        })?;
+        if movable_kind(j).is_none() {
+            continue;
+        }
+        let axis = Vector3::from(j.axis.xyz.0);
+        if !axis.norm().is_finite() || axis.norm() < 1e-9 {
+            return Err(bad(
+                "axis xyz",
+                vec3_text(&j.axis.xyz.0),
+                "three finite numbers, not all zero: the joint's axis direction, \
+                 e.g. <axis xyz=\"0 0 1\">",
+            ));
+        }
+        let l = &j.limit;
+        let bounded = j.joint_type != urdf_rs::JointType::Continuous;
+        for (place, x) in [("limit lower", l.lower), ("limit upper", l.upper)] {
+            if bounded && !x.is_finite() {
+                return Err(bad(
+                    place,
+                    number(x),
+                    "a finite position limit (rad or m); for a joint without limits use \
+                     type=\"continuous\"",
+                ));
+            }
+        }
+        if bounded && l.lower > l.upper {
+            return Err(bad(
+                "limit lower",
+                number(l.lower),
+                "lower <= upper; swap the two limits",
+            ));
+        }
+        for (place, x) in [("limit effort", l.effort), ("limit velocity", l.velocity)] {
+            if !(x.is_finite() && x >= 0.0) {
+                return Err(bad(
+                    place,
+                    number(x),
+                    "a finite number >= 0 (0 means unknown)",
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+const FINITE_VEC3: &str = "three finite numbers separated by spaces, e.g. \"0 0 0.1\"";
+
+fn check_vec3(v: &[f64; 3], bad: impl Fn() -> ModelError) -> Result<(), ModelError> {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(bad())
+    }
+}
+
+fn vec3_text(v: &[f64; 3]) -> String {
+    format!("{} {} {}", number(v[0]), number(v[1]), number(v[2]))
+}
+
+/// A number for a message: plain, or in exponent notation when that is much shorter
+/// (1e308 rather than 309 digits).
+fn number(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() || (1e-4..1e9).contains(&x.abs()) {
+        x.to_string()
+    } else {
+        format!("{x:e}")
+    }
+}
+
+/// Whether a symmetric 3x3 matrix with finite entries is positive semi-definite (up to
+/// rounding relative to its largest entry).
+fn positive_semi_definite(m: &Matrix3<f64>) -> bool {
+    let scale = m.abs().max();
+    if scale == 0.0 {
+        return true;
+    }
+    // Scaled to entries of at most 1 so the iteration cannot overflow.
+    nalgebra::SymmetricEigen::try_new(m / scale, 1e-14, 1000)
+        .is_some_and(|e| e.eigenvalues.iter().all(|&x| x >= -1e-12))
 }

@@ -13,9 +13,7 @@ use super::{Scenario, ScenarioError};
 use crate::contact::{ContactMask, ContactVariable, ElasticPad, ExtendedFinger};
 use crate::grasp::{initial_contacts, solve_grasp_configuration, Grasp, GraspState};
 use crate::kinematics::{forward_kinematics, KinematicsData, MotionSpace};
-use crate::model::{
-    model_from_urdf_file, Inertia, JointKind, JointLimits, Model, ModelBuilder,
-};
+use crate::model::{model_from_urdf_file, Inertia, JointKind, JointLimits, Model, ModelBuilder};
 use crate::spatial::{euler_xyz, placement, Placement};
 use crate::surface::{BoxFace, BoxShape, Shape};
 
@@ -25,7 +23,12 @@ pub(crate) struct Check<'a> {
 }
 
 impl Check<'_> {
-    pub fn invalid(&self, field: impl Into<String>, value: impl std::fmt::Display, expected: impl Into<String>) -> ScenarioError {
+    pub fn invalid(
+        &self,
+        field: impl Into<String>,
+        value: impl std::fmt::Display,
+        expected: impl Into<String>,
+    ) -> ScenarioError {
         ScenarioError::Invalid {
             file: self.file.to_string(),
             field: field.into(),
@@ -38,7 +41,7 @@ impl Check<'_> {
         if x.is_finite() && x > 0.0 {
             Ok(x)
         } else {
-            Err(self.invalid(field, x, "a finite number > 0"))
+            Err(self.invalid(field, number(x), "a finite number > 0"))
         }
     }
 
@@ -46,7 +49,7 @@ impl Check<'_> {
         if x.is_finite() && x >= 0.0 {
             Ok(x)
         } else {
-            Err(self.invalid(field, x, "a finite number >= 0"))
+            Err(self.invalid(field, number(x), "a finite number >= 0"))
         }
     }
 
@@ -54,7 +57,7 @@ impl Check<'_> {
         if x.is_finite() {
             Ok(x)
         } else {
-            Err(self.invalid(field, x, "a finite number"))
+            Err(self.invalid(field, number(x), "a finite number"))
         }
     }
 
@@ -67,7 +70,11 @@ impl Check<'_> {
 
     pub fn len(
         &self,
-        field: impl Into<String>, got: usize, expected: usize, what: &str) -> Result<(), ScenarioError> {
+        field: impl Into<String>,
+        got: usize,
+        expected: usize,
+        what: &str,
+    ) -> Result<(), ScenarioError> {
         if got == expected {
             Ok(())
         } else {
@@ -79,10 +86,46 @@ impl Check<'_> {
         }
     }
 
+    /// A name that other fields can refer to: non-empty and not taken by an earlier entry.
+    fn unique_name<'n>(
+        &self,
+        field: impl Into<String>,
+        name: &str,
+        taken: impl IntoIterator<Item = &'n str>,
+        what: &str,
+    ) -> Result<(), ScenarioError> {
+        let field = field.into();
+        if name.trim().is_empty() {
+            return Err(self.invalid(
+                field,
+                format!("\"{name}\""),
+                format!("a non-empty {what} name"),
+            ));
+        }
+        if taken.into_iter().any(|t| t == name) {
+            return Err(self.invalid(
+                field,
+                format!("\"{name}\""),
+                format!("a {what} name not used above; every {what} needs its own name"),
+            ));
+        }
+        Ok(())
+    }
+
     fn origin(&self, field: &str, o: &OriginSection) -> Result<Placement, ScenarioError> {
         self.finite_all(&format!("{field}.xyz"), &o.xyz)?;
         self.finite_all(&format!("{field}.rpy"), &o.rpy)?;
         Ok(origin_placement(o))
+    }
+}
+
+/// A number for a message: plain, or in exponent notation when that is much shorter
+/// (1e308 rather than 309 digits).
+fn number(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() || (1e-4..1e9).contains(&x.abs()) {
+        x.to_string()
+    } else {
+        format!("{x:e}")
     }
 }
 
@@ -114,10 +157,23 @@ pub fn build(file: ScenarioFile, name: &str, base_dir: &Path) -> Result<Scenario
             }
             Vector3::from(i)
         }
-        None => solid_inertia(&object, file.object.mass),
+        None => {
+            let i = solid_inertia(&object, file.object.mass);
+            for (k, x) in i.iter().enumerate() {
+                c.positive(
+                    format!("object.inertia[{k}] (of a solid of the shape and mass)"),
+                    *x,
+                )?;
+            }
+            i
+        }
     };
     if file.contacts.is_empty() {
         return Err(c.invalid("contacts", "[]", "at least one [[contacts]] entry"));
+    }
+    for (i, s) in file.contacts.iter().enumerate() {
+        let above = file.contacts[..i].iter().map(|s| s.finger.as_str());
+        c.unique_name(format!("contacts[{i}].finger"), &s.finger, above, "finger")?;
     }
     let fingers = file
         .contacts
@@ -145,18 +201,39 @@ pub fn build(file: ScenarioFile, name: &str, base_dir: &Path) -> Result<Scenario
         if *dl >= f.pad.rest_length {
             return Err(c.invalid(
                 format!("contacts[{i}].desired_force"),
-                desired_forces[i],
+                number(desired_forces[i]),
                 format!(
                     "a force whose compression |f_d|/k is below the pad's rest length {} m",
-                    f.pad.rest_length
+                    number(f.pad.rest_length)
                 ),
             ));
         }
     }
 
     // The initial configuration: given, or solved so each tip touches its ξ.
-    c.len("initial.q", file.initial.q.len(), model.nq(), "one per joint")?;
+    let joint_names: Vec<&str> = model.joints.iter().map(|j| j.name.as_str()).collect();
+    c.len(
+        "initial.q",
+        file.initial.q.len(),
+        model.nq(),
+        &format!("one per joint, in order: {}", joint_names.join(", ")),
+    )?;
     c.finite_all("initial.q", &file.initial.q)?;
+    for (k, (x, j)) in file.initial.q.iter().zip(&model.joints).enumerate() {
+        let l = &j.limits;
+        if *x < l.lower || *x > l.upper {
+            return Err(c.invalid(
+                format!("initial.q[{k}]"),
+                number(*x),
+                format!(
+                    "a value within the limits [{}, {}] of joint '{}'",
+                    number(l.lower),
+                    number(l.upper),
+                    j.name
+                ),
+            ));
+        }
+    }
     let mut q = DVector::from_column_slice(&file.initial.q);
     if file.initial.solve {
         let xi = file
@@ -173,14 +250,12 @@ pub fn build(file: ScenarioFile, name: &str, base_dir: &Path) -> Result<Scenario
                 })
             })
             .collect::<Result<Vec<_>, _>>()?;
-        for (i, x) in xi.iter().enumerate() {
-            c.finite_all(&format!("contacts[{i}].xi"), x.as_slice())?;
-        }
-        q = solve_grasp_configuration(&model, &grasp, &object_pose, &xi, &delta_l_d, &q)
-            .map_err(|source| ScenarioError::Grasp {
+        q = solve_grasp_configuration(&model, &grasp, &object_pose, &xi, &delta_l_d, &q).map_err(
+            |source| ScenarioError::Grasp {
                 file: name.to_string(),
                 source,
-            })?;
+            },
+        )?;
     }
     let mut data = KinematicsData::new(&model);
     forward_kinematics(&model, &mut data, &q).map_err(|source| ScenarioError::Model {
@@ -235,13 +310,26 @@ fn build_model(c: &Check, robot: &RobotSection, base_dir: &Path) -> Result<Model
             ))
         }
         (Some(path), true) => {
-            let urdf = model_from_urdf_file(&base_dir.join(path)).map_err(model_err)?;
+            let full = base_dir.join(path);
+            if !full.is_file() {
+                return Err(c.invalid(
+                    "robot.urdf",
+                    format!("\"{path}\""),
+                    format!(
+                        "an existing URDF file, relative to the scenario file's folder ({} was not found)",
+                        full.display()
+                    ),
+                ));
+            }
+            let urdf = model_from_urdf_file(&full).map_err(model_err)?;
             ModelBuilder::from_model(urdf.model)
         }
         (None, false) => ModelBuilder::new("inline"),
     };
     for (k, j) in robot.joints.iter().enumerate() {
         let field = format!("robot.joints[{k}]");
+        let above = robot.joints[..k].iter().map(|j| j.name.as_str());
+        c.unique_name(format!("{field}.name"), &j.name, above, "joint")?;
         let parent = match &j.parent {
             None => None,
             Some(p) => Some(builder.joint_id(p).ok_or_else(|| {
@@ -254,6 +342,14 @@ fn build_model(c: &Check, robot: &RobotSection, base_dir: &Path) -> Result<Model
         };
         let origin = c.origin(&format!("{field}.origin"), &j.origin)?;
         c.finite_all(&format!("{field}.axis"), &j.axis)?;
+        let norm = Vector3::from(j.axis).norm();
+        if !(norm.is_finite() && norm >= 1e-9) {
+            return Err(c.invalid(
+                format!("{field}.axis"),
+                format!("{:?}", j.axis),
+                "a non-zero direction, e.g. [0.0, 0.0, 1.0]",
+            ));
+        }
         let limits = match &j.limits {
             None => JointLimits::NONE,
             Some(l) => {
@@ -262,7 +358,7 @@ fn build_model(c: &Check, robot: &RobotSection, base_dir: &Path) -> Result<Model
                 if l.lower > l.upper {
                     return Err(c.invalid(
                         format!("{field}.limits"),
-                        format!("[{}, {}]", l.lower, l.upper),
+                        format!("[{}, {}]", number(l.lower), number(l.upper)),
                         "lower <= upper",
                     ));
                 }
@@ -302,11 +398,27 @@ fn build_model(c: &Check, robot: &RobotSection, base_dir: &Path) -> Result<Model
             JointKindName::Prismatic => JointKind::Prismatic,
         };
         builder
-            .add_joint(&j.name, kind, parent, origin, Vector3::from(j.axis), limits, inertia)
+            .add_joint(
+                &j.name,
+                kind,
+                parent,
+                origin,
+                Vector3::from(j.axis),
+                limits,
+                inertia,
+            )
             .map_err(model_err)?;
     }
     for (k, f) in robot.frames.iter().enumerate() {
         let field = format!("robot.frames[{k}]");
+        if builder.frame(&f.name).is_some() {
+            return Err(c.invalid(
+                format!("{field}.name"),
+                format!("\"{}\"", f.name),
+                "a frame name not used by an earlier frame or a URDF link",
+            ));
+        }
+        c.unique_name(format!("{field}.name"), &f.name, [], "frame")?;
         let origin = c.origin(&format!("{field}.origin"), &f.origin)?;
         let (parent, base) = if let Some(frame) = builder.frame(&f.parent) {
             (frame.parent, frame.placement)
@@ -365,14 +477,20 @@ fn solid_inertia(shape: &Shape, m: f64) -> Vector3<f64> {
     match shape {
         Shape::Box(b) => {
             let e = b.half_extents() * 2.0;
-            Vector3::new(e.y * e.y + e.z * e.z, e.x * e.x + e.z * e.z, e.x * e.x + e.y * e.y)
-                * (m / 12.0)
+            Vector3::new(
+                e.y * e.y + e.z * e.z,
+                e.x * e.x + e.z * e.z,
+                e.x * e.x + e.y * e.y,
+            ) * (m / 12.0)
         }
         Shape::Sphere(s) => Vector3::repeat(0.4 * m * s.radius() * s.radius()),
         Shape::Ellipsoid(e) => {
             let a = e.semi_axes();
-            Vector3::new(a.y * a.y + a.z * a.z, a.x * a.x + a.z * a.z, a.x * a.x + a.y * a.y)
-                * (m / 5.0)
+            Vector3::new(
+                a.y * a.y + a.z * a.z,
+                a.x * a.x + a.z * a.z,
+                a.x * a.x + a.y * a.y,
+            ) * (m / 5.0)
         }
         Shape::Cylinder(cyl) => {
             let (r, l) = (cyl.radius(), 2.0 * cyl.half_length());
@@ -397,13 +515,36 @@ fn build_finger(
                 format!("\"{name}\""),
                 format!(
                     "a frame of the robot: {}",
-                    model.frames.iter().map(|f| f.name.as_str()).collect::<Vec<_>>().join(", ")
+                    model
+                        .frames
+                        .iter()
+                        .map(|f| f.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
                 ),
             )
         })
     };
     let tip_frame = frame("tip_frame", &s.tip_frame)?;
     let palm_frame = frame("palm_frame", &s.palm_frame)?;
+    let carries_tip = match (
+        model.frame(palm_frame).parent,
+        model.frame(tip_frame).parent,
+    ) {
+        (None, _) => true,
+        (Some(palm), Some(tip)) => model.supports(palm, tip),
+        (Some(_), None) => false,
+    };
+    if !carries_tip {
+        return Err(c.invalid(
+            format!("{field}.palm_frame"),
+            format!("\"{}\"", s.palm_frame),
+            format!(
+                "a frame on the path from the robot's root to tip_frame \"{}\" (the palm that carries the finger)",
+                s.tip_frame
+            ),
+        ));
+    }
     let chart = object.chart_by_name(&s.chart).ok_or_else(|| {
         c.invalid(
             format!("{field}.chart"),
@@ -418,6 +559,25 @@ fn build_finger(
             ),
         )
     })?;
+    if let (Some(xi), Some(ch)) = (s.xi, object.chart(chart)) {
+        c.finite_all(&format!("{field}.xi"), &xi)?;
+        let d = ch.domain();
+        if !d.contains(&Vector2::from(xi)) {
+            return Err(c.invalid(
+                format!("{field}.xi"),
+                format!("{xi:?}"),
+                format!(
+                    "a point of chart \"{}\": u in [{}, {}]{}, v in [{}, {}]",
+                    s.chart,
+                    d.u_min,
+                    d.u_max,
+                    if d.u_periodic { " (periodic)" } else { "" },
+                    d.v_min,
+                    d.v_max
+                ),
+            ));
+        }
+    }
     let pad = ElasticPad {
         rest_length: c.positive(format!("{field}.pad.rest_length"), s.pad.rest_length)?,
         stiffness: c.positive(format!("{field}.pad.stiffness"), s.pad.stiffness)?,
@@ -436,7 +596,11 @@ fn build_finger(
                 )
             })?;
         if vars.contains(v) {
-            return Err(c.invalid(format!("{field}.free[{k}]"), format!("\"{name}\""), "each variable once"));
+            return Err(c.invalid(
+                format!("{field}.free[{k}]"),
+                format!("\"{name}\""),
+                "each variable once",
+            ));
         }
         vars.push(*v);
     }

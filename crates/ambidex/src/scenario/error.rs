@@ -1,14 +1,17 @@
-use thiserror::Error;
+use std::fmt;
 
 use crate::grasp::GraspSetupError;
 use crate::model::ModelError;
 use crate::surface::SurfaceError;
 
 /// What is wrong with a scenario: the file, the place in it, and the fix.
-#[derive(Debug, Error, Clone, PartialEq)]
+///
+/// The message of a wrapped error (`Model`, `Surface`, `Grasp`) is part of this error's own
+/// message, and [`std::error::Error::source`] returns `None`, so that printing the chain (as
+/// `anyhow`'s `{:#}` does) says each thing once.
+#[derive(Debug, Clone, PartialEq)]
 pub enum ScenarioError {
     /// The file could not be read.
-    #[error("{file}: cannot read the scenario: {message}")]
     Io {
         /// The file.
         file: String,
@@ -16,7 +19,6 @@ pub enum ScenarioError {
         message: String,
     },
     /// The TOML is malformed, has a wrong type, or a missing or unknown field.
-    #[error("{file}:{line}:{column}: {message}{}", hint.as_ref().map(|h| format!(" ({h})")).unwrap_or_default())]
     Syntax {
         /// The file.
         file: String,
@@ -30,7 +32,6 @@ pub enum ScenarioError {
         hint: Option<String>,
     },
     /// A value is out of range, of the wrong length, or names something that does not exist.
-    #[error("{file}: {field} = {value} is invalid: expected {expected}")]
     Invalid {
         /// The file.
         file: String,
@@ -42,7 +43,6 @@ pub enum ScenarioError {
         expected: String,
     },
     /// The robot model is invalid.
-    #[error("{file}: robot: {source}")]
     Model {
         /// The file.
         file: String,
@@ -50,7 +50,6 @@ pub enum ScenarioError {
         source: ModelError,
     },
     /// The object shape is invalid.
-    #[error("{file}: object.shape: {source}")]
     Surface {
         /// The file.
         file: String,
@@ -58,7 +57,6 @@ pub enum ScenarioError {
         source: SurfaceError,
     },
     /// The initial grasp could not be set up.
-    #[error("{file}: initial grasp: {source}")]
     Grasp {
         /// The file.
         file: String,
@@ -66,3 +64,42 @@ pub enum ScenarioError {
         source: GraspSetupError,
     },
 }
+
+impl fmt::Display for ScenarioError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Io { file, message } => write!(
+                f,
+                "{file}: cannot read the scenario: {message} (expected a readable UTF-8 TOML \
+                 file; check the path)"
+            ),
+            Self::Syntax {
+                file,
+                line,
+                column,
+                message,
+                hint,
+            } => {
+                write!(f, "{file}:{line}:{column}: {message}")?;
+                match hint {
+                    Some(h) => write!(f, " ({h})"),
+                    None => Ok(()),
+                }
+            }
+            Self::Invalid {
+                file,
+                field,
+                value,
+                expected,
+            } => write!(
+                f,
+                "{file}: {field} = {value} is invalid: expected {expected}"
+            ),
+            Self::Model { file, source } => write!(f, "{file}: robot: {source}"),
+            Self::Surface { file, source } => write!(f, "{file}: object.shape: {source}"),
+            Self::Grasp { file, source } => write!(f, "{file}: initial grasp: {source}"),
+        }
+    }
+}
+
+impl std::error::Error for ScenarioError {}

@@ -1,44 +1,112 @@
-//! TOML parsing with errors that give the line, the column and the nearest valid name.
+//! TOML parsing with errors that give the line, the column, the TOML path of the field and the
+//! nearest valid name.
 
 use serde::de::DeserializeOwned;
+use toml::de::{DeTable, DeValue};
 
 use super::ScenarioError;
 
 /// Parses TOML text into `T`, mapping parser errors to [`ScenarioError::Syntax`].
 pub fn parse_toml<T: DeserializeOwned>(text: &str, file: &str) -> Result<T, ScenarioError> {
+    if text.trim().is_empty() {
+        return Err(ScenarioError::Syntax {
+            file: file.to_string(),
+            line: 1,
+            column: 1,
+            message: "the file is empty".to_string(),
+            hint: Some(
+                "a scenario needs at least `name`, `motion_space`, [robot], [object], \
+                 [[contacts]] and [initial]; start from scenarios/paper.toml"
+                    .to_string(),
+            ),
+        });
+    }
     toml::from_str(text).map_err(|e| {
-        let (line, column) = e
-            .span()
-            .map(|s| line_column(text, s.start))
-            .unwrap_or((1, 1));
-        let message = e.message().trim().to_string();
+        let offset = e.span().map(|s| s.start);
+        let (line, column) = offset.map_or((1, 1), |o| line_column(text, o));
+        let path = offset.and_then(|o| toml_path(text, o));
+        let message = match &path {
+            Some(p) => format!("{p}: {}", e.message().trim()),
+            None => e.message().trim().to_string(),
+        };
         ScenarioError::Syntax {
             file: file.to_string(),
             line,
             column,
-            hint: nearest_name_hint(&message),
+            hint: nearest_name_hint(&message)
+                .or_else(|| missing_field_hint(&message, path.as_deref())),
             message,
         }
     })
 }
 
 fn line_column(text: &str, offset: usize) -> (usize, usize) {
-    let before = &text[..offset.min(text.len())];
+    let mut end = offset.min(text.len());
+    while !text.is_char_boundary(end) {
+        end -= 1;
+    }
+    let before = &text[..end];
     let line = before.matches('\n').count() + 1;
     let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
     (line, column)
 }
 
+/// The TOML path (`contacts[0].pad.stiffness`) of the innermost key or value whose source
+/// span contains `offset`; `None` when the text does not parse as TOML or the offset lies
+/// outside every key and value (e.g. a missing field of the root table).
+fn toml_path(text: &str, offset: usize) -> Option<String> {
+    let doc = DeTable::parse(text).ok()?;
+    path_in_table(doc.get_ref(), offset, "")
+}
+
+// A table written with a `[header]` spans only its header, its keys lie elsewhere: so every
+// child is searched, the deepest match winning.
+fn path_in_table(table: &DeTable<'_>, offset: usize, path: &str) -> Option<String> {
+    table.iter().find_map(|(key, value)| {
+        let here = if path.is_empty() {
+            key.get_ref().to_string()
+        } else {
+            format!("{path}.{}", key.get_ref())
+        };
+        path_in_value(value.get_ref(), offset, &here).or_else(|| {
+            (key.span().contains(&offset) || value.span().contains(&offset)).then_some(here)
+        })
+    })
+}
+
+fn path_in_value(value: &DeValue<'_>, offset: usize, path: &str) -> Option<String> {
+    match value {
+        DeValue::Table(t) => path_in_table(t, offset, path),
+        DeValue::Array(items) => items.iter().enumerate().find_map(|(k, item)| {
+            let here = format!("{path}[{k}]");
+            path_in_value(item.get_ref(), offset, &here)
+                .or_else(|| item.span().contains(&offset).then_some(here))
+        }),
+        _ => None,
+    }
+}
+
 /// For serde's "unknown field `x`, expected one of `a`, `b`" (or "unknown variant"), the
 /// nearest expected name.
 fn nearest_name_hint(message: &str) -> Option<String> {
-    let rest = message
-        .strip_prefix("unknown field ")
-        .or_else(|| message.strip_prefix("unknown variant "))?;
+    let at = message
+        .find("unknown field ")
+        .or_else(|| message.find("unknown variant "))?;
+    let rest = &message[at..];
     let mut names = rest.split('`').skip(1).step_by(2);
     let unknown = names.next()?;
     let best = names.min_by_key(|cand| levenshtein(unknown, cand))?;
     Some(format!("did you mean `{best}`?"))
+}
+
+/// For serde's "missing field `x`", how to add it: to the table at `path`, or to the file.
+fn missing_field_hint(message: &str, path: Option<&str>) -> Option<String> {
+    let at = message.find("missing field `")?;
+    let name = message[at..].split('`').nth(1)?;
+    let place = path.map_or("the file".to_string(), |p| format!("`{p}`"));
+    Some(format!(
+        "add `{name}` to {place}; scenarios/paper.toml shows every field"
+    ))
 }
 
 fn levenshtein(a: &str, b: &str) -> usize {
@@ -74,5 +142,19 @@ mod tests {
     fn line_and_column_are_one_based() {
         assert_eq!(line_column("ab\ncd", 4), (2, 2));
         assert_eq!(line_column("ab", 0), (1, 1));
+        // An offset inside a multi-byte character does not panic.
+        assert_eq!(line_column("é", 1), (1, 1));
+    }
+
+    #[test]
+    fn finds_the_toml_path_of_an_offset() {
+        let text = "a = 1\n[[c]]\nx = { y = 2 }\n[[c]]\nx = { y = 3, z = [1, 2] }\n[p.q]\nr = 4\n";
+        let at = |s: &str| text.rfind(s).unwrap_or(0);
+        assert_eq!(toml_path(text, at("1\n")).as_deref(), Some("a"));
+        assert_eq!(toml_path(text, at("3")).as_deref(), Some("c[1].x.y"));
+        assert_eq!(toml_path(text, at("2]")).as_deref(), Some("c[1].x.z[1]"));
+        assert_eq!(toml_path(text, at("4")).as_deref(), Some("p.q.r"));
+        assert_eq!(toml_path(text, at("[p.q]")).as_deref(), Some("p.q"));
+        assert_eq!(toml_path("a = [", 0), None);
     }
 }

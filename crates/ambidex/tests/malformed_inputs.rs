@@ -1,0 +1,805 @@
+//! Malformed scenario files and URDF models: each is refused with an error that names the
+//! file, the place in it (TOML path or URDF element), the value and what was expected, and
+//! nothing panics. Most cases are one small text edit of a valid input: the built-in case
+//! study `scenarios/paper.toml` or `tests/fixtures/two_link.urdf`.
+//!
+//! An input that crashes the fuzzers of `fuzz/` (see fuzz/README.md) becomes a case here; so
+//! far they have found none. The last section holds what probing for them did find.
+
+use std::path::{Path, PathBuf};
+
+use ambidex::model::{model_from_urdf_file, model_from_urdf_str, ModelError, UrdfModel};
+use ambidex::scenario::{Scenario, ScenarioError, PAPER_SCENARIO};
+
+const TWO_LINK: &str = include_str!("fixtures/two_link.urdf");
+
+fn fixtures() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures")
+}
+
+/// `text` with the first `old` replaced by `new` (which must be there: a guard against the
+/// base file drifting away from the edit).
+fn edited(text: &str, old: &str, new: &str) -> String {
+    assert!(text.contains(old), "the base text has no {old:?}");
+    text.replacen(old, new, 1)
+}
+
+fn paper_with(old: &str, new: &str) -> String {
+    edited(PAPER_SCENARIO, old, new)
+}
+
+/// The paper without the table `header` (up to the next section rule).
+fn paper_without(header: &str) -> String {
+    let start = PAPER_SCENARIO
+        .find(header)
+        .unwrap_or_else(|| panic!("no {header} in paper.toml"));
+    let end = PAPER_SCENARIO[start..]
+        .find("\n# ----")
+        .map_or(PAPER_SCENARIO.len(), |e| start + e);
+    format!("{}{}", &PAPER_SCENARIO[..start], &PAPER_SCENARIO[end..])
+}
+
+fn scenario_error(text: &str) -> ScenarioError {
+    match Scenario::from_toml(text, "bad.toml", &fixtures()) {
+        Ok(_) => panic!("the scenario was accepted"),
+        Err(e) => e,
+    }
+}
+
+/// The message of the error of a scenario, checked to name the file and every `part`.
+fn scenario_message(text: &str, parts: &[&str]) -> String {
+    let msg = scenario_error(text).to_string();
+    assert!(msg.starts_with("bad.toml"), "no file name in: {msg}");
+    for p in parts {
+        assert!(msg.contains(p), "{p:?} missing from: {msg}");
+    }
+    msg
+}
+
+fn urdf_error(text: &str) -> ModelError {
+    match model_from_urdf_str(text, "bad.urdf") {
+        Ok(m) => panic!("the URDF was accepted: {} joints", m.model.nq()),
+        Err(e) => e,
+    }
+}
+
+/// The message of the error of a URDF, checked to name the file and every `part`.
+fn urdf_message(text: &str, parts: &[&str]) -> String {
+    let msg = urdf_error(text).to_string();
+    assert!(msg.starts_with("bad.urdf"), "no file name in: {msg}");
+    for p in parts {
+        assert!(msg.contains(p), "{p:?} missing from: {msg}");
+    }
+    msg
+}
+
+fn two_link_with(old: &str, new: &str) -> String {
+    edited(TWO_LINK, old, new)
+}
+
+#[test]
+fn the_unedited_inputs_load() {
+    // The base of every edit below is valid, so each error is the edit's.
+    if let Err(e) = Scenario::from_toml(PAPER_SCENARIO, "paper.toml", Path::new(".")) {
+        panic!("{e}");
+    }
+    match model_from_urdf_str(TWO_LINK, "two_link.urdf") {
+        Ok(UrdfModel { model, .. }) => assert_eq!(model.nq(), 2),
+        Err(e) => panic!("{e}"),
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Scenario: empty, garbage, syntax.
+
+#[test]
+fn empty_scenario() {
+    scenario_message("", &["1:1", "empty", "scenarios/paper.toml"]);
+    scenario_message(" \n\t\n", &["empty"]);
+}
+
+#[test]
+fn binary_garbage_scenario_file() {
+    let path = fixtures().join("garbage.bin");
+    let msg = match Scenario::from_path(&path) {
+        Ok(_) => panic!("garbage accepted"),
+        Err(e) => e.to_string(),
+    };
+    assert!(
+        msg.contains("garbage.bin") && msg.contains("UTF-8"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn control_characters_in_text() {
+    let msg = scenario_message("\u{1}\u{2}\u{7f}@@ = = [", &["1:"]);
+    assert!(
+        matches!(
+            scenario_error("\u{1}\u{2}@@ = = ["),
+            ScenarioError::Syntax { .. }
+        ),
+        "{msg}"
+    );
+}
+
+#[test]
+fn missing_scenario_file() {
+    let msg = match Scenario::from_path(&fixtures().join("no_such.toml")) {
+        Ok(_) => panic!("accepted"),
+        Err(e) => e.to_string(),
+    };
+    assert!(
+        msg.contains("no_such.toml") && msg.contains("cannot read"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn unterminated_string() {
+    scenario_message(
+        &paper_with("name = \"paper\"", "name = \"paper"),
+        &["bad.toml:9:"],
+    );
+}
+
+#[test]
+fn duplicate_key() {
+    scenario_message(
+        &paper_with("solve = true", "solve = true\nsolve = false"),
+        &["duplicate key"],
+    );
+}
+
+#[test]
+fn unknown_field_with_nearest_name() {
+    let text = paper_with("stiffness = 1000.0", "stifness = 1000.0");
+    scenario_message(
+        &text,
+        &["contacts[0].pad.stifness", "did you mean `stiffness`?"],
+    );
+}
+
+#[test]
+fn unknown_table_with_nearest_name() {
+    scenario_message(
+        &paper_with("[initial]", "[initiall]"),
+        &["initiall", "did you mean `initial`?"],
+    );
+}
+
+#[test]
+fn unknown_joint_field_with_nearest_name() {
+    let text = paper_with("axis = [0.0, 0.0, 1.0]", "axes = [0.0, 0.0, 1.0]");
+    scenario_message(&text, &["robot.joints[0].axes", "did you mean `axis`?"]);
+}
+
+#[test]
+fn unknown_shape_kind() {
+    scenario_message(
+        &paper_with("kind = \"box\"", "kind = \"boxx\""),
+        &["object.shape", "did you mean `box`?"],
+    );
+}
+
+#[test]
+fn unknown_motion_space() {
+    let text = paper_with("motion_space = \"planar\"", "motion_space = \"planer\"");
+    scenario_message(&text, &["motion_space", "did you mean `planar`?"]);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Scenario: wrong types and missing sections.
+
+#[test]
+fn string_for_a_number() {
+    let text = paper_with("\nmass = 0.03\npose", "\nmass = \"heavy\"\npose");
+    scenario_message(&text, &["object.mass", "invalid type", "expected f64"]);
+}
+
+#[test]
+fn string_for_a_list() {
+    let text = paper_with("q = [1.2003", "q = \"zero\"\nqq = [1.2003");
+    scenario_message(&text, &["initial.q", "invalid type"]);
+}
+
+#[test]
+fn string_for_a_bool() {
+    scenario_message(
+        &paper_with("solve = true", "solve = \"yes\""),
+        &["initial.solve", "invalid type"],
+    );
+}
+
+#[test]
+fn missing_object_section() {
+    scenario_message(
+        &paper_without("[object]"),
+        &["missing field `object`", "add `object` to the file"],
+    );
+}
+
+#[test]
+fn missing_initial_section() {
+    scenario_message(&paper_without("[initial]"), &["missing field `initial`"]);
+}
+
+#[test]
+fn missing_field_in_an_inline_table() {
+    let text = paper_with(", damping = 20.0 }", " }");
+    scenario_message(
+        &text,
+        &[
+            "contacts[0].pad: missing field `damping`",
+            "add `damping` to `contacts[0].pad`",
+        ],
+    );
+}
+
+#[test]
+fn gravity_of_two_components() {
+    let text = paper_with("gravity = [0.0, -9.81, 0.0]", "gravity = [0.0, -9.81]");
+    scenario_message(&text, &["gravity", "invalid length 2"]);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Scenario: out-of-range and non-finite values.
+
+#[test]
+fn negative_stiffness() {
+    let text = paper_with("stiffness = 1000.0", "stiffness = -1.0");
+    scenario_message(&text, &["contacts[0].pad.stiffness = -1", "> 0"]);
+}
+
+#[test]
+fn nan_and_infinite_stiffness() {
+    let text = paper_with("stiffness = 1000.0", "stiffness = nan");
+    scenario_message(&text, &["contacts[0].pad.stiffness = NaN", "finite"]);
+    let text = paper_with("stiffness = 1000.0", "stiffness = inf");
+    scenario_message(&text, &["contacts[0].pad.stiffness = inf", "finite"]);
+}
+
+#[test]
+fn zero_rest_length() {
+    let text = paper_with("rest_length = 0.0245", "rest_length = 0.0");
+    scenario_message(&text, &["contacts[0].pad.rest_length = 0"]);
+}
+
+#[test]
+fn negative_damping() {
+    let text = paper_with("damping = 20.0 }", "damping = -1.0 }");
+    scenario_message(&text, &["contacts[0].pad.damping = -1", ">= 0"]);
+}
+
+#[test]
+fn negative_object_mass_and_friction() {
+    let text = paper_with("\nmass = 0.03\npose", "\nmass = -0.03\npose");
+    scenario_message(&text, &["object.mass = -0.03"]);
+    scenario_message(
+        &paper_with("friction = 0.8", "friction = -0.8"),
+        &["object.friction = -0.8"],
+    );
+}
+
+#[test]
+fn negative_box_extent() {
+    let text = paper_with("half_extents = [0.0545,", "half_extents = [-0.0545,");
+    scenario_message(&text, &["object.shape", "half_extents.x", "-0.0545"]);
+}
+
+#[test]
+fn nan_gravity_and_infinite_pose() {
+    let text = paper_with("gravity = [0.0, -9.81, 0.0]", "gravity = [0.0, nan, 0.0]");
+    scenario_message(&text, &["gravity[1] = NaN"]);
+    let text = paper_with(
+        "pose = { xyz = [0.0, 0.1, 0.0]",
+        "pose = { xyz = [-inf, 0.1, 0.0]",
+    );
+    scenario_message(&text, &["object.pose.xyz[0] = -inf"]);
+}
+
+#[test]
+fn non_finite_and_too_large_desired_force() {
+    let text = paper_with("desired_force = -2.0", "desired_force = nan");
+    scenario_message(&text, &["contacts[1].desired_force = NaN"]);
+    // 100 N compresses the 1000 N/m pad by 0.1 m, beyond its 24.5 mm.
+    let text = paper_with("desired_force = -2.0", "desired_force = -100.0");
+    scenario_message(&text, &["contacts[1].desired_force = -100", "rest length"]);
+}
+
+#[test]
+fn bad_joint_limits() {
+    let limits = "limits = { lower = -1.74, upper = 1.74, effort = 1.5";
+    let text = paper_with(
+        limits,
+        "limits = { lower = 1.74, upper = -1.74, effort = 1.5",
+    );
+    scenario_message(&text, &["robot.joints[0].limits", "lower <= upper"]);
+    let text = paper_with(
+        limits,
+        "limits = { lower = -1.74, upper = 1.74, effort = -1.5",
+    );
+    scenario_message(&text, &["robot.joints[0].limits.effort = -1.5"]);
+    let text = paper_with(limits, "limits = { lower = nan, upper = 1.74, effort = 1.5");
+    scenario_message(&text, &["robot.joints[0].limits.lower = NaN"]);
+}
+
+#[test]
+fn bad_joint_inertia() {
+    let text = paper_with("inertia = { mass = 0.055", "inertia = { mass = -0.055");
+    scenario_message(&text, &["robot.joints[0].inertia.mass = -0.055"]);
+    let text = paper_with("diagonal = [3.667e-06", "diagonal = [-3.667e-06");
+    scenario_message(&text, &["robot.joints[0].inertia.diagonal[0]"]);
+}
+
+#[test]
+fn zero_and_nan_joint_axis() {
+    let text = paper_with("axis = [0.0, 0.0, 1.0]", "axis = [0.0, 0.0, 0.0]");
+    scenario_message(&text, &["robot.joints[0].axis", "non-zero"]);
+    let text = paper_with("axis = [0.0, 0.0, 1.0]", "axis = [0.0, nan, 1.0]");
+    scenario_message(&text, &["robot.joints[0].axis[1] = NaN"]);
+}
+
+#[test]
+fn infinite_joint_origin() {
+    let text = paper_with("rpy = [0, 0, 0] }", "rpy = [inf, 0, 0] }");
+    scenario_message(&text, &["robot.joints[0].origin.rpy[0] = inf"]);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Scenario: wrong vector lengths.
+
+#[test]
+fn initial_q_too_short_and_too_long() {
+    let text = paper_with("q = [1.2003, ", "q = [");
+    scenario_message(
+        &text,
+        &["initial.q", "a list of 13", "14 entries", "j1, j2"],
+    );
+    let text = paper_with("q = [1.2003, ", "q = [0.0, 1.2003, ");
+    scenario_message(&text, &["initial.q", "a list of 15"]);
+}
+
+#[test]
+fn initial_q_non_finite_or_outside_the_limits() {
+    scenario_message(
+        &paper_with("q = [1.2003, ", "q = [nan, "),
+        &["initial.q[0] = NaN"],
+    );
+    let text = paper_with("q = [1.2003, ", "q = [3.0, ");
+    scenario_message(&text, &["initial.q[0] = 3", "[-1.74, 1.74] of joint 'j1'"]);
+}
+
+#[test]
+fn xi_of_one_component() {
+    let text = paper_with("xi = [0.03, 0.0]", "xi = [0.03]");
+    scenario_message(&text, &["contacts[0].xi", "invalid length 1"]);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Scenario: names that do not exist or are used twice.
+
+#[test]
+fn unknown_tip_and_palm_frames() {
+    let text = paper_with("tip_frame = \"tip1\"", "tip_frame = \"tip9\"");
+    scenario_message(&text, &["contacts[0].tip_frame = \"tip9\"", "palm1, tip1"]);
+    let text = paper_with("palm_frame = \"palm1\"", "palm_frame = \"palm9\"");
+    scenario_message(&text, &["contacts[0].palm_frame = \"palm9\""]);
+}
+
+#[test]
+fn palm_that_does_not_carry_the_tip() {
+    let text = paper_with("palm_frame = \"palm1\"", "palm_frame = \"palm2\"");
+    scenario_message(
+        &text,
+        &["contacts[0].palm_frame = \"palm2\"", "tip_frame \"tip1\""],
+    );
+}
+
+#[test]
+fn unknown_chart() {
+    scenario_message(
+        &paper_with("chart = \"+y\"", "chart = \"+w\""),
+        &["contacts[0].chart = \"+w\"", "+x"],
+    );
+}
+
+#[test]
+fn unknown_and_repeated_free_variables() {
+    let text = paper_with("free = [\"theta2\"]", "free = [\"w\"]");
+    scenario_message(&text, &["contacts[0].free[0] = \"w\"", "theta1"]);
+    let text = paper_with("free = [\"theta2\"]", "free = [\"theta2\", \"theta2\"]");
+    scenario_message(&text, &["contacts[0].free[1] = \"theta2\"", "once"]);
+}
+
+#[test]
+fn duplicate_finger_names() {
+    let text = paper_with("finger = \"finger2\"", "finger = \"finger1\"");
+    scenario_message(&text, &["contacts[1].finger = \"finger1\"", "its own name"]);
+}
+
+#[test]
+fn no_contacts() {
+    let text = r#"
+name = "no_contacts"
+motion_space = "planar"
+contacts = []
+[[robot.joints]]
+name = "j1"
+type = "revolute"
+axis = [0.0, 0.0, 1.0]
+[object]
+shape = { kind = "sphere", radius = 0.02 }
+mass = 0.01
+pose = {}
+[initial]
+q = [0.0]
+"#;
+    scenario_message(text, &["contacts = []", "at least one"]);
+}
+
+#[test]
+fn xi_outside_its_chart_or_missing() {
+    let text = paper_with("xi = [0.03, 0.0]", "xi = [0.5, 0.0]");
+    scenario_message(
+        &text,
+        &["contacts[0].xi = [0.5, 0.0]", "chart \"+y\"", "u in ["],
+    );
+    let text = paper_with("xi = [0.03, 0.0]", "");
+    scenario_message(&text, &["contacts[0].xi = (missing)", "initial.solve"]);
+}
+
+#[test]
+fn duplicate_joint_name() {
+    let text = paper_with("name = \"j2\"", "name = \"j1\"");
+    scenario_message(&text, &["robot.joints[1].name = \"j1\"", "its own name"]);
+}
+
+#[test]
+fn unknown_parent_joint() {
+    let text = paper_with("parent = \"j1\"", "parent = \"j99\"");
+    scenario_message(
+        &text,
+        &["robot.joints[1].parent = \"j99\"", "defined above"],
+    );
+}
+
+#[test]
+fn frame_on_an_unknown_parent_and_duplicate_frame() {
+    let text = paper_with(
+        "name = \"palm1\"\nparent = \"j2\"",
+        "name = \"palm1\"\nparent = \"wrist\"",
+    );
+    scenario_message(&text, &["robot.frames[0].parent = \"wrist\""]);
+    let text = paper_with("name = \"tip2\"", "name = \"tip1\"");
+    scenario_message(&text, &["robot.frames[2].name = \"tip1\""]);
+}
+
+#[test]
+fn unknown_box_face() {
+    let text = paper_with("face_origins = { \"-y\"", "face_origins = { \"-q\"");
+    scenario_message(&text, &["object.shape.face_origins.\"-q\"", "a face name"]);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Scenario: the robot from a URDF file, found relative to the scenario file.
+
+#[test]
+fn both_urdf_and_inline_joints() {
+    let text = paper_with(
+        "[[robot.joints]]",
+        "[robot]\nurdf = \"two_link.urdf\"\n\n[[robot.joints]]",
+    );
+    scenario_message(&text, &["robot = both `urdf` and [[robot.joints]]"]);
+}
+
+#[test]
+fn urdf_path_that_does_not_exist() {
+    let path = fixtures().join("urdf_scenario/missing_urdf.toml");
+    let msg = match Scenario::from_path(&path) {
+        Ok(_) => panic!("accepted"),
+        Err(e) => e.to_string(),
+    };
+    for p in [
+        "missing_urdf.toml",
+        "robot.urdf = \"no_such_robot.urdf\"",
+        "urdf_scenario/no_such_robot.urdf",
+    ] {
+        assert!(msg.contains(p), "{p:?} missing from: {msg}");
+    }
+}
+
+#[test]
+fn urdf_relative_to_the_scenario_file() {
+    // ../two_link.urdf is found from the scenario's folder, whatever the working directory: the
+    // error is the contact's, naming the URDF's link frames.
+    let path = fixtures().join("urdf_scenario/unknown_tip.toml");
+    let msg = match Scenario::from_path(&path) {
+        Ok(_) => panic!("accepted"),
+        Err(e) => e.to_string(),
+    };
+    assert!(
+        msg.contains("contacts[0].tip_frame = \"fingertip\""),
+        "{msg}"
+    );
+    assert!(msg.contains("base, l1, l2, tip"), "{msg}");
+}
+
+#[test]
+fn urdf_with_a_cycle_in_a_scenario() {
+    let path = fixtures().join("urdf_scenario/cycle_urdf.toml");
+    let msg = match Scenario::from_path(&path) {
+        Ok(_) => panic!("accepted"),
+        Err(e) => e.to_string(),
+    };
+    assert!(
+        msg.contains("robot:") && msg.contains("cycle.urdf") && msg.contains("cycle"),
+        "{msg}"
+    );
+    // Said once, not repeated by a chained source.
+    assert_eq!(msg.matches("no root link").count(), 1, "{msg}");
+}
+
+// ---------------------------------------------------------------------------------------------
+// URDF: structure.
+
+#[test]
+fn empty_and_garbage_urdf() {
+    urdf_message("", &["cannot read URDF"]);
+    urdf_message("\u{0}\u{1}not xml at all <<<", &["cannot read URDF"]);
+    let msg = match model_from_urdf_file(&fixtures().join("garbage.bin")) {
+        Ok(_) => panic!("accepted"),
+        Err(e) => e.to_string(),
+    };
+    assert!(
+        msg.contains("garbage.bin") && msg.contains("cannot read URDF"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn missing_urdf_file() {
+    let msg = match model_from_urdf_file(&fixtures().join("no_such.urdf")) {
+        Ok(_) => panic!("accepted"),
+        Err(e) => e.to_string(),
+    };
+    assert!(msg.contains("no_such.urdf"), "{msg}");
+}
+
+#[test]
+fn robot_without_links() {
+    urdf_message("<robot name=\"empty\"></robot>", &["no <link>"]);
+}
+
+#[test]
+fn robot_without_movable_joints() {
+    let text = r#"<robot name="r"><link name="a"/><link name="b"/>
+        <joint name="f" type="fixed"><parent link="a"/><child link="b"/></joint></robot>"#;
+    urdf_message(text, &["no movable joint"]);
+    urdf_message(
+        "<robot name=\"r\"><link name=\"a\"/></robot>",
+        &["no movable joint"],
+    );
+}
+
+#[test]
+fn cycle_of_joints() {
+    let text = include_str!("fixtures/cycle.urdf");
+    urdf_message(text, &["cycle"]);
+    // A cycle below a proper root.
+    let text = two_link_with(
+        "<joint name=\"tip_fixed\"",
+        "<joint name=\"back\" type=\"revolute\"><parent link=\"l2\"/><child link=\"l1\"/>\
+         <axis xyz=\"0 0 1\"/></joint>\n  <joint name=\"tip_fixed\"",
+    );
+    urdf_message(&text, &["link 'l1' is the child of more than one joint"]);
+}
+
+#[test]
+fn joint_whose_parent_is_its_child() {
+    let text = two_link_with(
+        "<parent link=\"l1\"/><child link=\"l2\"/>",
+        "<parent link=\"l2\"/><child link=\"l2\"/>",
+    );
+    urdf_message(&text, &["joint 'j2'", "link 'l2' as both"]);
+}
+
+#[test]
+fn joint_naming_an_undefined_link() {
+    let text = two_link_with("<child link=\"l2\"/>", "<child link=\"l3\"/>");
+    urdf_message(&text, &["joint 'j2'", "'l3'", "not defined"]);
+}
+
+#[test]
+fn two_roots() {
+    let text = two_link_with(
+        "<link name=\"base\"/>",
+        "<link name=\"base\"/><link name=\"stray\"/>",
+    );
+    urdf_message(&text, &["several root links", "stray"]);
+}
+
+#[test]
+fn duplicate_link_and_joint_names() {
+    let text = two_link_with(
+        "<link name=\"tip\"/>",
+        "<link name=\"tip\"/><link name=\"l1\"/>",
+    );
+    urdf_message(&text, &["two <link> elements are named 'l1'"]);
+    let text = two_link_with("<joint name=\"tip_fixed\"", "<joint name=\"j1\"");
+    urdf_message(&text, &["two <joint> elements are named 'j1'"]);
+}
+
+#[test]
+fn unsupported_joint_types() {
+    for kind in ["floating", "planar", "spherical"] {
+        let text = std::fs::read_to_string(fixtures().join(format!("{kind}.urdf")))
+            .unwrap_or_else(|e| panic!("{e}"));
+        urdf_message(
+            &text,
+            &[
+                "joint 'j2'",
+                &format!("type '{kind}'"),
+                "revolute, continuous, prismatic or fixed",
+            ],
+        );
+    }
+    let text = two_link_with("type=\"revolute\"", "type=\"screw\"");
+    urdf_message(&text, &["cannot read URDF"]);
+}
+
+#[test]
+fn mimic_joint() {
+    let text = two_link_with(
+        "<joint name=\"j2\" type=\"revolute\">",
+        "<joint name=\"j2\" type=\"revolute\"><mimic joint=\"j1\"/>",
+    );
+    urdf_message(&text, &["joint 'j2'", "'mimic'"]);
+}
+
+// ---------------------------------------------------------------------------------------------
+// URDF: values.
+
+#[test]
+fn nan_and_infinite_joint_origin() {
+    let text = two_link_with(
+        "<origin xyz=\"0 0 0\" rpy=\"0 0 0\"/>",
+        "<origin xyz=\"0 nan 0\" rpy=\"0 0 0\"/>",
+    );
+    urdf_message(&text, &["joint 'j1'", "<origin xyz=\"0 NaN 0\">", "finite"]);
+    let text = two_link_with(
+        "<origin xyz=\"0 0 0\" rpy=\"0 0 0\"/>",
+        "<origin xyz=\"0 0 0\" rpy=\"inf 0 0\"/>",
+    );
+    urdf_message(&text, &["joint 'j1'", "<origin rpy=\"inf 0 0\">"]);
+}
+
+#[test]
+fn zero_and_nan_axis() {
+    let text = two_link_with("<axis xyz=\"0 0 1\"/>", "<axis xyz=\"0 0 0\"/>");
+    urdf_message(
+        &text,
+        &["joint 'j1'", "<axis xyz=\"0 0 0\">", "not all zero"],
+    );
+    let text = two_link_with("<axis xyz=\"0 0 1\"/>", "<axis xyz=\"NaN 0 1\"/>");
+    urdf_message(&text, &["joint 'j1'", "<axis xyz=\"NaN 0 1\">"]);
+}
+
+#[test]
+fn bad_limits() {
+    let limit = "<limit lower=\"-2\" upper=\"2\" effort=\"1\" velocity=\"5\"/>";
+    let text = two_link_with(
+        limit,
+        "<limit lower=\"nan\" upper=\"2\" effort=\"1\" velocity=\"5\"/>",
+    );
+    urdf_message(&text, &["joint 'j1'", "<limit lower=\"NaN\">"]);
+    let text = two_link_with(
+        limit,
+        "<limit lower=\"2\" upper=\"-2\" effort=\"1\" velocity=\"5\"/>",
+    );
+    urdf_message(&text, &["joint 'j1'", "lower <= upper"]);
+    let text = two_link_with(
+        limit,
+        "<limit lower=\"-2\" upper=\"2\" effort=\"-1\" velocity=\"5\"/>",
+    );
+    urdf_message(&text, &["joint 'j1'", "<limit effort=\"-1\">"]);
+    let text = two_link_with(
+        limit,
+        "<limit lower=\"-2\" upper=\"2\" effort=\"1\" velocity=\"inf\"/>",
+    );
+    urdf_message(&text, &["joint 'j1'", "<limit velocity=\"inf\">"]);
+}
+
+#[test]
+fn negative_and_nan_mass() {
+    let text = two_link_with("<mass value=\"0.1\"/>", "<mass value=\"-0.1\"/>");
+    urdf_message(
+        &text,
+        &["link 'l1'", "<inertial><mass value=\"-0.1\">", ">= 0"],
+    );
+    let text = two_link_with("<mass value=\"0.1\"/>", "<mass value=\"nan\"/>");
+    urdf_message(&text, &["link 'l1'", "<inertial><mass value=\"NaN\">"]);
+}
+
+#[test]
+fn negative_nan_and_indefinite_inertia() {
+    let text = two_link_with("ixx=\"1e-5\"", "ixx=\"-1e-5\"");
+    urdf_message(
+        &text,
+        &["link 'l1'", "<inertial><inertia", "positive semi-definite"],
+    );
+    // Products too large for the moments: eigenvalues 1e-4 +- 5e-3.
+    let text = two_link_with("ixy=\"0\"", "ixy=\"5e-3\"");
+    urdf_message(&text, &["link 'l1'", "positive semi-definite"]);
+    let text = two_link_with("izz=\"1e-4\"", "izz=\"inf\"");
+    urdf_message(&text, &["link 'l1'", "<inertial><inertia izz=\"inf\">"]);
+}
+
+#[test]
+fn nan_inertial_origin() {
+    let text = two_link_with("<origin xyz=\"0.05 0 0\"", "<origin xyz=\"0.05 0 nan\"");
+    urdf_message(
+        &text,
+        &["link 'l1'", "<inertial><origin xyz=\"0.05 0 NaN\">"],
+    );
+}
+
+#[test]
+fn vector_of_two_numbers() {
+    let text = two_link_with("<axis xyz=\"0 0 1\"/>", "<axis xyz=\"0 1\"/>");
+    urdf_message(&text, &["cannot read URDF", "expected 3"]);
+}
+
+#[test]
+fn origin_overflowing_when_composed() {
+    // Each origin is finite; the links fixed one to the other end up at 2e308 m = inf.
+    let text = two_link_with(
+        "<link name=\"tip\"/>",
+        "<link name=\"tip\"/><link name=\"tip2\"/>\n  <joint name=\"f2\" type=\"fixed\">\
+         <parent link=\"tip\"/><child link=\"tip2\"/><origin xyz=\"1e308 0 0\"/></joint>",
+    );
+    let text = edited(
+        &text,
+        "<origin xyz=\"0.1 0 0\" rpy=\"0 0 0\"/>\n  </joint>\n  <link name=\"tip\"/>",
+        "<origin xyz=\"1e308 0 0\"/>\n  </joint>\n  <link name=\"tip\"/>",
+    );
+    urdf_message(
+        &text,
+        &["joint 'f2'", "<origin xyz=\"1e308 0 0\">", "stays finite"],
+    );
+}
+
+// ---------------------------------------------------------------------------------------------
+// Finite values whose derived quantities overflow (found while probing for the fuzzer).
+
+#[test]
+fn joint_axis_whose_norm_overflows() {
+    let text = paper_with("axis = [0.0, 0.0, 1.0]", "axis = [1e300, 1e300, 0.0]");
+    scenario_message(&text, &["robot.joints[0].axis", "non-zero direction"]);
+    let text = two_link_with("<axis xyz=\"0 0 1\"/>", "<axis xyz=\"1e300 1e300 0\"/>");
+    urdf_message(&text, &["joint 'j1'", "<axis xyz=\"1e300 1e300 0\">"]);
+}
+
+#[test]
+fn object_inertia_that_overflows() {
+    let shape = "kind = \"box\", half_extents = [0.0545, 0.0143, 0.02]";
+    let text = paper_with(
+        shape,
+        "kind = \"box\", half_extents = [1e200, 0.0143, 0.02]",
+    );
+    scenario_message(
+        &text,
+        &["object.inertia[1] (of a solid of the shape and mass) = inf"],
+    );
+}
+
+#[test]
+fn tiny_and_huge_numbers_are_printed_short() {
+    let text = paper_with("rest_length = 0.0245", "rest_length = 1e-300");
+    scenario_message(
+        &text,
+        &["contacts[0].desired_force = 2", "rest length 1e-300 m"],
+    );
+    let text = paper_with("stiffness = 1000.0", "stiffness = -1e300");
+    scenario_message(&text, &["contacts[0].pad.stiffness = -1e300 is invalid"]);
+}
