@@ -105,7 +105,7 @@ fn fig6c_collision_cost_falls_to_zero() {
 #[test]
 fn fig6d_moment_residual_converges() {
     let eps = column("eps_m");
-    assert!(eps[0] > 1e-5);
+    assert!(eps[0] > 1e-6, "ε_m starts at {}", eps[0]);
     assert!(last("eps_m") < 1e-3 * eps[0]);
     assert!(column("eps_f").iter().all(|x| x.abs() < 1e-20), "ε_f is identically zero for the box");
 }

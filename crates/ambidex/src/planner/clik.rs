@@ -259,14 +259,12 @@ impl Planner {
             if let Some(h) = self.least_compatible(ws, st) {
                 st.tasks[h].in_stack = false;
                 report.removed = Some(h + 2);
-                self.compose(model, grasp, ws, st, &mut report);
             }
         }
         // Layer 2 (36)-(37): once the system is safe (the next sample's predicted cost is at
         // or below C̲ too, so a reinsertion cannot be undone at the next step), reinsert, at
         // its old priority, a removed task whose own step keeps the cost at or below C̲.
-        let safe = report.removed.is_none()
-            && self.predicted_cost(model, grasp, ws, st, None)? <= self.supervisor.insert_threshold;
+        let safe = report.removed.is_none() && predicted <= self.supervisor.insert_threshold;
         for h in 0..self.tasks.len() {
             if !safe || st.tasks[h].in_stack {
                 continue;
@@ -274,7 +272,6 @@ impl Planner {
             if self.predicted_cost(model, grasp, ws, st, Some(h))? <= self.supervisor.insert_threshold {
                 st.tasks[h].in_stack = true;
                 report.inserted = Some(h + 2);
-                self.compose(model, grasp, ws, st, &mut report);
                 break;
             }
         }
@@ -494,7 +491,8 @@ impl Planner {
     }
 
     /// The task in the stack with the largest compatibility metric (35),
-    /// M_h = ‖∇C_Σ J_h†‖ (the current gradient, in ws.grad).
+    /// M_h = ‖∇C_Σ J_h†‖ (the current gradient, in ws.grad); none if every M_h vanishes (no
+    /// task works against the constraints, so removing one would not help).
     fn least_compatible(&self, ws: &mut PlannerWorkspace, st: &PlannerState) -> Option<usize> {
         let mut best: Option<(usize, f64)> = None;
         for (h, task) in self.tasks.iter().enumerate() {
@@ -515,7 +513,7 @@ impl Planner {
                 best = Some((h, metric));
             }
         }
-        best.map(|(h, _)| h)
+        best.filter(|(_, m)| *m > 1e-12).map(|(h, _)| h)
     }
 }
 
@@ -545,13 +543,15 @@ fn damped_rows_solve(a: &DMatrix<f64>, dim: usize, r: &DVector<f64>, lambda: f64
             gram[(i, k)] = g + if i == k { lambda * lambda } else { 0.0 };
         }
     }
-    // Cholesky G = L Lᵀ in the lower triangle; a pivot ≤ 0 marks a dropped (null) row.
+    // Cholesky G = L Lᵀ in the lower triangle; a zero pivot marks a dropped row.
+    let max_diag = (0..dim).map(|j| gram[(j, j)]).fold(f64::MIN_POSITIVE, f64::max);
     for j in 0..dim {
         let mut d = gram[(j, j)];
         for k in 0..j {
             d -= gram[(j, k)] * gram[(j, k)];
         }
-        let pivot = if d > 1e-300 { d.sqrt() } else { 0.0 };
+        // A pivot below 1e-12 of the largest diagonal is a dependent row: dropped.
+        let pivot = if d > 1e-12 * max_diag { d.sqrt() } else { 0.0 };
         gram[(j, j)] = pivot;
         for i in j + 1..dim {
             let mut s = gram[(i, j)];

@@ -304,6 +304,10 @@ pub struct PlannerSection {
     pub physical_clearance: Option<f64>,
 }
 
+fn tips() -> String {
+    "tips".to_string()
+}
+
 fn augmented() -> String {
     "augmented".to_string()
 }
@@ -388,6 +392,11 @@ pub enum ConstraintSection {
         /// γ of (30).
         #[serde(default = "one")]
         weight: f64,
+        /// Between which points: "tips" (the finger frames, by forward kinematics) or
+        /// "on_object" (where the contact variables put the finger frames on the object at its
+        /// initial, desired pose).
+        #[serde(default = "tips")]
+        points: String,
     },
 }
 

@@ -5,7 +5,7 @@ use nalgebra::DVector;
 use super::build::Check;
 use super::file::{ConstraintSection, TaskSection};
 use super::{Scenario, ScenarioError};
-use crate::planner::constraints::{Constraint, FingerCollision, JointLimitCost};
+use crate::planner::constraints::{Constraint, FingerCollision, FingerPoints, JointLimitCost};
 use crate::planner::tasks::{
     FrictionlessEquilibrium, Manipulability, ManipulabilityIndex, SecondaryTask,
     SymmetricPlacement,
@@ -221,11 +221,18 @@ impl Scenario {
                 let n = self.model.nq();
                 Box::new(JointLimitCost { lower: vec![*lower; n], upper: vec![*upper; n], delta: *delta, k: *kj, weight: *weight })
             }
-            ConstraintSection::FingerCollision { safety_distance, gain, weight } => {
+            ConstraintSection::FingerCollision { safety_distance, gain, weight, points } => {
                 c.positive(format!("{field}.safety_distance"), *safety_distance)?;
                 c.positive(format!("{field}.gain"), *gain)?;
                 c.positive(format!("{field}.weight"), *weight)?;
-                Box::new(FingerCollision { safety_distance: *safety_distance, gain: *gain, weight: *weight })
+                let points = match points.as_str() {
+                    "tips" => FingerPoints::TipFrames,
+                    "on_object" => FingerPoints::OnObject(self.object_pose),
+                    other => {
+                        return Err(c.invalid(format!("{field}.points"), format!("\"{other}\""), "\"tips\" or \"on_object\""))
+                    }
+                };
+                Box::new(FingerCollision { safety_distance: *safety_distance, gain: *gain, weight: *weight, points })
             }
         })
     }

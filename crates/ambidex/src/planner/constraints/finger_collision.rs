@@ -1,11 +1,24 @@
-use nalgebra::DVector;
+use nalgebra::{DVector, Matrix3x2, Point3, Vector2, Vector3};
 
 use super::Constraint;
 use crate::planner::tasks::TaskContext;
+use crate::spatial::Placement;
+
+/// Where a finger is, for the distances d_{ii'} of (76)-(77).
+#[derive(Debug, Clone, PartialEq)]
+pub enum FingerPoints {
+    /// The finger frame origins o_{f_i} from the robot's forward kinematics: functions of q.
+    TipFrames,
+    /// The finger frame origins as the contact variables place them on the object at this pose
+    /// (the desired pose, held in the case study): `T_o (c°(ξ_i) + (l_i − Δl_i) n̂°(ξ_i))`, equal
+    /// to o_{f_i} wherever the main task holds, but functions of the chart coordinates ξ: the
+    /// cost then pulls on the sliding contacts, so the supervisor's metric (35) sees which
+    /// sliding task drives fingers together.
+    OnObject(Placement),
+}
 
 /// Finger collision avoidance (76)-(77): over every pair of fingers,
-/// `c_{ii'} = k_{ii'} (d_s − d_{ii'}) / d_{ii'}²` when their tips are closer than d_s, else 0;
-/// d_{ii'} is the distance between the finger frames' origins o_{f_i}.
+/// `c_{ii'} = k_{ii'} (d_s − d_{ii'}) / d_{ii'}²` when they are closer than d_s, else 0.
 #[derive(Debug, Clone)]
 pub struct FingerCollision {
     /// d_s (m).
@@ -14,6 +27,8 @@ pub struct FingerCollision {
     pub gain: f64,
     /// γ of (30).
     pub weight: f64,
+    /// Which points d_{ii'} measures between.
+    pub points: FingerPoints,
 }
 
 impl FingerCollision {
@@ -29,7 +44,39 @@ impl FingerCollision {
         )
     }
 
-    /// The smallest tip-to-tip distance of the grasp (m).
+    /// Finger i's point and, for [`FingerPoints::OnObject`], its derivative with respect to ξ_i.
+    fn point(&self, ctx: &TaskContext, i: usize) -> (Vector3<f64>, Option<Matrix3x2<f64>>) {
+        match &self.points {
+            FingerPoints::TipFrames => (ctx.kinematics.fingers[i].finger_position, None),
+            FingerPoints::OnObject(object) => {
+                let f = &ctx.grasp.fingers[i];
+                let Some(chart) = ctx.grasp.object.chart(f.chart) else {
+                    return (ctx.kinematics.fingers[i].finger_position, None);
+                };
+                let eta = &ctx.state.eta[i];
+                let cp = chart.eval(&Vector2::new(eta[0], eta[1]));
+                let arm = f.pad.rest_length - ctx.state.delta_l[i];
+                let local = cp.position + cp.normal * arm;
+                let r = object.rotation.matrix();
+                let d = r * (cp.tangents + cp.normal_jacobian * arm);
+                (object.transform_point(&Point3::from(local)).coords, Some(d))
+            }
+        }
+    }
+
+    /// The smallest distance between two fingers' points (m).
+    pub fn min_point_distance(&self, ctx: &TaskContext) -> f64 {
+        let n = ctx.grasp.fingers.len();
+        let mut min = f64::INFINITY;
+        for i in 0..n {
+            for k in i + 1..n {
+                min = min.min((self.point(ctx, i).0 - self.point(ctx, k).0).norm());
+            }
+        }
+        min
+    }
+
+    /// The smallest tip-to-tip distance of the grasp (m), between the finger frames.
     pub fn min_distance(ctx: &TaskContext) -> f64 {
         let f = &ctx.kinematics.fingers;
         let mut min = f64::INFINITY;
@@ -52,34 +99,50 @@ impl Constraint for FingerCollision {
     }
 
     fn cost(&self, ctx: &TaskContext) -> f64 {
-        let f = &ctx.kinematics.fingers;
+        let n = ctx.grasp.fingers.len();
         let mut c = 0.0;
-        for i in 0..f.len() {
-            for k in i + 1..f.len() {
-                c += self.term((f[i].finger_position - f[k].finger_position).norm()).0;
+        for i in 0..n {
+            for k in i + 1..n {
+                c += self.term((self.point(ctx, i).0 - self.point(ctx, k).0).norm()).0;
             }
         }
         c
     }
 
     fn add_gradient(&self, ctx: &TaskContext, scale: f64, gradient: &mut DVector<f64>) {
-        let f = &ctx.kinematics.fingers;
+        let n = ctx.grasp.fingers.len();
         let jf = &ctx.kinematics.finger_jacobians;
-        for i in 0..f.len() {
-            for k in i + 1..f.len() {
-                let diff = f[i].finger_position - f[k].finger_position;
+        for i in 0..n {
+            let (p_i, d_i) = self.point(ctx, i);
+            for k in i + 1..n {
+                let (p_k, d_k) = self.point(ctx, k);
+                let diff = p_i - p_k;
                 let d = diff.norm();
                 let (_, dc_dd) = self.term(d);
                 if dc_dd == 0.0 {
                     continue;
                 }
-                // ∂d/∂q = (p_i − p_k)ᵀ (J_{P,i} − J_{P,k}) / d.
+                // ∂d/∂q̃ = (p_i − p_k)ᵀ (∂p_i/∂q̃ − ∂p_k/∂q̃) / d.
                 let u = diff / d;
-                for c in 0..ctx.grasp.nq {
-                    let dp = (jf[i][(0, c)] - jf[k][(0, c)]) * u.x
-                        + (jf[i][(1, c)] - jf[k][(1, c)]) * u.y
-                        + (jf[i][(2, c)] - jf[k][(2, c)]) * u.z;
-                    gradient[c] += scale * dc_dd * dp;
+                for (finger, sign, d_xi) in [(i, 1.0, d_i), (k, -1.0, d_k)] {
+                    match d_xi {
+                        None => {
+                            for c in 0..ctx.grasp.nq {
+                                let dp = jf[finger][(0, c)] * u.x + jf[finger][(1, c)] * u.y + jf[finger][(2, c)] * u.z;
+                                gradient[c] += scale * dc_dd * sign * dp;
+                            }
+                        }
+                        Some(dxi) => {
+                            let f = &ctx.grasp.fingers[finger];
+                            let mut col = ctx.grasp.eta_offset(finger);
+                            for var in f.mask.free_indices() {
+                                if var < 2 {
+                                    gradient[col] += scale * dc_dd * sign * u.dot(&dxi.column(var));
+                                }
+                                col += 1;
+                            }
+                        }
+                    }
                 }
             }
         }

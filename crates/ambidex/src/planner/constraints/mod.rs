@@ -7,7 +7,7 @@ mod joint_limits;
 
 use nalgebra::DVector;
 
-pub use finger_collision::FingerCollision;
+pub use finger_collision::{FingerCollision, FingerPoints};
 pub use joint_limits::JointLimitCost;
 
 use super::tasks::TaskContext;
