@@ -7,6 +7,7 @@
 
 pub mod surface;
 pub mod kinematics;
+pub mod dynamics;
 pub mod model;
 pub mod spatial;
 pub mod contact;

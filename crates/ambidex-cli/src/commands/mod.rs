@@ -1,7 +1,10 @@
 //! One file per command; `run` dispatches.
 
 mod classify;
+mod dynamics;
 mod fk;
+mod run;
+mod scenario;
 
 use std::process::ExitCode;
 
@@ -16,6 +19,12 @@ pub enum Command {
     Fk(fk::FkArgs),
     /// The kinematic classification of a scenario's initial grasp (Section II-C).
     Classify(classify::ClassifyArgs),
+    /// Mass matrix, bias (C(q, v) v + g) and gravity torques of a URDF at a configuration, as JSON.
+    Dynamics(dynamics::DynamicsArgs),
+    /// Runs a scenario (default: the paper's case study) and writes its results.
+    Run(run::RunArgs),
+    /// Inspects a scenario: validate, show the resolved file, export the robot as URDF.
+    Scenario(scenario::ScenarioArgs),
 }
 
 /// Runs a command (`None`: the default job).
@@ -23,14 +32,9 @@ pub fn run(command: Option<Command>) -> Result<ExitCode, CliError> {
     match command {
         Some(Command::Fk(args)) => fk::run(&args),
         Some(Command::Classify(args)) => classify::run(&args),
-        None => default_job(),
+        Some(Command::Dynamics(args)) => dynamics::run(&args),
+        Some(Command::Run(args)) => run::run(&args),
+        Some(Command::Scenario(args)) => scenario::run(&args),
+        None => run::run(&run::RunArgs::default()),
     }
-}
-
-/// `ambidex` with no command: the paper's case study. At this stage: its grasp analysis.
-fn default_job() -> Result<ExitCode, CliError> {
-    let s = classify::load_scenario(None)?;
-    let class = classify::initial_class(&s)?;
-    println!("{}", classify::describe(&s, &class));
-    Ok(ExitCode::SUCCESS)
 }

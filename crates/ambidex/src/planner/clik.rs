@@ -181,6 +181,9 @@ pub struct PlannerWorkspace {
     /// (dim_max × dim_max), for the successive scheme.
     projected: DMatrix<f64>,
     gram: DMatrix<f64>,
+    /// Scratch: the Gram matrix of the damped main task (m × m) and a solve vector (max(m, dim)).
+    main_gram: DMatrix<f64>,
+    solve: DVector<f64>,
 }
 
 impl PlannerWorkspace {
@@ -214,6 +217,8 @@ impl PlannerWorkspace {
             ke: DVector::zeros(dim_max),
             projected: DMatrix::zeros(dim_max, n),
             gram: DMatrix::zeros(dim_max, dim_max),
+            main_gram: DMatrix::zeros(m, m),
+            solve: DVector::zeros(m.max(dim_max)),
         }
     }
 }
@@ -372,7 +377,7 @@ impl Planner {
             report.singular_ratio = Some(ws.rows.first_block_min_ratio);
         }
         if self.damping > 0.0 {
-            damped_solve(&ws.j_scaled, &ws.b, self.damping, &mut ws.y);
+            damped_rows_solve(&ws.j_scaled, m, &ws.b, self.damping, &mut ws.main_gram, &mut ws.solve, &mut ws.y);
         } else {
             ws.rows.solve_first_block(&ws.b, &mut ws.y);
         }
@@ -404,7 +409,7 @@ impl Planner {
                             ws.projected[(k, c)] = ws.u[c];
                         }
                     }
-                    damped_rows_solve(&ws.projected, dim, &ws.ke, self.task_damping, &mut ws.gram, &mut ws.u);
+                    damped_rows_solve(&ws.projected, dim, &ws.ke, self.task_damping, &mut ws.gram, &mut ws.solve, &mut ws.u);
                 }
             }
             ws.y.axpy(status.rho, &ws.u, 1.0);
@@ -533,9 +538,20 @@ fn own_pseudo_inverse_times(rows: &mut RowSpace, j: &DMatrix<f64>, dim: usize, v
     rows.solve_first_block(v, u);
 }
 
-/// u = Aᵀ(AAᵀ + λ²I)⁻¹ r over the first `dim` rows of `a`, by an in-place Cholesky of the
-/// small Gram matrix (allocation-free). A zero Gram matrix (no row left) gives u = 0.
-fn damped_rows_solve(a: &DMatrix<f64>, dim: usize, r: &DVector<f64>, lambda: f64, gram: &mut DMatrix<f64>, u: &mut DVector<f64>) {
+/// u = Aᵀ(AAᵀ + λ²I)⁻¹ r over the first `dim` rows of `a`, the damped least-squares solution
+/// (the main task's damped option, and the successive scheme's task step), by an in-place
+/// Cholesky of the Gram matrix (allocation-free; `x` is scratch of at least `dim`). A row whose
+/// pivot vanishes is dropped; no row left gives u = 0.
+#[allow(clippy::too_many_arguments)]
+fn damped_rows_solve(
+    a: &DMatrix<f64>,
+    dim: usize,
+    r: &DVector<f64>,
+    lambda: f64,
+    gram: &mut DMatrix<f64>,
+    x: &mut DVector<f64>,
+    u: &mut DVector<f64>,
+) {
     let n = a.ncols();
     for i in 0..dim {
         for k in 0..=i {
@@ -561,10 +577,8 @@ fn damped_rows_solve(a: &DMatrix<f64>, dim: usize, r: &DVector<f64>, lambda: f64
             gram[(i, j)] = if pivot > 0.0 { s / pivot } else { 0.0 };
         }
     }
-    // Solve L z = r, Lᵀ x = z (x stored in the upper triangle's last column is not needed:
-    // reuse the diagonal-free upper part as scratch via a small fixed loop).
-    let mut x = [0.0f64; 16];
-    let m = dim.min(x.len());
+    // Solve L z = r, then Lᵀ x = z, in `x`.
+    let m = dim;
     for i in 0..m {
         let mut s = r[i];
         for k in 0..i {
@@ -584,18 +598,5 @@ fn damped_rows_solve(a: &DMatrix<f64>, dim: usize, r: &DVector<f64>, lambda: f64
         for c in 0..n {
             u[c] += a[(i, c)] * xi;
         }
-    }
-}
-
-/// y = Ĵᵀ(ĴĴᵀ + λ²I)⁻¹ b, the damped least-squares solution.
-fn damped_solve(j: &DMatrix<f64>, b: &DVector<f64>, lambda: f64, y: &mut DVector<f64>) {
-    let m = j.nrows();
-    let mut a = j * j.transpose();
-    for k in 0..m {
-        a[(k, k)] += lambda * lambda;
-    }
-    match a.cholesky() {
-        Some(ch) => y.copy_from(&(j.transpose() * ch.solve(b))),
-        None => y.fill(f64::NAN),
     }
 }

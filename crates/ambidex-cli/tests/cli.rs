@@ -1,0 +1,495 @@
+//! The built `ambidex` binary on bad input: exit code 2, a one-paragraph error on standard
+//! error that names the place (file, option, field or element), and never a panic. Plus the
+//! command-line contract's shapes on good input (`--q -0.5,1.2` and `--q=-0.5,1.2`).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+const BIN: &str = env!("CARGO_BIN_EXE_ambidex");
+
+fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../ambidex/tests/fixtures")
+        .join(name)
+}
+
+fn paper_toml() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper.toml")
+}
+
+fn run(args: &[&str]) -> Output {
+    match Command::new(BIN).args(args).output() {
+        Ok(out) => out,
+        Err(e) => panic!("cannot run {BIN}: {e}"),
+    }
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+/// Runs `args`, checks exit code 2, no panic, nothing on stdout and a one-paragraph
+/// `error: ...` naming every `part`; returns the message.
+fn bad_input(args: &[&str], parts: &[&str]) -> String {
+    let out = run(args);
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "args {args:?}, stderr: {err}");
+    assert!(!err.contains("panicked"), "a panic: {err}");
+    assert!(out.stdout.is_empty(), "stdout: {}", text(&out.stdout));
+    let msg = err.trim();
+    assert!(msg.starts_with("error: "), "{msg}");
+    assert!(!msg.contains("\n\n"), "more than one paragraph: {msg}");
+    for p in parts {
+        assert!(msg.contains(p), "{p:?} missing from: {msg}");
+    }
+    msg.to_string()
+}
+
+/// Runs `args`, checks success, returns stdout parsed as JSON.
+fn json_output(args: &[&str]) -> Value {
+    let out = run(args);
+    assert_eq!(out.status.code(), Some(0), "stderr: {}", text(&out.stderr));
+    match serde_json::from_slice(&out.stdout) {
+        Ok(v) => v,
+        Err(e) => panic!("not JSON ({e}): {}", text(&out.stdout)),
+    }
+}
+
+/// A scenario file: paper.toml with the first `old` replaced by `new`, in a per-test folder.
+fn paper_variant(test: &str, old: &str, new: &str) -> PathBuf {
+    let paper = std::fs::read_to_string(paper_toml()).unwrap_or_else(|e| panic!("{e}"));
+    assert!(paper.contains(old), "paper.toml has no {old:?}");
+    write_file(
+        test,
+        "scenario.toml",
+        paper.replacen(old, new, 1).as_bytes(),
+    )
+}
+
+fn write_file(test: &str, name: &str, bytes: &[u8]) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("cli")
+        .join(test);
+    std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("{e}"));
+    let path = dir.join(name);
+    std::fs::write(&path, bytes).unwrap_or_else(|e| panic!("{e}"));
+    path
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap_or_else(|| panic!("non-UTF-8 path {p:?}"))
+}
+
+// ---------------------------------------------------------------------------------------------
+// fk: good input, the contract's shape.
+
+fn check_fk_shape(doc: &Value, frames: &[&str]) {
+    assert_eq!(doc["joints"], serde_json::json!(["j1", "j2"]));
+    let Some(map) = doc["frames"].as_object() else {
+        panic!("no frames object: {doc}");
+    };
+    assert_eq!(map.len(), frames.len(), "{doc}");
+    for name in frames {
+        let f = &map[*name];
+        assert_eq!(f["position"].as_array().map(Vec::len), Some(3), "{f}");
+        let rows = f["rotation"].as_array().map(|r| {
+            r.iter()
+                .map(|x| x.as_array().map(Vec::len))
+                .collect::<Vec<_>>()
+        });
+        assert_eq!(rows, Some(vec![Some(3); 3]), "{f}");
+        let rows = f["jacobian"].as_array().map(|r| {
+            r.iter()
+                .map(|x| x.as_array().map(Vec::len))
+                .collect::<Vec<_>>()
+        });
+        assert_eq!(rows, Some(vec![Some(2); 6]), "{f}");
+    }
+}
+
+#[test]
+fn fk_negative_q_as_separate_and_joined_value() {
+    let urdf = fixture("two_link.urdf");
+    let separate = json_output(&[
+        "fk",
+        "--urdf",
+        s(&urdf),
+        "--q",
+        "-0.5,1.2",
+        "--frame",
+        "tip",
+    ]);
+    let joined = json_output(&["fk", "--urdf", s(&urdf), "--q=-0.5,1.2", "--frame", "tip"]);
+    check_fk_shape(&separate, &["tip"]);
+    assert_eq!(separate, joined);
+    // 2R arm, 0.1 m links: tip at l (cos q1 + cos(q1 + q2), sin q1 + sin(q1 + q2)).
+    let p = &separate["frames"]["tip"]["position"];
+    let x = 0.1 * ((-0.5f64).cos() + 0.7f64.cos());
+    let y = 0.1 * ((-0.5f64).sin() + 0.7f64.sin());
+    assert!((p[0].as_f64().unwrap_or(f64::NAN) - x).abs() < 1e-12, "{p}");
+    assert!((p[1].as_f64().unwrap_or(f64::NAN) - y).abs() < 1e-12, "{p}");
+}
+
+#[test]
+fn fk_every_frame_by_default() {
+    let doc = json_output(&["fk", "--urdf", s(&fixture("two_link.urdf")), "--q", "0,0"]);
+    check_fk_shape(&doc, &["base", "l1", "l2", "tip"]);
+}
+
+// ---------------------------------------------------------------------------------------------
+// fk: bad values.
+
+#[test]
+fn fk_wrong_q_length() {
+    let urdf = fixture("two_link.urdf");
+    bad_input(
+        &["fk", "--urdf", s(&urdf), "--q", "0.1"],
+        &["--q has 1 values", "2 movable joints", "j1, j2"],
+    );
+    bad_input(
+        &["fk", "--urdf", s(&urdf), "--q", "0.1,0.2,0.3"],
+        &["--q has 3 values"],
+    );
+    bad_input(
+        &["fk", "--urdf", s(&urdf), "--q", ""],
+        &["--q has 0 values"],
+    );
+}
+
+#[test]
+fn fk_unknown_frame() {
+    let urdf = fixture("two_link.urdf");
+    bad_input(
+        &[
+            "fk",
+            "--urdf",
+            s(&urdf),
+            "--q",
+            "0,0",
+            "--frame",
+            "tip",
+            "--frame",
+            "nope",
+        ],
+        &["frame named 'nope'", "base, l1, l2, tip"],
+    );
+}
+
+#[test]
+fn fk_non_numeric_q() {
+    let urdf = fixture("two_link.urdf");
+    bad_input(
+        &["fk", "--urdf", s(&urdf), "--q", "0.1,abc"],
+        &["--q", "entry 2", "'abc'", "not a number"],
+    );
+    bad_input(
+        &["fk", "--urdf", s(&urdf), "--q=0.1,,0.2"],
+        &["--q", "entry 2"],
+    );
+}
+
+#[test]
+fn fk_non_finite_q() {
+    let urdf = fixture("two_link.urdf");
+    bad_input(
+        &["fk", "--urdf", s(&urdf), "--q", "nan,0"],
+        &["--q", "entry 1", "not finite"],
+    );
+    bad_input(
+        &["fk", "--urdf", s(&urdf), "--q=0,-inf"],
+        &["--q", "entry 2", "not finite"],
+    );
+}
+
+#[test]
+fn fk_missing_option_is_a_usage_error() {
+    let out = run(&["fk", "--urdf", s(&fixture("two_link.urdf"))]);
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("--q") && !err.contains("panicked"), "{err}");
+}
+
+// ---------------------------------------------------------------------------------------------
+// fk: bad URDF files.
+
+#[test]
+fn fk_missing_urdf_file() {
+    let urdf = fixture("no_such.urdf");
+    bad_input(
+        &["fk", "--urdf", s(&urdf), "--q", "0"],
+        &["no_such.urdf", "cannot read URDF"],
+    );
+}
+
+#[test]
+fn fk_empty_and_garbage_urdf() {
+    bad_input(
+        &["fk", "--urdf", s(&fixture("empty.urdf")), "--q", "0"],
+        &["empty.urdf", "cannot read URDF"],
+    );
+    bad_input(
+        &["fk", "--urdf", s(&fixture("garbage.bin")), "--q", "0"],
+        &["garbage.bin", "cannot read URDF"],
+    );
+}
+
+#[test]
+fn fk_urdf_with_a_cycle() {
+    bad_input(
+        &["fk", "--urdf", s(&fixture("cycle.urdf")), "--q", "0,0"],
+        &["cycle.urdf", "cycle"],
+    );
+}
+
+#[test]
+fn fk_unsupported_joint_types() {
+    for kind in ["floating", "planar", "spherical"] {
+        let urdf = fixture(&format!("{kind}.urdf"));
+        bad_input(
+            &["fk", "--urdf", s(&urdf), "--q", "0,0"],
+            &[
+                &format!("{kind}.urdf"),
+                "joint 'j2'",
+                &format!("type '{kind}'"),
+            ],
+        );
+    }
+}
+
+#[test]
+fn fk_urdf_with_nan_origin() {
+    let good = std::fs::read_to_string(fixture("two_link.urdf")).unwrap_or_else(|e| panic!("{e}"));
+    let bad = good.replacen("<origin xyz=\"0 0 0\"", "<origin xyz=\"0 0 nan\"", 1);
+    let urdf = write_file("fk_urdf_with_nan_origin", "robot.urdf", bad.as_bytes());
+    bad_input(
+        &["fk", "--urdf", s(&urdf), "--q", "0,0"],
+        &["robot.urdf", "joint 'j1'", "<origin xyz=\"0 0 NaN\">"],
+    );
+}
+
+#[test]
+fn fk_urdf_with_negative_mass() {
+    let good = std::fs::read_to_string(fixture("two_link.urdf")).unwrap_or_else(|e| panic!("{e}"));
+    let bad = good.replacen("<mass value=\"0.1\"/>", "<mass value=\"-1\"/>", 1);
+    let urdf = write_file("fk_urdf_with_negative_mass", "robot.urdf", bad.as_bytes());
+    bad_input(
+        &["fk", "--urdf", s(&urdf), "--q", "0,0"],
+        &["robot.urdf", "link 'l1'", "<inertial><mass value=\"-1\">"],
+    );
+}
+
+// ---------------------------------------------------------------------------------------------
+// dynamics (the same URDF loading and value parsing).
+
+#[test]
+fn dynamics_good_input_shape() {
+    let urdf = fixture("two_link.urdf");
+    let doc = json_output(&[
+        "dynamics",
+        "--urdf",
+        s(&urdf),
+        "--q",
+        "-0.5,1.2",
+        "--v=-0.1,0.2",
+        "--gravity",
+        "0,-9.81,0",
+    ]);
+    assert_eq!(doc["joints"], serde_json::json!(["j1", "j2"]));
+    let m = doc["mass_matrix"].as_array().map(|r| {
+        r.iter()
+            .map(|x| x.as_array().map(Vec::len))
+            .collect::<Vec<_>>()
+    });
+    assert_eq!(m, Some(vec![Some(2); 2]), "{doc}");
+    assert_eq!(doc["bias"].as_array().map(Vec::len), Some(2), "{doc}");
+    assert_eq!(doc["gravity"].as_array().map(Vec::len), Some(2), "{doc}");
+}
+
+#[test]
+fn dynamics_wrong_v_length_and_bad_gravity() {
+    let urdf = fixture("two_link.urdf");
+    bad_input(
+        &["dynamics", "--urdf", s(&urdf), "--q", "0,0", "--v", "0"],
+        &["--v has 1 values"],
+    );
+    bad_input(
+        &[
+            "dynamics",
+            "--urdf",
+            s(&urdf),
+            "--q",
+            "0,0",
+            "--v",
+            "0,0",
+            "--gravity",
+            "0,-9.81",
+        ],
+        &["--gravity has 2 values"],
+    );
+    bad_input(
+        &["dynamics", "--urdf", s(&urdf), "--q", "0,0", "--v", "0,x"],
+        &["--v", "'x'"],
+    );
+    bad_input(
+        &[
+            "dynamics",
+            "--urdf",
+            s(&urdf),
+            "--q",
+            "0,0",
+            "--v",
+            "0,0",
+            "--gravity=0,0,inf",
+        ],
+        &["--gravity", "not finite"],
+    );
+}
+
+#[test]
+fn dynamics_bad_urdf() {
+    bad_input(
+        &[
+            "dynamics",
+            "--urdf",
+            s(&fixture("cycle.urdf")),
+            "--q",
+            "0,0",
+            "--v",
+            "0,0",
+        ],
+        &["cycle.urdf", "cycle"],
+    );
+}
+
+// ---------------------------------------------------------------------------------------------
+// classify.
+
+#[test]
+fn classify_the_paper_as_json() {
+    let doc = json_output(&["classify", s(&paper_toml()), "--json"]);
+    for key in [
+        "scenario",
+        "redundant",
+        "indeterminate",
+        "indeterminate_dim",
+        "indeterminate_motions",
+        "fingers",
+    ] {
+        assert!(doc.get(key).is_some(), "no {key}: {doc}");
+    }
+    assert_eq!(doc["fingers"].as_array().map(Vec::len), Some(4));
+}
+
+#[test]
+fn classify_missing_empty_and_garbage_files() {
+    bad_input(
+        &["classify", s(&fixture("no_such.toml"))],
+        &["no_such.toml", "cannot read the scenario"],
+    );
+    let empty = write_file("classify_empty", "empty.toml", b"");
+    bad_input(&["classify", s(&empty)], &["empty.toml:1:1", "empty"]);
+    bad_input(
+        &["classify", s(&fixture("garbage.bin")), "--json"],
+        &["garbage.bin", "UTF-8"],
+    );
+}
+
+#[test]
+fn classify_syntax_error_with_line_and_hint() {
+    let path = paper_variant("classify_syntax", "stiffness = 1000.0", "stifness = 1000.0");
+    bad_input(
+        &["classify", s(&path)],
+        &[
+            "scenario.toml:203:",
+            "contacts[0].pad.stifness",
+            "did you mean `stiffness`?",
+        ],
+    );
+    let path = paper_variant("classify_syntax2", "\nmass = 0.03\n", "\nmass = [0.03]\n");
+    bad_input(
+        &["classify", s(&path)],
+        &["scenario.toml:", "object.mass", "invalid type"],
+    );
+}
+
+#[test]
+fn classify_out_of_range_value() {
+    let path = paper_variant("classify_range", "stiffness = 1000.0", "stiffness = -1.0");
+    bad_input(
+        &["classify", s(&path), "--json"],
+        &["scenario.toml", "contacts[0].pad.stiffness = -1", "> 0"],
+    );
+}
+
+#[test]
+fn classify_wrong_q_length() {
+    let path = paper_variant("classify_q", "q = [1.2003, ", "q = [");
+    bad_input(&["classify", s(&path)], &["initial.q", "14 entries"]);
+}
+
+#[test]
+fn classify_unknown_frame_and_duplicate_finger() {
+    let path = paper_variant(
+        "classify_frame",
+        "tip_frame = \"tip3\"",
+        "tip_frame = \"tip33\"",
+    );
+    bad_input(
+        &["classify", s(&path)],
+        &["contacts[2].tip_frame = \"tip33\""],
+    );
+    let path = paper_variant(
+        "classify_finger",
+        "finger = \"finger4\"",
+        "finger = \"finger3\"",
+    );
+    bad_input(
+        &["classify", s(&path)],
+        &["contacts[3].finger = \"finger3\""],
+    );
+}
+
+#[test]
+fn classify_urdf_error_said_once() {
+    let path = fixture("urdf_scenario/cycle_urdf.toml");
+    let msg = bad_input(
+        &["classify", s(&path)],
+        &["cycle_urdf.toml", "robot:", "cycle.urdf", "cycle"],
+    );
+    assert_eq!(msg.matches("no root link").count(), 1, "{msg}");
+}
+
+#[test]
+fn classify_duplicate_key() {
+    let path = paper_variant(
+        "classify_duplicate_key",
+        "name = \"j3\"",
+        "name = \"j3\"\nname = \"j33\"",
+    );
+    bad_input(
+        &["classify", s(&path)],
+        &["scenario.toml:", "duplicate key"],
+    );
+}
+
+#[test]
+fn classify_urdf_that_does_not_exist() {
+    let path = fixture("urdf_scenario/missing_urdf.toml");
+    bad_input(
+        &["classify", s(&path)],
+        &["robot.urdf = \"no_such_robot.urdf\"", "not found"],
+    );
+}
+
+#[test]
+fn unknown_command_is_a_usage_error() {
+    let out = run(&["frobnicate"]);
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("frobnicate") && !err.contains("panicked"),
+        "{err}"
+    );
+}

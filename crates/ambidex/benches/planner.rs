@@ -1,0 +1,62 @@
+//! Planner timings on the case study (`Scenario::paper()`): one CLIK step (39) with the
+//! supervisor, the grasp kinematics (25) it starts from, and the whole 4 s planner-only run
+//! (4001 steps, recorded). Target: 5 µs per step. Run:
+//! `cargo bench -p ambidex --bench planner -- --warm-up-time 1 --measurement-time 3`.
+
+// `criterion_group!` defines an undocumented public function.
+#![allow(missing_docs)]
+
+use std::hint::black_box;
+
+use ambidex::grasp::GraspKinematics;
+use ambidex::planner::{plan, PlannerWorkspace};
+use ambidex::scenario::Scenario;
+use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
+
+/// Steps before the timed one: t = 0.1 s, every task in the stack and ρ still rising, after
+/// the case study's removals and reinsertions (25-80 ms).
+const WARM_UP_STEPS: usize = 100;
+
+fn bench_planner(c: &mut Criterion) {
+    let s = match Scenario::paper() {
+        Ok(s) => s,
+        Err(e) => panic!("{e}"),
+    };
+    let planner = match s.planner() {
+        Ok(p) => p,
+        Err(e) => panic!("{e}"),
+    };
+    let (model, grasp) = (&s.model, &s.grasp);
+    let mut ws = PlannerWorkspace::new(model, grasp, &planner);
+    let mut warm = planner.initial_state(grasp, &s.initial_state);
+    for _ in 0..WARM_UP_STEPS {
+        if let Err(e) = planner.step(model, grasp, &mut ws, &mut warm) {
+            panic!("{e}");
+        }
+    }
+    assert!(warm.tasks.iter().all(|t| t.in_stack), "the warmed-up state should have every task in the stack");
+
+    let mut group = c.benchmark_group("planner");
+    group.bench_function("clik_step", |b| {
+        b.iter_batched(
+            || warm.clone(),
+            |mut st| {
+                let r = planner.step(model, grasp, &mut ws, &mut st);
+                (black_box(r), st)
+            },
+            BatchSize::SmallInput,
+        )
+    });
+    let mut gk = GraspKinematics::new(model, grasp);
+    group.bench_function("grasp_kinematics_update", |b| {
+        b.iter(|| gk.update(model, grasp, black_box(&warm.grasp)))
+    });
+    group.sample_size(10);
+    group.bench_function("plan_4s", |b| {
+        b.iter(|| plan(model, grasp, &planner, black_box(&s.initial_state), 1))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench_planner);
+criterion_main!(benches);
