@@ -73,12 +73,24 @@ pub fn euler_xyz_from_rotation(r: &Matrix3<f64>) -> Vector3<f64> {
     }
 }
 
-/// A rotation matrix about a unit axis by an angle (Rodrigues' formula).
+/// A rotation matrix about a unit axis by an angle (Rodrigues' formula),
+/// `R = c I + s S(a) + (1 − c) a aᵀ`, entry by entry.
 #[inline]
 pub fn axis_angle(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
     let (s, c) = angle.sin_cos();
-    let k = skew(axis);
-    Matrix3::identity() + k * s + k * k * (1.0 - c)
+    let t = 1.0 - c;
+    let (x, y, z) = (axis.x, axis.y, axis.z);
+    Matrix3::new(
+        c + t * x * x,
+        t * x * y - s * z,
+        t * x * z + s * y,
+        t * x * y + s * z,
+        c + t * y * y,
+        t * y * z - s * x,
+        t * x * z - s * y,
+        t * y * z + s * x,
+        c + t * z * z,
+    )
 }
 
 /// Wraps an angle to (-π, π].

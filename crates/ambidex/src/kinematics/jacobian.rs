@@ -17,7 +17,10 @@ pub fn frame_jacobian<S>(
 ) where
     S: StorageMut<f64, U6, Dyn>,
 {
-    out.fill(0.0);
+    // Column by column: nalgebra's element-wise fill is several times slower here.
+    for mut c in out.column_iter_mut() {
+        c.fill(0.0);
+    }
     let p = data.frame_placements[frame.0].translation.vector;
     for &j in model.frame_support(frame) {
         write_column(model, data, j, &p, out);
