@@ -3,6 +3,7 @@
 mod classify;
 mod dynamics;
 mod fk;
+mod report_files;
 mod run;
 mod scenario;
 

@@ -14,6 +14,8 @@ use clap::Args;
 use serde_json::{json, Map, Value};
 
 use super::classify::{initial_class, load_scenario};
+use super::report_files;
+use ambidex::claims::{planner_claims, Claim, ClaimSettings};
 use crate::cli_error::CliError;
 
 /// Arguments of `ambidex run`.
@@ -69,13 +71,25 @@ pub fn run(args: &RunArgs) -> Result<ExitCode, CliError> {
         .with_context(|| format!("cannot create the output folder {}", out.display()))
         .map_err(CliError::input)?;
     write_csv(&record.series, &out.join("timeseries.csv"))?;
-    let summary = planner_summary(&scenario, &record, wall);
+    let claims = planner_claims(&record.series, &record.events, &ClaimSettings::paper());
+    let mut summary = planner_summary(&scenario, &record, wall);
+    summary["claims"] = claims_json(&claims);
     let text = serde_json::to_string_pretty(&summary).map_err(CliError::input)?;
     fs::write(out.join("summary.json"), text + "\n")
         .with_context(|| format!("cannot write {}", out.join("summary.json").display()))
         .map_err(CliError::input)?;
+    let files = report_files::write(&scenario, &record.series, &record.events, &claims, &summary, &out)?;
     if !args.quiet {
         println!("{}", text_summary(&record, wall, &out));
+        println!(
+            "  report: {} ({} figure files, animation {})",
+            files.report.display(),
+            files.figures.len(),
+            files.animation.display()
+        );
+        for c in claims.iter().filter(|c| !c.pass) {
+            println!("  claim not met: {}: {} (measured {})", c.figure, c.statement, c.measured);
+        }
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -138,5 +152,22 @@ fn text_summary(record: &PlanRecord, wall: f64, out: &Path) -> String {
         peak("cost_collision"),
         out.display(),
         out.display()
+    )
+}
+
+/// The claims as JSON rows for `summary.json`.
+fn claims_json(claims: &[Claim]) -> Value {
+    Value::Array(
+        claims
+            .iter()
+            .map(|c| {
+                json!({
+                    "figure": c.figure,
+                    "claim": c.statement,
+                    "measured": c.measured,
+                    "pass": c.pass,
+                })
+            })
+            .collect(),
     )
 }
