@@ -163,8 +163,8 @@ fn planner_step_allocates_nothing_on_the_case_study() {
     let s = Scenario::paper().unwrap();
     let p = s.planner().unwrap();
     assert_eq!(p.priority, PriorityScheme::Successive);
-    // Steps 5-205 span the stack changes at t = 25, 26, 79, 80 ms: the removal and
-    // reinsertion paths (second compose, predictions (32), (36)) are counted too.
+    // Steps 5-205 span the stack changes at t = 24, 25, 67, 68 ms: the removal and
+    // reinsertion paths (predictions (32), (36), the metric (35)) are counted too.
     let events = check(&p, 200);
     assert!(events >= 4, "only {events} stack changes in the counted steps");
 }
@@ -188,7 +188,6 @@ fn the_counter_sees_allocations() {
 /// `Planner::damping > 0` (the damped main-task inverse) goes through clik.rs `damped_solve`,
 /// which forms `j * j.transpose()`, a Cholesky factor and two products on the heap.
 #[test]
-#[ignore = "reveals a bug: with damping > 0 the step allocates in clik.rs damped_solve (see the report)"]
 fn planner_step_allocates_nothing_with_a_damped_main_task() {
     let s = Scenario::paper().unwrap();
     let mut p = s.planner().unwrap();
