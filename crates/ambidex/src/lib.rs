@@ -15,4 +15,6 @@ pub mod grasp;
 pub mod scenario;
 pub mod planner;
 pub mod record;
+pub mod sim;
+pub mod control;
 pub mod claims;

@@ -1,5 +1,6 @@
 //! One file per command; `run` dispatches.
 
+mod check_gains;
 mod classify;
 mod dynamics;
 mod fk;
@@ -20,6 +21,8 @@ pub enum Command {
     Fk(fk::FkArgs),
     /// The kinematic classification of a scenario's initial grasp (Section II-C).
     Classify(classify::ClassifyArgs),
+    /// Theorem 1's gain conditions (56) and (65) per finger, with their bounds and margins.
+    CheckGains(check_gains::CheckGainsArgs),
     /// Mass matrix, bias (C(q, v) v + g) and gravity torques of a URDF at a configuration, as JSON.
     Dynamics(dynamics::DynamicsArgs),
     /// Runs a scenario (default: the paper's case study) and writes its results.
@@ -33,6 +36,7 @@ pub fn run(command: Option<Command>) -> Result<ExitCode, CliError> {
     match command {
         Some(Command::Fk(args)) => fk::run(&args),
         Some(Command::Classify(args)) => classify::run(&args),
+        Some(Command::CheckGains(args)) => check_gains::run(&args),
         Some(Command::Dynamics(args)) => dynamics::run(&args),
         Some(Command::Run(args)) => run::run(&args),
         Some(Command::Scenario(args)) => scenario::run(&args),

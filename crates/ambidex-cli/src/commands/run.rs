@@ -15,7 +15,8 @@ use serde_json::{json, Map, Value};
 
 use super::classify::{initial_class, load_scenario};
 use super::report_files;
-use ambidex::claims::{planner_claims, Claim, ClaimSettings};
+use ambidex::claims::{closed_loop_claims, planner_claims, Claim, ClaimSettings};
+use ambidex::sim::closed_loop::{self, ClosedLoopOptions, ClosedLoopRecord, OBJECT_FEEDBACK_GAIN};
 use crate::cli_error::CliError;
 
 /// Arguments of `ambidex run`.
@@ -30,6 +31,10 @@ pub struct RunArgs {
     /// Run the planner only (Figs. 5-6), no simulation.
     #[arg(long)]
     pub planner_only: bool,
+    /// Close the planner's loop on the simulated object pose (beyond the paper: removes the
+    /// constant offset of Fig. 7).
+    #[arg(long)]
+    pub object_feedback: bool,
     /// Override the task duration (s).
     #[arg(long)]
     pub duration: Option<f64>,
@@ -70,17 +75,38 @@ pub fn run(args: &RunArgs) -> Result<ExitCode, CliError> {
     fs::create_dir_all(&out)
         .with_context(|| format!("cannot create the output folder {}", out.display()))
         .map_err(CliError::input)?;
-    write_csv(&record.series, &out.join("timeseries.csv"))?;
-    let claims = planner_claims(&record.series, &record.events, &ClaimSettings::paper());
+    let settings = ClaimSettings::paper();
+    let mut claims = planner_claims(&record.series, &record.events, &settings);
     let mut summary = planner_summary(&scenario, &record, wall);
+    let series = if args.planner_only {
+        record.series.clone()
+    } else {
+        let options = ClosedLoopOptions {
+            object_feedback: args.object_feedback.then_some(OBJECT_FEEDBACK_GAIN),
+            duration: args.duration,
+            ..ClosedLoopOptions::default()
+        };
+        let cl = closed_loop::run(&scenario, &options)
+            .map_err(|e| CliError::check(anyhow::anyhow!("{}: closed loop: {e}", scenario.name)))?;
+        claims.extend(closed_loop_claims(&cl.series, cl.contact_breaks.len(), &settings));
+        summary["closed_loop"] = closed_loop_summary(&cl);
+        with_planner_columns(&cl.series, &record.series, args.object_feedback)
+    };
     summary["claims"] = claims_json(&claims);
+    write_csv(&series, &out.join("timeseries.csv"))?;
     let text = serde_json::to_string_pretty(&summary).map_err(CliError::input)?;
     fs::write(out.join("summary.json"), text + "\n")
         .with_context(|| format!("cannot write {}", out.join("summary.json").display()))
         .map_err(CliError::input)?;
-    let files = report_files::write(&scenario, &record.series, &record.events, &claims, &summary, &out)?;
+    let files = report_files::write(&scenario, &series, &record.events, &claims, &summary, &out)?;
     if !args.quiet {
         println!("{}", text_summary(&record, wall, &out));
+        if let Some(cl) = summary.get("closed_loop") {
+            println!(
+                "closed loop: final object error {} m, {} rad; contact breaks {}; largest |tau| {} N m; wall {} s",
+                cl["final_object_error_pos"], cl["final_object_error_ori"], cl["contact_breaks"].as_array().map_or(0, |a| a.len()), cl["max_abs_tau_overall"], cl["wall_time_s"]
+            );
+        }
         println!(
             "  report: {} ({} figure files, animation {})",
             files.report.display(),
@@ -92,6 +118,45 @@ pub fn run(args: &RunArgs) -> Result<ExitCode, CliError> {
         }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The closed loop's part of `summary.json`.
+fn closed_loop_summary(cl: &ClosedLoopRecord) -> Value {
+    json!({
+        "contact_breaks": cl.contact_breaks.iter().map(|b| json!({"finger": b.finger, "t": b.t})).collect::<Vec<_>>(),
+        "max_abs_tau": cl.max_abs_tau,
+        "max_abs_tau_overall": cl.max_abs_tau.iter().copied().fold(0.0, f64::max),
+        "saturated_steps": cl.saturated_steps,
+        "final_force_errors": cl.final_force_errors,
+        "final_object_error_pos": cl.final_object_error.0,
+        "final_object_error_ori": cl.final_object_error.1,
+        "steps": cl.steps,
+        "wall_time_s": cl.wall_time.as_secs_f64(),
+    })
+}
+
+/// The closed-loop history with the planner's task and constraint columns beside it. Without
+/// object feedback the online planner takes exactly the off-line plan's steps, so the plan's
+/// columns (costs, residuals, manipulabilities, tip distance) are the run's; with feedback the
+/// plan differs and only the closed loop's own columns are kept.
+fn with_planner_columns(closed: &TimeSeries, plan: &TimeSeries, object_feedback: bool) -> TimeSeries {
+    if object_feedback || closed.len() != plan.len() {
+        return closed.clone();
+    }
+    let extra: Vec<usize> = (0..plan.columns().len())
+        .filter(|&k| closed.index(&plan.columns()[k]).is_none())
+        .collect();
+    let mut columns = closed.columns().to_vec();
+    columns.extend(extra.iter().map(|&k| plan.columns()[k].clone()));
+    let mut merged = TimeSeries::new(columns, closed.len());
+    let mut row = Vec::new();
+    for r in 0..closed.len() {
+        row.clear();
+        row.extend_from_slice(closed.row(r));
+        row.extend(extra.iter().map(|&k| plan.row(r)[k]));
+        merged.push_row(&row);
+    }
+    merged
 }
 
 fn write_csv(series: &TimeSeries, path: &Path) -> Result<(), CliError> {

@@ -3,6 +3,7 @@
 //! file, the field and the fix. The paper's case study is built in.
 
 mod build;
+mod controller;
 mod error;
 mod planner;
 pub mod file;

@@ -1,0 +1,117 @@
+//! The simulator, the controller and the whole closed loop on the paper's case study:
+//! `sim/rk4_step` (one RK4 step of the world, four evaluations of the robot's and the object's
+//! dynamics with the pads), `control/step` (one step of (40) for the four fingers and the arm
+//! PD), `closed_loop/case_study` (the 4 s task: 4000 planner steps, 20 000 control and RK4 steps,
+//! recording). Run: `cargo bench -p ambidex --bench sim`.
+
+// `criterion_group!` defines an undocumented public function.
+#![allow(missing_docs)]
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use ambidex::control::{Measurement, Reference, TipForce};
+use ambidex::scenario::Scenario;
+use ambidex::sim::closed_loop::{run, ClosedLoopOptions};
+use ambidex::sim::{forward, step, SimData, SimState};
+use criterion::{criterion_group, criterion_main, Criterion};
+use nalgebra::DVector;
+
+fn scenario() -> Scenario {
+    match Scenario::paper() {
+        Ok(s) => s,
+        Err(e) => panic!("{e}"),
+    }
+}
+
+fn benches(c: &mut Criterion) {
+    let s = scenario();
+    let world = match s.world() {
+        Ok(w) => w,
+        Err(e) => panic!("{e}"),
+    };
+    let controller = match s.controller() {
+        Ok(c) => c,
+        Err(e) => panic!("{e}"),
+    };
+
+    // sim/rk4_step: from the initial grasp, under the controller's torques at that state (held),
+    // restarting every 1000 steps so the state stays in the grasp.
+    let mut data = SimData::new(&world);
+    let start = SimState::at_rest(&world, &s.initial_state.q, &s.object_pose);
+    let mut state = start.clone();
+    if let Err(e) = forward(&world, &mut data, &mut state) {
+        panic!("{e}");
+    }
+    let mut ws = controller.workspace(&s.model);
+    let mut cs = controller.initial_state();
+    let mut tau = DVector::zeros(s.model.nq());
+    let tips: Vec<TipForce> = data
+        .sensors
+        .contacts
+        .iter()
+        .map(|c| TipForce {
+            force: c.force,
+            normal: c.normal,
+            normal_force: c.normal_force,
+        })
+        .collect();
+    let q_d = s.initial_state.q.clone();
+    let v_d = DVector::zeros(s.model.nq());
+    let reference = Reference { q: &q_d, v: &v_d };
+    let measured_q = data.sensors.q.clone();
+    let measured_v = data.sensors.v.clone();
+    let measured = Measurement {
+        q: &measured_q,
+        v: &measured_v,
+        tips: &tips,
+    };
+    if let Err(e) = controller.step(&s.model, &mut ws, &mut cs, &reference, &measured, &mut tau) {
+        panic!("{e}");
+    }
+    let mut group = c.benchmark_group("sim");
+    let mut n = 0;
+    group.bench_function("rk4_step", |b| {
+        b.iter(|| {
+            n += 1;
+            if n % 1000 == 0 {
+                state.clone_from(&start);
+                let _ = forward(&world, &mut data, &mut state);
+            }
+            let _ = step(&world, &mut data, black_box(&mut state), &tau);
+        })
+    });
+    group.finish();
+
+    // control/step: the whole controller at the initial grasp.
+    let mut group = c.benchmark_group("control");
+    group.bench_function("step", |b| {
+        b.iter(|| {
+            let _ = controller.step(
+                &s.model,
+                &mut ws,
+                &mut cs,
+                black_box(&reference),
+                black_box(&measured),
+                &mut tau,
+            );
+        })
+    });
+    group.finish();
+
+    // closed_loop/case_study: the whole 4 s run (set-up of the planner, controller and world
+    // included, about 1 % of it).
+    let mut group = c.benchmark_group("closed_loop");
+    group.sample_size(10);
+    group.measurement_time(Duration::from_secs(8));
+    group.bench_function("case_study", |b| {
+        b.iter(|| {
+            let r = run(black_box(&s), &ClosedLoopOptions::default());
+            assert!(r.is_ok());
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(sim_benches, benches);
+criterion_main!(sim_benches);

@@ -1,0 +1,316 @@
+//! The whole robot's controller: the finger joints (the wrist included, shared by both branches)
+//! follow the parallel force/position law (40) of their finger, every other joint (the arms) a
+//! joint PD; gravity compensation from the
+//! dynamics; an optional torque limit.
+
+use nalgebra::{DVector, Matrix6xX, Vector3};
+
+use super::joint_pd::JointPd;
+use super::parallel_force_position::{FingerInputs, FingerTerms, ParallelForcePosition};
+use super::ControlError;
+use crate::kinematics::{forward_kinematics, KinematicsData, MotionSpace};
+use crate::model::{FrameId, JointId, JointKind, Model};
+
+/// A fingertip force measurement, what (40) needs of the contact.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TipForce {
+    /// The force the fingertip exerts on the object (N, Σ_b).
+    pub force: Vector3<f64>,
+    /// The measured outward normal of the object at the contact (unit, Σ_b).
+    pub normal: Vector3<f64>,
+    /// The normal force f_n ≥ 0 (N).
+    pub normal_force: f64,
+}
+
+impl Default for TipForce {
+    fn default() -> Self {
+        Self {
+            force: Vector3::zeros(),
+            normal: Vector3::z(),
+            normal_force: 0.0,
+        }
+    }
+}
+
+/// The planned references of one control step: q_d and q̇_d (nq each).
+#[derive(Debug, Clone, Copy)]
+pub struct Reference<'a> {
+    /// q_d.
+    pub q: &'a DVector<f64>,
+    /// q̇_d.
+    pub v: &'a DVector<f64>,
+}
+
+/// The measurements of one control step.
+#[derive(Debug, Clone, Copy)]
+pub struct Measurement<'a> {
+    /// q.
+    pub q: &'a DVector<f64>,
+    /// q̇.
+    pub v: &'a DVector<f64>,
+    /// One per finger, in the controller's finger order.
+    pub tips: &'a [TipForce],
+}
+
+/// The controller: which joints follow which law, the gains, gravity, the period.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Controller {
+    /// The finger laws (40), in the grasp's finger order.
+    pub fingers: Vec<ParallelForcePosition>,
+    /// The joint PD of every joint that is no finger's.
+    pub joint_pd: JointPd,
+    /// The pose coordinates of (40): planar (x, y, angle) or spatial.
+    pub motion_space: MotionSpace,
+    /// Gravity in Σ_b for g(q) (m/s²).
+    pub gravity: Vector3<f64>,
+    /// The control period (s): the step of ∫ Δf_n.
+    pub period: f64,
+    /// |τ_j| ≤ limit on every joint, if set (N m).
+    pub torque_limit: Option<f64>,
+    /// Time constant τ_f of the first-order low-pass filter on the measured normal forces (s);
+    /// 0: unfiltered. See [`FORCE_FILTER_TIME`].
+    pub force_filter: f64,
+}
+
+/// The default time constant of the force measurement's low-pass filter (s): a 32 Hz sensor
+/// bandwidth. The pad's damper makes the raw normal force `k Δl + d Δl̇` partly a velocity
+/// measurement, so unfiltered the force gain acts as a damping `k_F d` (250 N s/m for k_F = 12.5,
+/// d = 20 N s/m) held over each control period, far beyond what the light fingers tolerate at
+/// 5 kHz; filtered, that term is a bounded stiffness `k_F d / τ_f` above 1/τ_f. The force loop
+/// itself (the integral's time constant is seconds) is unaffected.
+pub const FORCE_FILTER_TIME: f64 = 0.005;
+
+/// The controller's own state, per finger: the filtered normal force and ∫ Δf_n.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControllerState {
+    /// ∫₀ᵗ Δf_ni dζ per finger (N s).
+    pub force_integrals: Vec<f64>,
+    /// The low-pass filtered normal force per finger (N); `None` before the first measurement.
+    pub filtered_forces: Vec<Option<f64>>,
+}
+
+/// Every buffer a control step needs (n = number of joints).
+#[derive(Debug, Clone)]
+pub struct ControllerWorkspace {
+    /// Forward kinematics at the measured q.
+    pub kinematics: KinematicsData,
+    /// Forward kinematics at the planned q_d.
+    pub reference_kinematics: KinematicsData,
+    /// g(q) at the measured q (n).
+    pub gravity: DVector<f64>,
+    /// Per finger, the terms of (40) at the last step.
+    pub fingers: Vec<FingerTerms>,
+    /// The torques before the limit (n).
+    pub command: DVector<f64>,
+    /// Scratch: J_i at q and at q_d (6 × n).
+    jacobian: Matrix6xX<f64>,
+    reference_jacobian: Matrix6xX<f64>,
+    /// The fingertip frames with the measured forces, for the joint PD's load compensation.
+    tips: Vec<(FrameId, Vector3<f64>)>,
+}
+
+/// What one control step did besides computing torques.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ControlReport {
+    /// Joints whose command exceeded the torque limit and was clipped.
+    pub saturated: usize,
+}
+
+impl Controller {
+    /// A fresh state: every force integral zero.
+    pub fn initial_state(&self) -> ControllerState {
+        ControllerState {
+            force_integrals: vec![0.0; self.fingers.len()],
+            filtered_forces: vec![None; self.fingers.len()],
+        }
+    }
+
+    /// A workspace for this controller on `model`.
+    pub fn workspace(&self, model: &Model) -> ControllerWorkspace {
+        ControllerWorkspace {
+            kinematics: KinematicsData::new(model),
+            reference_kinematics: KinematicsData::new(model),
+            gravity: DVector::zeros(model.nq()),
+            fingers: vec![FingerTerms::default(); self.fingers.len()],
+            command: DVector::zeros(model.nq()),
+            jacobian: Matrix6xX::zeros(model.nq()),
+            reference_jacobian: Matrix6xX::zeros(model.nq()),
+            tips: self
+                .fingers
+                .iter()
+                .map(|f| (f.tip_frame, Vector3::zeros()))
+                .collect(),
+        }
+    }
+
+    /// One control step: the torques `tau` (n) from the references and the measurements, the
+    /// force integrals advanced by one period. Finger joints: (40); the others: the joint PD;
+    /// every joint: + g(q); then the limit. Allocates nothing.
+    pub fn step(
+        &self,
+        model: &Model,
+        ws: &mut ControllerWorkspace,
+        state: &mut ControllerState,
+        reference: &Reference,
+        measured: &Measurement,
+        tau: &mut DVector<f64>,
+    ) -> Result<ControlReport, ControlError> {
+        for (what, x) in [
+            ("q", measured.q),
+            ("q̇", measured.v),
+            ("q_d", reference.q),
+            ("q̇_d", reference.v),
+        ] {
+            model.check_len(what, x.len())?;
+            if !x.iter().all(|e| e.is_finite()) {
+                return Err(ControlError::NonFinite { field: what });
+            }
+        }
+        model.check_len("tau", tau.len())?;
+        if measured.tips.len() != self.fingers.len() {
+            return Err(ControlError::WrongForceCount {
+                got: measured.tips.len(),
+                expected: self.fingers.len(),
+            });
+        }
+        forward_kinematics(model, &mut ws.kinematics, measured.q)?;
+        forward_kinematics(model, &mut ws.reference_kinematics, reference.q)?;
+        gravity_torques(model, &ws.kinematics, &self.gravity, &mut ws.gravity);
+
+        // Gravity on every joint, then each finger's J_iᵀ u_i on its joints (the wrist, shared by
+        // both branches, gets the sum).
+        ws.command.copy_from(&ws.gravity);
+        let alpha = if self.force_filter > 0.0 {
+            1.0 - (-self.period / self.force_filter).exp()
+        } else {
+            1.0
+        };
+        for (i, law) in self.fingers.iter().enumerate() {
+            let tip = &measured.tips[i];
+            if !tip.normal_force.is_finite() {
+                return Err(ControlError::NonFinite {
+                    field: "measured normal force",
+                });
+            }
+            // f_n filtered (first order, exact discretization), starting at the first reading.
+            let f_n = match state.filtered_forces[i] {
+                Some(f) => f + alpha * (tip.normal_force - f),
+                None => tip.normal_force,
+            };
+            state.filtered_forces[i] = Some(f_n);
+            let error = law.desired_force - f_n;
+            state.force_integrals[i] += error * self.period;
+            let inputs = FingerInputs {
+                model,
+                space: self.motion_space,
+                kin: &ws.kinematics,
+                kin_d: &ws.reference_kinematics,
+                v: measured.v,
+                v_d: reference.v,
+                normal_force: f_n,
+                normal: tip.normal,
+                force_integral: state.force_integrals[i],
+            };
+            law.add_torques(
+                &inputs,
+                &mut ws.jacobian,
+                &mut ws.reference_jacobian,
+                &mut ws.fingers[i],
+                &mut ws.command,
+            );
+            ws.tips[i].1 = tip.force;
+        }
+        // The joint PD overwrites its joints (its own g(q) included).
+        self.joint_pd.torques(
+            model,
+            &ws.kinematics,
+            measured.q,
+            measured.v,
+            reference.q,
+            reference.v,
+            &ws.gravity,
+            &ws.tips,
+            &mut ws.command,
+        );
+
+        let mut report = ControlReport::default();
+        for (t, &c) in tau.iter_mut().zip(ws.command.iter()) {
+            if !c.is_finite() {
+                return Err(ControlError::NonFinite { field: "torque" });
+            }
+            *t = match self.torque_limit {
+                Some(limit) if c.abs() > limit => {
+                    report.saturated += 1;
+                    c.clamp(-limit, limit)
+                }
+                _ => c,
+            };
+        }
+        Ok(report)
+    }
+}
+
+/// The generalized gravity `g(q) = ∂U/∂q` of (40), `U = −Σ_k m_k gᵀ c_k`, from the forward
+/// kinematics the controller has computed anyway: `g_j = −Σ_{k ⊒ j} m_k gᵀ ∂c_k/∂q_j` with
+/// `∂c_k/∂q_j = z_j × (c_k − o_j)` (revolute) or `z_j` (prismatic) — the same vector as
+/// [`crate::dynamics::gravity`] (checked in the tests) without a second position stage.
+/// Allocates nothing.
+pub fn gravity_torques(
+    model: &Model,
+    kin: &KinematicsData,
+    gravity: &Vector3<f64>,
+    out: &mut DVector<f64>,
+) {
+    out.fill(0.0);
+    for (k, body) in model.joints.iter().enumerate() {
+        let m = body.inertia.mass;
+        if m == 0.0 {
+            continue;
+        }
+        let c = kin.joint_placements[k] * nalgebra::Point3::from(body.inertia.com);
+        let weight = gravity * m;
+        for &j in model.joint_support(JointId(k)) {
+            let z = kin.joint_axes[j.0];
+            let dc = match model.joint(j).kind {
+                JointKind::Revolute => {
+                    z.cross(&(c.coords - kin.joint_placements[j.0].translation.vector))
+                }
+                JointKind::Prismatic => z,
+            };
+            out[j.0] -= dc.dot(&weight);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dynamics::{gravity, DynamicsData};
+    use crate::model::random::random_tree;
+
+    #[test]
+    fn gravity_from_the_kinematics_is_the_dynamics_gravity() {
+        let g = Vector3::new(0.4, -9.81, 1.3);
+        for seed in 0..8 {
+            let model = random_tree(6 + seed as usize, seed);
+            let q = DVector::from_fn(model.nq(), |i, _| (i as f64 * 0.7 + seed as f64).sin());
+            let mut kin = KinematicsData::new(&model);
+            let mut data = DynamicsData::new(&model);
+            let mut out = DVector::zeros(model.nq());
+            if let (Ok(()), Ok(())) = (
+                forward_kinematics(&model, &mut kin, &q),
+                gravity(&model, &mut data, &q, &g),
+            ) {
+                gravity_torques(&model, &kin, &g, &mut out);
+                let scale = data.gravity.amax().max(1e-9);
+                assert!(
+                    (&out - &data.gravity).amax() < 1e-12 * scale,
+                    "seed {seed}: {out} vs {}",
+                    data.gravity
+                );
+            } else {
+                panic!("seed {seed}: kinematics or dynamics failed");
+            }
+        }
+    }
+}

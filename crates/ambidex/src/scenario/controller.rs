@@ -1,0 +1,182 @@
+//! The controller (40) and the simulated world of a scenario, from its `[controller]` and
+//! `[simulation]` tables, every value checked.
+
+use super::build::Check;
+use super::{Scenario, ScenarioError};
+use crate::control::{
+    Controller, JointPd, ParallelForcePosition, FORCE_FILTER_TIME, ORIENTATION_LENGTH,
+};
+use crate::model::JointId;
+use crate::sim::{Friction, PadContact, RigidObject, SimError, SimulationSettings, World};
+
+impl Scenario {
+    /// The timing of a simulated run from `[simulation]` (the paper's 0.2 ms RK4 step with
+    /// control at every step if the table is missing).
+    pub fn simulation_settings(&self) -> Result<SimulationSettings, ScenarioError> {
+        let c = Check { file: &self.name };
+        let Some(s) = &self.file.simulation else {
+            return Ok(SimulationSettings::PAPER);
+        };
+        c.positive("simulation.step", s.step)?;
+        c.positive("simulation.control_period", s.control_period)?;
+        let ratio = s.control_period / s.step;
+        if ratio < 1.0 - 1e-9 || (ratio - ratio.round()).abs() > 1e-6 * ratio {
+            return Err(c.invalid(
+                "simulation.control_period",
+                s.control_period,
+                format!("a whole multiple of simulation.step = {} s", s.step),
+            ));
+        }
+        if s.record_every == 0 {
+            return Err(c.invalid("simulation.record_every", 0, "a count >= 1"));
+        }
+        Ok(SimulationSettings {
+            step: s.step,
+            control_period: s.control_period,
+            record_every: s.record_every,
+        })
+    }
+
+    /// The simulated world: the scenario's robot and object, one pad per contact with the
+    /// object's friction coefficient (the pad's shear stiffness and damping taken equal to its
+    /// normal k and d: the file has no separate values), gravity, the RK4 step.
+    pub fn world(&self) -> Result<World, ScenarioError> {
+        let settings = self.simulation_settings()?;
+        let friction = self.file.object.friction;
+        let contacts = self
+            .grasp
+            .fingers
+            .iter()
+            .map(|f| PadContact {
+                name: f.name.clone(),
+                tip_frame: f.tip_frame,
+                pad: f.pad,
+                friction: Friction {
+                    coefficient: friction,
+                    stiffness: f.pad.stiffness,
+                    damping: f.pad.damping,
+                },
+            })
+            .collect();
+        let object = RigidObject {
+            shape: self.grasp.object.clone(),
+            mass: self.file.object.mass,
+            inertia: self.object_inertia,
+        };
+        World::new(
+            self.model.clone(),
+            object,
+            contacts,
+            self.gravity,
+            self.grasp.motion_space,
+            settings.step,
+        )
+        .map_err(|e| self.sim_error(e))
+    }
+
+    /// The controller (40) from `[controller]`. Each finger's law works relative to its palm as
+    /// the arm carries it: the joint carrying the palm frame is the wrist, the first joint of
+    /// every branch on that palm, and the pose is taken in the body of the wrist's parent (see
+    /// [`crate::control::parallel_force_position`]); the remaining joints (the arms) follow the
+    /// joint PD with the arm gains. The orientation length of the pose coordinates is
+    /// [`ORIENTATION_LENGTH`] and the force measurement is filtered with [`FORCE_FILTER_TIME`] (the
+    /// file has no fields for them).
+    pub fn controller(&self) -> Result<Controller, ScenarioError> {
+        let c = Check { file: &self.name };
+        let s = self.file.controller.as_ref().ok_or_else(|| {
+            c.invalid(
+                "controller",
+                "(missing)",
+                "a [controller] table (see scenarios/paper.toml)",
+            )
+        })?;
+        c.positive("controller.kp", s.kp)?;
+        c.positive("controller.kd", s.kd)?;
+        c.len(
+            "controller.force_gains",
+            s.force_gains.len(),
+            self.grasp.fingers.len(),
+            "one k_F per finger of [[contacts]]",
+        )?;
+        for (i, k) in s.force_gains.iter().enumerate() {
+            c.non_negative(format!("controller.force_gains[{i}]"), *k)?;
+        }
+        c.non_negative("controller.integral_gain", s.integral_gain)?;
+        c.non_negative("controller.arm_kp", s.arm_kp)?;
+        c.non_negative("controller.arm_kd", s.arm_kd)?;
+        if let Some(limit) = s.torque_limit {
+            c.positive("controller.torque_limit", limit)?;
+        }
+        let period = self.simulation_settings()?.control_period;
+
+        let mut finger_joints: Vec<JointId> = Vec::new();
+        let mut fingers = Vec::with_capacity(self.grasp.fingers.len());
+        for (i, f) in self.grasp.fingers.iter().enumerate() {
+            let tip = self.model.frame_support(f.tip_frame);
+            let palm = self.model.frame_support(f.palm_frame);
+            if palm.len() > tip.len() || tip[..palm.len()] != *palm {
+                return Err(c.invalid(
+                    format!("contacts[{i}].palm_frame"),
+                    format!("\"{}\"", self.model.frame(f.palm_frame).name),
+                    format!(
+                        "a frame on the chain from the base to the tip frame \"{}\" (the palm carrying the finger)",
+                        self.model.frame(f.tip_frame).name
+                    ),
+                ));
+            }
+            // The wrist is the joint carrying the palm; Σ_h is fixed to its parent's body.
+            let reference_joint = palm.len().checked_sub(2).map(|k| palm[k]);
+            let base = palm.len().saturating_sub(1);
+            let joints = tip[base..].to_vec();
+            if joints.len() <= usize::from(!palm.is_empty()) {
+                return Err(c.invalid(
+                    format!("contacts[{i}].palm_frame"),
+                    format!("\"{}\"", self.model.frame(f.palm_frame).name),
+                    "a palm with at least one finger joint between it and the tip",
+                ));
+            }
+            finger_joints.extend(&joints);
+            fingers.push(ParallelForcePosition {
+                finger: f.name.clone(),
+                tip_frame: f.tip_frame,
+                reference_joint,
+                joints,
+                kp: s.kp,
+                kd: s.kd,
+                force_gain: s.force_gains[i],
+                integral_gain: s.integral_gain,
+                desired_force: self.desired_forces[i].abs(),
+                orientation_length: ORIENTATION_LENGTH,
+            });
+        }
+        let others = (0..self.model.nq())
+            .map(JointId)
+            .filter(|j| !finger_joints.contains(j))
+            .collect();
+        Ok(Controller {
+            fingers,
+            joint_pd: JointPd {
+                joints: others,
+                kp: s.arm_kp,
+                kd: s.arm_kd,
+            },
+            motion_space: self.grasp.motion_space,
+            gravity: self.gravity,
+            period,
+            torque_limit: s.torque_limit,
+            force_filter: FORCE_FILTER_TIME,
+        })
+    }
+
+    fn sim_error(&self, e: SimError) -> ScenarioError {
+        let c = Check { file: &self.name };
+        match e {
+            SimError::BadWorld {
+                field,
+                value,
+                expected,
+            } => c.invalid(field, value, expected),
+            other => c.invalid("simulation", "(world)", other.to_string()),
+        }
+    }
+}

@@ -1,0 +1,523 @@
+//! The closed-loop run of Section IV-D: planner (39) → controller (40) → simulator, for the
+//! task's duration (Figs. 7-9).
+//!
+//! The planner runs online, one [`Planner::step`] per planner period, exactly as
+//! [`crate::planner::plan`] does offline; between its samples the reference is filled in by
+//! [`ReferenceGenerator`]: by default a cubic Hermite segment through the planner's samples with
+//! continuous q̇_d, one planner period late ([`Interpolation::Hermite`]), or the planner's own
+//! Euler segment `q_d(t) = q_d(κ) + (t − κT) q̇_d(κ)` ([`Interpolation::Segment`]). Without
+//! feedback the planner's samples are therefore the offline plan's, sample for sample. With
+//! object feedback ([`ClosedLoopOptions::object_feedback`]) the simulated object's pose closes the
+//! planner's loop: the planner's desired object pose becomes `x_od + c`, with `ċ = k_o (x_od − x_o,sim)`
+//! integrated at the planner period, so the main task of (26) drives the *measured* error to
+//! zero (an integral outer loop around the planner, slower than its K_o so the two do not fight);
+//! this removes the constant offset of Fig. 7, which comes from the pads' and the friction
+//! springs' deflection that the kinematic planner cannot see.
+
+use std::time::{Duration, Instant};
+
+use nalgebra::DVector;
+use thiserror::Error;
+
+use super::reference::{Interpolation, ReferenceGenerator};
+use super::{forward, step, ContactEvent, SimData, SimError, SimState, SimulationSettings, World};
+use crate::control::{ControlError, Controller, Measurement, Reference, TipForce};
+use crate::kinematics::MotionSpace;
+use crate::planner::{ObjectTrajectory, Planner, PlannerError, StackEvent};
+use crate::record::TimeSeries;
+use crate::scenario::{Scenario, ScenarioError};
+use crate::spatial::Placement;
+
+/// The default gain k_o of the object-feedback loop (1/s): a 0.1 s time constant, 45 times
+/// slower than the planner's K_o = 450 s⁻¹ and several times faster than the task.
+pub const OBJECT_FEEDBACK_GAIN: f64 = 10.0;
+
+/// Options of a closed-loop run.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ClosedLoopOptions {
+    /// Close the planner's loop on the simulated object pose with this gain k_o (1/s); `None`
+    /// runs the paper's open-loop (off-line equivalent) planner.
+    pub object_feedback: Option<f64>,
+    /// Run for this long (s) instead of the planner's task duration.
+    pub duration: Option<f64>,
+    /// Record every this many control periods instead of the scenario's `record_every`.
+    pub record_every: Option<usize>,
+    /// How the reference is filled in between planner samples.
+    pub interpolation: Interpolation,
+}
+
+impl ClosedLoopOptions {
+    /// The paper's run with object feedback at [`OBJECT_FEEDBACK_GAIN`].
+    pub fn with_object_feedback() -> Self {
+        Self {
+            object_feedback: Some(OBJECT_FEEDBACK_GAIN),
+            ..Self::default()
+        }
+    }
+}
+
+/// A contact that broke during a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ContactBreak {
+    /// The finger.
+    pub finger: String,
+    /// When (s).
+    pub t: f64,
+}
+
+/// The outcome of a closed-loop run.
+#[derive(Debug, Clone)]
+pub struct ClosedLoopRecord {
+    /// The time history (columns in [`columns`]), one row every `record_every` control periods
+    /// and the last instant.
+    pub series: TimeSeries,
+    /// The planner's stack changes.
+    pub stack_events: Vec<StackEvent>,
+    /// Every contact made and lost.
+    pub contact_events: Vec<ContactEvent>,
+    /// The contacts lost, by finger name.
+    pub contact_breaks: Vec<ContactBreak>,
+    /// Largest applied |τ_j| per joint (N m).
+    pub max_abs_tau: Vec<f64>,
+    /// Largest commanded |τ_j| per joint, before the torque limit (N m).
+    pub max_abs_tau_command: Vec<f64>,
+    /// Control steps in which the limit clipped at least one joint.
+    pub saturated_steps: usize,
+    /// Per finger, the largest `|(Δẋ̄, Δx̄)|` of (40) over the run (m, m/s): an estimate of the Φ
+    /// the gain conditions need.
+    pub max_tracking_norm: Vec<f64>,
+    /// Per finger, `|f_d| − f_n` at the end (N).
+    pub final_force_errors: Vec<f64>,
+    /// The simulated object's position (m) and orientation (rad) error at the end.
+    pub final_object_error: (f64, f64),
+    /// Integration steps taken.
+    pub steps: usize,
+    /// The wall time of the loop (s of real time, set-up excluded).
+    pub wall_time: Duration,
+}
+
+/// What stopped a closed-loop run.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum ClosedLoopError {
+    /// The scenario's tables.
+    #[error(transparent)]
+    Scenario(Box<ScenarioError>),
+    /// The planner failed.
+    #[error("planner: {0}")]
+    Planner(#[from] PlannerError),
+    /// The simulator failed.
+    #[error("simulator: {0}")]
+    Sim(#[from] SimError),
+    /// The controller failed.
+    #[error("t = {t:.4} s: controller: {source}")]
+    Control {
+        /// When (s).
+        t: f64,
+        /// What failed.
+        source: ControlError,
+    },
+    /// The periods do not nest.
+    #[error("the planner period {planner} s is not a whole multiple of the control period {control} s; hint: make planner.period a multiple of simulation.control_period")]
+    Periods {
+        /// Planner period (s).
+        planner: f64,
+        /// Control period (s).
+        control: f64,
+    },
+    /// The planner's trajectory cannot take object feedback.
+    #[error("object feedback needs a planner trajectory with a pose to correct")]
+    Feedback,
+}
+
+impl From<ScenarioError> for ClosedLoopError {
+    fn from(e: ScenarioError) -> Self {
+        Self::Scenario(Box::new(e))
+    }
+}
+
+/// The column names of a closed-loop record for `scenario` and `planner`.
+///
+/// From the planner (as [`crate::planner::plan`] names them): `t`, `obj_err_pos_i` (m),
+/// `obj_err_ori_i` (rad) (the object pose error of the planner's extended finger i), `stack_h`,
+/// `rho_h`, `q_j`, `qdot_j` (planned), `eta_<finger>.<var>`. From the simulation: `q_sim_j`
+/// (rad), `tau_j` (N m, applied), `f_n_i` (N, measured normal force), `force_err_i` (N,
+/// |f_d| − f_n), `track_err_i` (m, |Δx̄| of (40)), `obj_sim_x`, `obj_sim_y`, `obj_sim_z` (m),
+/// `obj_sim_err_pos` (m), `obj_sim_err_ori` (rad): the simulated object's position and its
+/// pose error w.r.t. the desired pose.
+pub fn columns(scenario: &Scenario, planner: &Planner) -> Vec<String> {
+    let n = scenario.grasp.fingers.len();
+    let nq = scenario.model.nq();
+    let mut c = vec!["t".to_string()];
+    c.extend((1..=n).map(|i| format!("obj_err_pos_{i}")));
+    c.extend((1..=n).map(|i| format!("obj_err_ori_{i}")));
+    c.extend((0..planner.tasks.len()).map(|h| format!("stack_{}", h + 2)));
+    c.extend((0..planner.tasks.len()).map(|h| format!("rho_{}", h + 2)));
+    c.extend((1..=nq).map(|j| format!("q_{j}")));
+    c.extend((1..=nq).map(|j| format!("qdot_{j}")));
+    c.extend((nq..scenario.grasp.n_tilde()).map(|k| {
+        format!(
+            "eta_{}",
+            scenario.grasp.eta_name(k).unwrap_or_else(|| k.to_string())
+        )
+    }));
+    c.extend((1..=nq).map(|j| format!("q_sim_{j}")));
+    c.extend((1..=nq).map(|j| format!("tau_{j}")));
+    c.extend((1..=n).map(|i| format!("f_n_{i}")));
+    c.extend((1..=n).map(|i| format!("force_err_{i}")));
+    c.extend((1..=n).map(|i| format!("track_err_{i}")));
+    for name in [
+        "obj_sim_x",
+        "obj_sim_y",
+        "obj_sim_z",
+        "obj_sim_err_pos",
+        "obj_sim_err_ori",
+    ] {
+        c.push(name.to_string());
+    }
+    c
+}
+
+/// Runs the scenario's task in closed loop: the planner online at its period, the controller at
+/// the control period, the simulator at its RK4 step. Fails on the first numerical trouble
+/// (with its time); lost contacts are recorded, not errors.
+pub fn run(
+    scenario: &Scenario,
+    options: &ClosedLoopOptions,
+) -> Result<ClosedLoopRecord, ClosedLoopError> {
+    let parts = LoopParts {
+        planner: scenario.planner()?,
+        controller: scenario.controller()?,
+        world: scenario.world()?,
+        settings: scenario.simulation_settings()?,
+    };
+    run_with(scenario, parts, options)
+}
+
+/// The pieces of a closed-loop run, for runs that change one of them (another controller, a
+/// world without friction, ...). [`run`] builds them all from the scenario.
+#[derive(Debug)]
+pub struct LoopParts {
+    /// The planner (39).
+    pub planner: Planner,
+    /// The controller (40).
+    pub controller: Controller,
+    /// The simulated world.
+    pub world: World,
+    /// The timing.
+    pub settings: SimulationSettings,
+}
+
+/// [`run`] with the given parts; the scenario supplies the robot model, the grasp, the initial
+/// state and the desired object pose.
+pub fn run_with(
+    scenario: &Scenario,
+    parts: LoopParts,
+    options: &ClosedLoopOptions,
+) -> Result<ClosedLoopRecord, ClosedLoopError> {
+    let LoopParts {
+        mut planner,
+        controller,
+        world,
+        settings,
+    } = parts;
+    let model = &scenario.model;
+    let grasp = &scenario.grasp;
+    let nq = model.nq();
+    let n_fingers = grasp.fingers.len();
+
+    // Timing: planner period = P control periods, control period = S integration steps.
+    let plan_ratio = planner.period / settings.control_period;
+    if plan_ratio < 1.0 - 1e-9 || (plan_ratio - plan_ratio.round()).abs() > 1e-6 * plan_ratio {
+        return Err(ClosedLoopError::Periods {
+            planner: planner.period,
+            control: settings.control_period,
+        });
+    }
+    let controls_per_plan = plan_ratio.round() as usize;
+    let steps_per_control = settings.steps_per_control();
+    let duration = options.duration.unwrap_or(planner.duration);
+    let controls = (duration / settings.control_period).round() as usize;
+    let every = options.record_every.unwrap_or(settings.record_every).max(1);
+
+    // The simulated world at rest in the initial grasp.
+    let mut data = SimData::new(&world);
+    let mut state = SimState::at_rest(&world, &scenario.initial_state.q, &scenario.object_pose);
+    forward(&world, &mut data, &mut state)?;
+
+    // The controller and the online planner.
+    let mut ctrl_ws = controller.workspace(model);
+    let mut ctrl_state = controller.initial_state();
+    let mut plan_ws = crate::planner::PlannerWorkspace::new(model, grasp, &planner);
+    let mut plan_state = planner.initial_state(grasp, &scenario.initial_state);
+    let space = grasp.motion_space;
+    let dim = space.dim();
+    let mut x_od = vec![0.0; dim];
+    space.pose_coordinates(&scenario.object_pose, &mut x_od);
+    let mut correction = vec![0.0; dim];
+    let mut x_sim = vec![0.0; dim];
+    let mut x_err = vec![0.0; dim];
+
+    // Buffers, all allocated here.
+    let columns = columns(scenario, &planner);
+    let mut row = vec![0.0; columns.len()];
+    let mut series = TimeSeries::new(columns, controls / every + 2);
+    let mut q_plan = DVector::zeros(nq);
+    let mut v_plan = DVector::zeros(nq);
+    let mut reference = ReferenceGenerator::new(
+        options.interpolation,
+        planner.period,
+        &scenario.initial_state.q,
+    );
+    let mut q_ref = DVector::zeros(nq);
+    let mut v_ref = DVector::zeros(nq);
+    let mut tau = DVector::zeros(nq);
+    let mut tips = vec![TipForce::default(); n_fingers];
+    let mut rho_before = vec![0.0; planner.tasks.len()];
+    let mut eta_before = DVector::zeros(grasp.n_tilde() - nq);
+    let mut stack_events = Vec::with_capacity(64);
+    let mut max_abs_tau = vec![0.0_f64; nq];
+    let mut max_abs_tau_command = vec![0.0_f64; nq];
+    let mut max_tracking_norm = vec![0.0_f64; n_fingers];
+    let mut saturated_steps = 0;
+    let mut steps = 0;
+
+    let started = Instant::now();
+    for c in 0..=controls {
+        let t = state.t;
+        // Planner instant: (feedback), then one planner step from q̃_d(κ).
+        if c % controls_per_plan == 0 {
+            if let Some(gain) = options.object_feedback {
+                space.pose_coordinates(&data.sensors.object_pose, &mut x_sim);
+                space.pose_error(&x_od, &x_sim, &mut x_err);
+                for k in 0..dim {
+                    correction[k] += planner.period * gain * x_err[k];
+                }
+                set_desired_pose(&mut planner.trajectory, &x_od, &correction)?;
+            }
+            for (r, s) in rho_before.iter_mut().zip(&plan_state.tasks) {
+                *r = s.rho;
+            }
+            q_plan.copy_from(&plan_state.q_tilde.rows(0, nq));
+            eta_before.copy_from(&plan_state.q_tilde.rows(nq, grasp.n_tilde() - nq));
+            let plan_t0 = plan_state.t;
+            let report = planner.step(model, grasp, &mut plan_ws, &mut plan_state)?;
+            if let Some(task) = report.removed {
+                stack_events.push(StackEvent {
+                    task,
+                    t: plan_t0,
+                    removed: true,
+                });
+            }
+            if let Some(task) = report.inserted {
+                stack_events.push(StackEvent {
+                    task,
+                    t: plan_t0,
+                    removed: false,
+                });
+            }
+            v_plan.copy_from(&plan_state.q_tilde_dot.rows(0, nq));
+            reference.push(plan_t0, &q_plan, &v_plan);
+        }
+        // The reference on the planner's segment, the measurements, the control law.
+        reference.sample(t, &mut q_ref, &mut v_ref);
+        for (tip, s) in tips.iter_mut().zip(&data.sensors.contacts) {
+            *tip = TipForce {
+                force: s.force,
+                normal: s.normal,
+                normal_force: s.normal_force,
+            };
+        }
+        let refs = Reference {
+            q: &q_ref,
+            v: &v_ref,
+        };
+        let measured = Measurement {
+            q: &data.sensors.q,
+            v: &data.sensors.v,
+            tips: &tips,
+        };
+        let report = controller
+            .step(
+                model,
+                &mut ctrl_ws,
+                &mut ctrl_state,
+                &refs,
+                &measured,
+                &mut tau,
+            )
+            .map_err(|source| ClosedLoopError::Control { t, source })?;
+        saturated_steps += usize::from(report.saturated > 0);
+        for j in 0..nq {
+            max_abs_tau[j] = max_abs_tau[j].max(tau[j].abs());
+            max_abs_tau_command[j] = max_abs_tau_command[j].max(ctrl_ws.command[j].abs());
+        }
+        for (m, f) in max_tracking_norm.iter_mut().zip(&ctrl_ws.fingers) {
+            *m = m.max(f.tracking_norm());
+        }
+        if c % every == 0 || c == controls {
+            let ctx = RowContext {
+                scenario,
+                plan_ws: &plan_ws,
+                plan_state: &plan_state,
+                rho_before: &rho_before,
+                q_plan: &q_plan,
+                eta_before: &eta_before,
+                data: &data,
+                ctrl_ws: &ctrl_ws,
+                tau: &tau,
+            };
+            fill_row(&ctx, t, &mut row);
+            series.push_row(&row);
+        }
+        if c == controls {
+            break;
+        }
+        for _ in 0..steps_per_control {
+            step(&world, &mut data, &mut state, &tau)?;
+            steps += 1;
+        }
+    }
+    let wall_time = started.elapsed();
+
+    let final_force_errors = ctrl_ws.fingers.iter().map(|f| f.force_error).collect();
+    let final_object_error = object_error(space, &scenario.object_pose, &data.sensors.object_pose);
+    let contact_events = data.events.clone();
+    let contact_breaks = contact_events
+        .iter()
+        .filter_map(|e| match e {
+            ContactEvent::Lost { finger, t } => Some(ContactBreak {
+                finger: world.contacts[*finger].name.clone(),
+                t: *t,
+            }),
+            ContactEvent::Made { .. } => None,
+        })
+        .collect();
+    Ok(ClosedLoopRecord {
+        series,
+        stack_events,
+        contact_events,
+        contact_breaks,
+        max_abs_tau,
+        max_abs_tau_command,
+        saturated_steps,
+        max_tracking_norm,
+        final_force_errors,
+        final_object_error,
+        steps,
+        wall_time,
+    })
+}
+
+/// Shifts the planner's desired object pose to `x_od + correction` (a held pose, or both ends of
+/// a minimum-jerk motion by the same amount). Allocates nothing.
+fn set_desired_pose(
+    trajectory: &mut ObjectTrajectory,
+    x_od: &[f64],
+    correction: &[f64],
+) -> Result<(), ClosedLoopError> {
+    match trajectory {
+        ObjectTrajectory::Hold { pose } => {
+            for k in 0..pose.len().min(x_od.len()) {
+                pose[k] = x_od[k] + correction[k];
+            }
+            Ok(())
+        }
+        ObjectTrajectory::MinimumJerk { .. } => Err(ClosedLoopError::Feedback),
+    }
+}
+
+/// The simulated object's position (m) and orientation (rad) error w.r.t. the desired pose:
+/// `|o_o − o_od|` and the angle of `R_odᵀ R_o` (planar: |ψ − ψ_d| wrapped).
+pub fn object_error(space: MotionSpace, desired: &Placement, actual: &Placement) -> (f64, f64) {
+    let pos = (actual.translation.vector - desired.translation.vector).norm();
+    let rel = desired.rotation.inverse() * actual.rotation;
+    let ori = match space {
+        MotionSpace::Planar => {
+            let m = rel.matrix();
+            m[(1, 0)].atan2(m[(0, 0)]).abs()
+        }
+        MotionSpace::Spatial => rel.angle(),
+    };
+    (pos, ori)
+}
+
+/// What a record row reads.
+struct RowContext<'a> {
+    scenario: &'a Scenario,
+    plan_ws: &'a crate::planner::PlannerWorkspace,
+    plan_state: &'a crate::planner::PlannerState,
+    rho_before: &'a [f64],
+    q_plan: &'a DVector<f64>,
+    eta_before: &'a DVector<f64>,
+    data: &'a SimData,
+    ctrl_ws: &'a crate::control::ControllerWorkspace,
+    tau: &'a DVector<f64>,
+}
+
+/// One row of [`columns`] at time `t`.
+fn fill_row(ctx: &RowContext, t: f64, row: &mut [f64]) {
+    let grasp = &ctx.scenario.grasp;
+    let n = grasp.fingers.len();
+    let d = grasp.motion_space.dim();
+    let (lin, ang) = match grasp.motion_space {
+        MotionSpace::Planar => (0..2, 2..3),
+        MotionSpace::Spatial => (0..3, 3..6),
+    };
+    let mut c = 0;
+    let mut put = |x: f64| {
+        row[c] = x;
+        c += 1;
+    };
+    put(t);
+    let e = ctx.plan_ws.e_o.as_slice();
+    let norm = |s: &[f64]| s.iter().map(|x| x * x).sum::<f64>().sqrt();
+    for i in 0..n {
+        put(norm(&e[d * i..d * (i + 1)][lin.clone()]));
+    }
+    for i in 0..n {
+        put(norm(&e[d * i..d * (i + 1)][ang.clone()]));
+    }
+    for s in &ctx.plan_state.tasks {
+        put(if s.in_stack { 1.0 } else { 0.0 });
+    }
+    for r in ctx.rho_before {
+        put(*r);
+    }
+    let nq = ctx.q_plan.len();
+    for j in 0..nq {
+        put(ctx.q_plan[j]);
+    }
+    for j in 0..nq {
+        put(ctx.plan_state.q_tilde_dot[j]);
+    }
+    for x in ctx.eta_before.iter() {
+        put(*x);
+    }
+    let sensors = &ctx.data.sensors;
+    for j in 0..nq {
+        put(sensors.q[j]);
+    }
+    for j in 0..nq {
+        put(ctx.tau[j]);
+    }
+    for s in &sensors.contacts {
+        put(s.normal_force);
+    }
+    for f in &ctx.ctrl_ws.fingers {
+        put(f.force_error);
+    }
+    for f in &ctx.ctrl_ws.fingers {
+        put(norm(&f.pose_error[..f.dim]));
+    }
+    let p = sensors.object_pose.translation.vector;
+    put(p.x);
+    put(p.y);
+    put(p.z);
+    let (pos, ori) = object_error(
+        grasp.motion_space,
+        &ctx.scenario.object_pose,
+        &sensors.object_pose,
+    );
+    put(pos);
+    put(ori);
+}
