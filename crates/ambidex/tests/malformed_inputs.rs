@@ -238,7 +238,7 @@ fn missing_field_in_an_inline_table() {
 
 #[test]
 fn gravity_of_two_components() {
-    let text = paper_with("gravity = [0.0, -9.81, 0.0]", "gravity = [0.0, -9.81]");
+    let text = paper_with("gravity = [-9.81, 0.0, 0.0]", "gravity = [0.0, -9.81]");
     scenario_message(&text, &["gravity", "invalid length 2"]);
 }
 
@@ -289,7 +289,7 @@ fn negative_box_extent() {
 
 #[test]
 fn nan_gravity_and_infinite_pose() {
-    let text = paper_with("gravity = [0.0, -9.81, 0.0]", "gravity = [0.0, nan, 0.0]");
+    let text = paper_with("gravity = [-9.81, 0.0, 0.0]", "gravity = [0.0, nan, 0.0]");
     scenario_message(&text, &["gravity[1] = NaN"]);
     let text = paper_with(
         "pose = { xyz = [0.0, 0.1, 0.0]",
