@@ -399,10 +399,14 @@ fn classify_missing_empty_and_garbage_files() {
 #[test]
 fn classify_syntax_error_with_line_and_hint() {
     let path = paper_variant("classify_syntax", "stiffness = 1000.0", "stifness = 1000.0");
+    // The line of the first pad in the scenario, wherever the file puts it.
+    let paper = std::fs::read_to_string(&path).unwrap();
+    let line = paper.lines().position(|l| l.contains("stifness")).unwrap() + 1;
+    let place = format!("scenario.toml:{line}:");
     bad_input(
         &["classify", s(&path)],
         &[
-            "scenario.toml:203:",
+            &place,
             "contacts[0].pad.stifness",
             "did you mean `stiffness`?",
         ],
