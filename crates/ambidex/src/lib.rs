@@ -5,6 +5,10 @@
 //!
 //! The library never prints or draws; the `ambidex` binary does.
 
+// Nothing a user supplies may reach a panic: no unwrap/expect outside the unit tests.
+#![deny(clippy::unwrap_used, clippy::expect_used)]
+#![cfg_attr(test, allow(clippy::unwrap_used, clippy::expect_used))]
+
 pub mod surface;
 pub mod kinematics;
 pub mod dynamics;
