@@ -23,7 +23,7 @@ struct Runs {
     paper: ClosedLoopRecord,
     /// The same with the planner's loop closed on the simulated object pose.
     feedback: ClosedLoopRecord,
-    /// The paper's run with gravity normal to the plane (see `force_errors_settle_*`).
+    /// The paper's run with gravity normal to the plane instead of along the box.
     normal_gravity: ClosedLoopRecord,
 }
 
@@ -129,7 +129,7 @@ fn every_contact_holds() {
 }
 
 #[test]
-#[ignore = "the plan's start, not the controller: the planner accelerates gripper 2's wrist j9 from -0.4 to -5.7 rad/s in the first 8 ms (~700 rad/s^2; j13, j14 to 2-3.6 rad/s), and finger 4's pad, compressed by only 0.2 mm (f_d = 0.2 N), is unloaded by the fingers' ~85 um lag: f_n4 = 0 from t = 4.4 to 6.8 ms (13 control periods; 4.0-11.8 ms with gravity normal to the plane) while the pad still touches (no ContactLost). After 20 ms every f_n stays above 0.0149 N (next test)."]
+#[ignore = "the plan's start, not the controller: the planner accelerates gripper 2's wrist j9 from -0.4 to -5.7 rad/s in the first 8 ms (~700 rad/s^2; j13, j14 to 2-3.6 rad/s), and finger 4's pad, compressed by only 0.2 mm (f_d = 0.2 N), is unloaded by the fingers' ~85 um lag: f_n4 = 0 from t = 4.0 to 11.6 ms (27 control periods) while the pad still touches (no ContactLost). After 20 ms every f_n stays above 0.075 N (next test)."]
 fn no_normal_force_ever_vanishes() {
     let r = runs();
     for (name, rec) in [
@@ -189,6 +189,8 @@ fn force_errors_settle(rec: &ClosedLoopRecord, s: &Scenario) {
 
 #[test]
 fn force_errors_settle_below_5_percent() {
+    // The scenario's gravity runs along the box's long side (−x): the weight pulls along the
+    // faces the pads press on and is carried by friction, so every normal force can reach f_d.
     let r = runs();
     force_errors_settle(&r.paper, &r.scenario);
 }
@@ -196,7 +198,9 @@ fn force_errors_settle_below_5_percent() {
 #[test]
 fn force_errors_settle_below_5_percent_with_gravity_normal_to_the_plane() {
     // The paper's set-up does not say where gravity points; normal to the plane the weight
-    // does not load the normal forces and every error converges (Fig. 8).
+    // does not load the pads at all and every error converges too (Fig. 8). (Across the faces,
+    // −y, no controller could: the box's equilibrium would need f_n2 + f_n4 − f_n1 − f_n3 = m g
+    // while the desired forces cancel, at least 6.7 % of |f_d| on some finger.)
     let r = runs();
     force_errors_settle(&r.normal_gravity, &r.scenario);
 }
@@ -238,13 +242,20 @@ fn pose_error_settles_to_a_small_constant_offset(rec: &ClosedLoopRecord) -> (f64
 
 #[test]
 fn the_object_pose_error_settles_to_a_small_constant_offset() {
-    pose_error_settles_to_a_small_constant_offset(&runs().paper);
+    // About 0.18 mm and 3.5 mrad: the box sagged along its long side on fingers 1-2's friction
+    // springs under its weight and was turned by the sliding fingers' friction; the kinematic
+    // plan sees neither.
+    let (pos, ori) = pose_error_settles_to_a_small_constant_offset(&runs().paper);
+    assert!(
+        pos > 1e-5 && ori > 1e-4,
+        "no visible offset: {pos:e} m, {ori:e} rad"
+    );
 }
 
 #[test]
 fn the_object_pose_error_settles_to_a_small_constant_offset_with_gravity_normal_to_the_plane() {
-    // About 35 µm and 3.4 mrad: the box was turned and shifted by the sliding fingers' friction
-    // while fingers 1-2 held it on their friction springs; the kinematic plan cannot see it.
+    // About 35 µm and 3.5 mrad: without the weight, only the sliding fingers' friction turned
+    // and shifted the box, held on fingers 1-2's friction springs.
     let (pos, ori) = pose_error_settles_to_a_small_constant_offset(&runs().normal_gravity);
     assert!(
         pos > 1e-6 && ori > 1e-4,
