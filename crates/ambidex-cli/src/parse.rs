@@ -25,12 +25,16 @@ pub fn numbers(what: &str, text: &str) -> Result<Vec<f64>> {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
 
     #[test]
     fn parses_negative_and_exponent_numbers() {
-        assert_eq!(numbers("q", "-0.5,1.2, 3e-2").unwrap(), vec![-0.5, 1.2, 0.03]);
+        assert_eq!(
+            numbers("q", "-0.5,1.2, 3e-2").unwrap(),
+            vec![-0.5, 1.2, 0.03]
+        );
         assert!(numbers("q", "1,x").is_err());
         assert!(numbers("q", "1,inf").is_err());
         assert!(numbers("q", "").unwrap().is_empty());

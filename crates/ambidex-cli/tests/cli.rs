@@ -2,6 +2,8 @@
 //! error that names the place (file, option, field or element), and never a panic. Plus the
 //! command-line contract's shapes on good input (`--q -0.5,1.2` and `--q=-0.5,1.2`).
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 

@@ -34,7 +34,10 @@ fn bench_planner(c: &mut Criterion) {
             panic!("{e}");
         }
     }
-    assert!(warm.tasks.iter().all(|t| t.in_stack), "the warmed-up state should have every task in the stack");
+    assert!(
+        warm.tasks.iter().all(|t| t.in_stack),
+        "the warmed-up state should have every task in the stack"
+    );
 
     let mut group = c.benchmark_group("planner");
     group.bench_function("clik_step", |b| {

@@ -69,7 +69,12 @@ impl Columns<'_> {
     }
 }
 
-fn claim(figure: &'static str, statement: impl Into<String>, measured: String, pass: bool) -> Claim {
+fn claim(
+    figure: &'static str,
+    statement: impl Into<String>,
+    measured: String,
+    pass: bool,
+) -> Claim {
     Claim {
         figure,
         statement: statement.into(),
@@ -80,10 +85,16 @@ fn claim(figure: &'static str, statement: impl Into<String>, measured: String, p
 
 /// The planner's claims (Figs. 5, 6, no constraint violated) on a planner history (the
 /// columns of `ambidex run --planner-only`). Claims whose columns are missing are left out.
-pub fn planner_claims(series: &TimeSeries, events: &[StackEvent], settings: &ClaimSettings) -> Vec<Claim> {
+pub fn planner_claims(
+    series: &TimeSeries,
+    events: &[StackEvent],
+    settings: &ClaimSettings,
+) -> Vec<Claim> {
     let c = Columns(series);
     let mut out = Vec::new();
-    let fingers = (1..).take_while(|i| c.get(&format!("obj_err_pos_{i}")).is_some()).count();
+    let fingers = (1..)
+        .take_while(|i| c.get(&format!("obj_err_pos_{i}")).is_some())
+        .count();
     if fingers > 0 {
         let worst_end = (1..=fingers)
             .flat_map(|i| [format!("obj_err_pos_{i}"), format!("obj_err_ori_{i}")])
@@ -105,7 +116,14 @@ pub fn planner_claims(series: &TimeSeries, events: &[StackEvent], settings: &Cla
     if c.get("stack_2").is_some() {
         let list: Vec<String> = events
             .iter()
-            .map(|e| format!("{}{}@{:.3}s", if e.removed { "-" } else { "+" }, e.task, e.t))
+            .map(|e| {
+                format!(
+                    "{}{}@{:.3}s",
+                    if e.removed { "-" } else { "+" },
+                    e.task,
+                    e.t
+                )
+            })
             .collect();
         out.push(claim(
             "Fig. 6(a)",
@@ -165,14 +183,18 @@ pub fn planner_claims(series: &TimeSeries, events: &[StackEvent], settings: &Cla
         out.push(claim(
             "Fig. 6(f)",
             "every manipulability w_i ends at or above its desired w_di (within 0.01)",
-            w.iter().map(|(w, wd)| format!("{w:.3}/{wd:.2}")).collect::<Vec<_>>().join(", "),
+            w.iter()
+                .map(|(w, wd)| format!("{w:.3}/{wd:.2}"))
+                .collect::<Vec<_>>()
+                .join(", "),
             w.iter().all(|(w, wd)| *w >= wd - 0.01),
         ));
     }
-    let joints: Vec<f64> = (1..)
-        .map_while(|j| c.abs_max(&format!("q_{j}")))
-        .collect();
-    if let Some(min_d) = c.get("min_finger_distance").map(|v| v.iter().copied().fold(f64::INFINITY, f64::min)) {
+    let joints: Vec<f64> = (1..).map_while(|j| c.abs_max(&format!("q_{j}"))).collect();
+    if let Some(min_d) = c
+        .get("min_finger_distance")
+        .map(|v| v.iter().copied().fold(f64::INFINITY, f64::min))
+    {
         let q_max = joints.iter().copied().fold(0.0, f64::max);
         out.push(claim(
             "no violation",
@@ -188,14 +210,24 @@ pub fn planner_claims(series: &TimeSeries, events: &[StackEvent], settings: &Cla
 }
 
 /// The closed loop's claims (Figs. 7-9) on a closed-loop history.
-pub fn closed_loop_claims(series: &TimeSeries, contact_breaks: usize, settings: &ClaimSettings) -> Vec<Claim> {
+pub fn closed_loop_claims(
+    series: &TimeSeries,
+    contact_breaks: usize,
+    settings: &ClaimSettings,
+) -> Vec<Claim> {
     let c = Columns(series);
     let mut out = Vec::new();
     let t = c.get("t").unwrap_or_default();
     let t_end = t.last().copied().unwrap_or(0.0);
     let tail = |name: &str| -> Option<Vec<f64>> {
         let v = c.get(name)?;
-        Some(v.iter().zip(&t).filter(|(_, ti)| **ti >= t_end - 0.5).map(|(x, _)| *x).collect())
+        Some(
+            v.iter()
+                .zip(&t)
+                .filter(|(_, ti)| **ti >= t_end - 0.5)
+                .map(|(x, _)| *x)
+                .collect(),
+        )
     };
     out.push(claim(
         "Fig. 8",
@@ -208,7 +240,10 @@ pub fn closed_loop_claims(series: &TimeSeries, contact_breaks: usize, settings: 
         .iter()
         .enumerate()
         .filter_map(|(i, fd)| {
-            let worst = tail(&format!("force_err_{}", i + 1))?.iter().map(|x| x.abs()).fold(0.0, f64::max);
+            let worst = tail(&format!("force_err_{}", i + 1))?
+                .iter()
+                .map(|x| x.abs())
+                .fold(0.0, f64::max);
             Some((worst, fd.abs()))
         })
         .collect();
@@ -216,7 +251,10 @@ pub fn closed_loop_claims(series: &TimeSeries, contact_breaks: usize, settings: 
         out.push(claim(
             "Fig. 8",
             "every normal-force error over the last 0.5 s is below 5 % of |f_d|",
-            errs.iter().map(|(e, fd)| format!("{:.1}%", 100.0 * e / fd)).collect::<Vec<_>>().join(", "),
+            errs.iter()
+                .map(|(e, fd)| format!("{:.1}%", 100.0 * e / fd))
+                .collect::<Vec<_>>()
+                .join(", "),
             errs.iter().all(|(e, fd)| *e < 0.05 * fd),
         ));
     }
@@ -235,22 +273,32 @@ pub fn closed_loop_claims(series: &TimeSeries, contact_breaks: usize, settings: 
             p < 5e-3 && a < 0.05 && dp <= 0.1 * p.max(1e-9) && da <= 0.1 * a.max(1e-9),
         ));
     }
-    let taus: Vec<f64> = (1..).map_while(|j| c.abs_max(&format!("tau_{j}"))).collect();
+    let taus: Vec<f64> = (1..)
+        .map_while(|j| c.abs_max(&format!("tau_{j}")))
+        .collect();
     if !taus.is_empty() {
         let max = taus.iter().copied().fold(0.0, f64::max);
         out.push(claim(
             "Fig. 9",
-            format!("joint torques within a servo's range (|τ| ≤ {} N m)", settings.torque_limit),
+            format!(
+                "joint torques within a servo's range (|τ| ≤ {} N m)",
+                settings.torque_limit
+            ),
             format!("max |τ| {max:.3} N m"),
             max <= settings.torque_limit,
         ));
     }
-    let q_sim: Vec<f64> = (1..).map_while(|j| c.abs_max(&format!("q_sim_{j}"))).collect();
+    let q_sim: Vec<f64> = (1..)
+        .map_while(|j| c.abs_max(&format!("q_sim_{j}")))
+        .collect();
     if !q_sim.is_empty() {
         let max = q_sim.iter().copied().fold(0.0, f64::max);
         out.push(claim(
             "no violation",
-            format!("no simulated joint passes ±{} rad", settings.mechanical_limit),
+            format!(
+                "no simulated joint passes ±{} rad",
+                settings.mechanical_limit
+            ),
             format!("max |q| {max:.3} rad"),
             max < settings.mechanical_limit,
         ));

@@ -9,16 +9,16 @@
 #![deny(clippy::unwrap_used, clippy::expect_used)]
 #![cfg_attr(test, allow(clippy::unwrap_used, clippy::expect_used))]
 
-pub mod surface;
-pub mod kinematics;
-pub mod dynamics;
-pub mod model;
-pub mod spatial;
+pub mod claims;
 pub mod contact;
+pub mod control;
+pub mod dynamics;
 pub mod grasp;
-pub mod scenario;
+pub mod kinematics;
+pub mod model;
 pub mod planner;
 pub mod record;
+pub mod scenario;
 pub mod sim;
-pub mod control;
-pub mod claims;
+pub mod spatial;
+pub mod surface;

@@ -1,6 +1,8 @@
 //! The report's claims table for the closed loop (Figs. 7-9) says what the closed-loop tests
 //! assert: every closed-loop claim holds on the built-in case study.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use ambidex::claims::{closed_loop_claims, ClaimSettings};
 use ambidex::scenario::Scenario;
 use ambidex::sim::closed_loop::{self, ClosedLoopOptions};

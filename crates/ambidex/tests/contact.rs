@@ -3,6 +3,8 @@
 //! trees and every kind of chart; the grasp classification of Section II-C; the case study's
 //! initial grasp.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use ambidex::contact::{ContactMask, ContactVariable, ElasticPad, ExtendedFinger};
 use ambidex::grasp::{classify, Grasp, GraspKinematics, GraspState};
 use ambidex::kinematics::{forward_kinematics, frame_jacobian, KinematicsData, MotionSpace};
@@ -15,10 +17,19 @@ use nalgebra::{DVector, Matrix3, Matrix6xX, Vector2, Vector3, Vector5, Vector6};
 
 fn shapes() -> Vec<(Shape, Vector2<f64>)> {
     vec![
-        (Shape::new_box(Vector3::new(0.05, 0.03, 0.02)).unwrap(), Vector2::new(0.01, -0.005)),
+        (
+            Shape::new_box(Vector3::new(0.05, 0.03, 0.02)).unwrap(),
+            Vector2::new(0.01, -0.005),
+        ),
         (Shape::sphere(0.04).unwrap(), Vector2::new(0.4, 0.3)),
-        (Shape::ellipsoid(Vector3::new(0.05, 0.03, 0.04)).unwrap(), Vector2::new(-0.7, 0.4)),
-        (Shape::cylinder(0.03, 0.05).unwrap(), Vector2::new(1.1, 0.01)),
+        (
+            Shape::ellipsoid(Vector3::new(0.05, 0.03, 0.04)).unwrap(),
+            Vector2::new(-0.7, 0.4),
+        ),
+        (
+            Shape::cylinder(0.03, 0.05).unwrap(),
+            Vector2::new(1.1, 0.01),
+        ),
     ]
 }
 
@@ -43,7 +54,11 @@ fn extended_finger_jacobians_match_finite_differences() {
             palm_frame: tip,
             alignment: euler_xyz(&Vector3::new(0.3, -0.5, 1.2)),
             chart: ChartId::new(if matches!(shape, Shape::Box(_)) { 2 } else { 0 }),
-            pad: ElasticPad { rest_length: 0.0245, stiffness: 1000.0, damping: 20.0 },
+            pad: ElasticPad {
+                rest_length: 0.0245,
+                stiffness: 1000.0,
+                damping: 20.0,
+            },
             mask: ContactMask::new(&ContactVariable::ALL),
         };
         let chart = shape.chart(finger.chart).unwrap();
@@ -67,8 +82,16 @@ fn extended_finger_jacobians_match_finite_differences() {
                 q[j] += h;
                 pose(&q, &eta0, dl0)
             });
-            assert_relative_eq!(fk.grasp_transpose * v, j_f.column(j).into_owned(), epsilon = 1e-7);
-            assert_relative_eq!(fk.object_twist_from(&j_f.column(j).into_owned()), v, epsilon = 1e-7);
+            assert_relative_eq!(
+                fk.grasp_transpose * v,
+                j_f.column(j).into_owned(),
+                epsilon = 1e-7
+            );
+            assert_relative_eq!(
+                fk.object_twist_from(&j_f.column(j).into_owned()),
+                v,
+                epsilon = 1e-7
+            );
         }
         // Only η̇_k: G_iᵀ v_o = J_η e_k.
         for k in 0..5 {
@@ -86,8 +109,14 @@ fn extended_finger_jacobians_match_finite_differences() {
         assert_relative_eq!(fk.grasp_transpose * v, fk.j_delta_l, epsilon = 1e-7);
         // The pad lies along the normal (8) and the contact point is on the surface.
         let l = finger.pad.rest_length - dl0;
-        assert_relative_eq!(fk.finger_position - fk.contact_point, fk.normal * l, epsilon = 1e-14);
-        let local = fk.object_placement().inverse_transform_point(&fk.contact_point.into());
+        assert_relative_eq!(
+            fk.finger_position - fk.contact_point,
+            fk.normal * l,
+            epsilon = 1e-14
+        );
+        let local = fk
+            .object_placement()
+            .inverse_transform_point(&fk.contact_point.into());
         assert!(shape.signed_distance(&local.coords).abs() < 1e-9);
     }
 }
@@ -95,7 +124,13 @@ fn extended_finger_jacobians_match_finite_differences() {
 #[test]
 fn planar_pose_rate_map_is_identity_and_spatial_is_euler() {
     let x = [0.1, 0.2, 0.3, 0.4, -0.5, 0.6];
-    assert_eq!(MotionSpace::Planar.pose_rate_map(&x[..3]).fixed_view::<3, 3>(0, 0).into_owned(), Matrix3::identity());
+    assert_eq!(
+        MotionSpace::Planar
+            .pose_rate_map(&x[..3])
+            .fixed_view::<3, 3>(0, 0)
+            .into_owned(),
+        Matrix3::identity()
+    );
     // Spatial Γ: ω = H(φ) φ̇, checked against differences of the Euler rotation.
     let g = MotionSpace::Spatial.pose_rate_map(&x);
     let phi = Vector3::new(x[3], x[4], x[5]);
@@ -105,7 +140,11 @@ fn planar_pose_rate_map_is_identity_and_spatial_is_euler() {
         e[k] = h;
         let dr = (euler_xyz(&(phi + e)) - euler_xyz(&(phi - e))) / (2.0 * h);
         let w = vee(&(dr * euler_xyz(&phi).transpose()));
-        assert_relative_eq!(w, g.fixed_view::<3, 1>(3, 3 + k).into_owned(), epsilon = 1e-9);
+        assert_relative_eq!(
+            w,
+            g.fixed_view::<3, 1>(3, 3 + k).into_owned(),
+            epsilon = 1e-9
+        );
     }
 }
 
@@ -117,7 +156,10 @@ fn case_study_initial_grasp_is_consistent_and_not_indeterminate() {
     // Every extended finger sees the object at the desired pose [0, 0.1] m, 0 rad.
     for i in 0..4 {
         let x = gk.x_o.rows(3 * i, 3);
-        assert!((x[0] - 0.0).abs() < 1e-9 && (x[1] - 0.1).abs() < 1e-9 && x[2].abs() < 1e-9, "finger {i}: {x}");
+        assert!(
+            (x[0] - 0.0).abs() < 1e-9 && (x[1] - 0.1).abs() < 1e-9 && x[2].abs() < 1e-9,
+            "finger {i}: {x}"
+        );
         assert!((s.initial_state.delta_l[i] - s.desired_compressions[i]).abs() < 1e-9);
     }
     assert_eq!(gk.j_tilde.shape(), (12, 14 + 6));
@@ -125,24 +167,54 @@ fn case_study_initial_grasp_is_consistent_and_not_indeterminate() {
     assert!(!class.indeterminate(), "{class:?}");
     assert!(class.redundant);
     for f in &class.fingers {
-        assert_eq!(f.j_eta_rank, s.grasp.fingers.iter().find(|g| g.name == f.finger).unwrap().mask.count());
+        assert_eq!(
+            f.j_eta_rank,
+            s.grasp
+                .fingers
+                .iter()
+                .find(|g| g.name == f.finger)
+                .unwrap()
+                .mask
+                .count()
+        );
     }
 }
 
 /// Two fingers, each a Cartesian (x, y, z) prismatic chain, touching a box on opposite faces.
-fn two_point_grasp(free: &[ContactVariable], motion_space: MotionSpace) -> (ambidex::model::Model, Grasp, GraspState) {
+fn two_point_grasp(
+    free: &[ContactVariable],
+    motion_space: MotionSpace,
+) -> (ambidex::model::Model, Grasp, GraspState) {
     let mut b = ModelBuilder::new("two-point");
     let mut tips = Vec::new();
     for (k, side) in [-1.0f64, 1.0].iter().enumerate() {
         let mut parent = None;
-        for (a, axis) in [Vector3::x(), Vector3::y(), Vector3::z()].iter().enumerate() {
-            let origin = if a == 0 { Vector3::new(side * 0.0745, 0.0, 0.0) } else { Vector3::zeros() };
+        for (a, axis) in [Vector3::x(), Vector3::y(), Vector3::z()]
+            .iter()
+            .enumerate()
+        {
+            let origin = if a == 0 {
+                Vector3::new(side * 0.0745, 0.0, 0.0)
+            } else {
+                Vector3::zeros()
+            };
             parent = Some(
-                b.add_joint(&format!("f{k}_{a}"), JointKind::Prismatic, parent, placement(Matrix3::identity(), origin), *axis, JointLimits::NONE, Inertia::zero())
-                    .unwrap(),
+                b.add_joint(
+                    &format!("f{k}_{a}"),
+                    JointKind::Prismatic,
+                    parent,
+                    placement(Matrix3::identity(), origin),
+                    *axis,
+                    JointLimits::NONE,
+                    Inertia::zero(),
+                )
+                .unwrap(),
             );
         }
-        tips.push(b.add_frame(&format!("tip{k}"), parent, Placement::identity()).unwrap());
+        tips.push(
+            b.add_frame(&format!("tip{k}"), parent, Placement::identity())
+                .unwrap(),
+        );
     }
     let model = b.build();
     let shape = Shape::new_box(Vector3::new(0.05, 0.03, 0.02)).unwrap();
@@ -155,11 +227,20 @@ fn two_point_grasp(free: &[ContactVariable], motion_space: MotionSpace) -> (ambi
             palm_frame: FrameId(0),
             alignment: Matrix3::identity(),
             chart: shape.chart_by_name(face).unwrap(),
-            pad: ElasticPad { rest_length: 0.0245, stiffness: 1000.0, damping: 20.0 },
+            pad: ElasticPad {
+                rest_length: 0.0245,
+                stiffness: 1000.0,
+                damping: 20.0,
+            },
             mask: ContactMask::new(free),
         })
         .collect();
-    let grasp = Grasp { object: shape, fingers, motion_space, nq: model.nq() };
+    let grasp = Grasp {
+        object: shape,
+        fingers,
+        motion_space,
+        nq: model.nq(),
+    };
     let mut data = KinematicsData::new(&model);
     let q = DVector::zeros(model.nq());
     forward_kinematics(&model, &mut data, &q).unwrap();
@@ -168,7 +249,11 @@ fn two_point_grasp(free: &[ContactVariable], motion_space: MotionSpace) -> (ambi
     for (f, c) in grasp.fingers.iter_mut().zip(&contacts) {
         f.alignment = c.alignment;
     }
-    let state = GraspState { q, eta: contacts.iter().map(|c| c.eta).collect(), delta_l: contacts.iter().map(|c| c.delta_l).collect() };
+    let state = GraspState {
+        q,
+        eta: contacts.iter().map(|c| c.eta).collect(),
+        delta_l: contacts.iter().map(|c| c.delta_l).collect(),
+    };
     (model, grasp, state)
 }
 

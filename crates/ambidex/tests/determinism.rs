@@ -1,6 +1,8 @@
 //! Same input, same output, bit for bit: the planner-only run and the closed-loop case study
 //! twice give byte-equal CSV (no threads, no hashing, no clocks in numeric paths).
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use ambidex::planner::plan;
 use ambidex::scenario::Scenario;
 use ambidex::sim::closed_loop::{self, ClosedLoopOptions};

@@ -1,9 +1,10 @@
 //! Forward kinematics and frame Jacobians, (1)-(7): finite differences on seeded random trees,
 //! the closed form of a planar 2R arm, and the decomposition (4)-(5) on the two-gripper model.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use ambidex::kinematics::{
-    forward_kinematics, frame_jacobian, frame_jacobian_in_parent, system_jacobian,
-    KinematicsData,
+    forward_kinematics, frame_jacobian, frame_jacobian_in_parent, system_jacobian, KinematicsData,
 };
 use ambidex::model::{
     model_from_urdf_str, random::random_tree, FrameId, Inertia, JointKind, JointLimits, Model,
@@ -15,9 +16,13 @@ use nalgebra::{DMatrix, DVector, Matrix3, Matrix6xX, Vector3};
 
 fn seeded_q(model: &Model, seed: u64) -> DVector<f64> {
     // A small LCG is enough for test configurations.
-    let mut s = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+    let mut s = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
     DVector::from_fn(model.nq(), |_, _| {
-        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((s >> 11) as f64 / (1u64 << 53) as f64) * 4.0 - 2.0
     })
 }
@@ -74,8 +79,16 @@ fn random_trees_mix_joint_kinds_and_branch() {
     let mut branched = 0;
     for seed in 0..12 {
         let model = random_tree(6 + (seed as usize % 9), seed);
-        prismatic += model.joints.iter().filter(|j| j.kind == JointKind::Prismatic).count();
-        let tips = model.frames.iter().filter(|f| f.name.starts_with("tip_")).count();
+        prismatic += model
+            .joints
+            .iter()
+            .filter(|j| j.kind == JointKind::Prismatic)
+            .count();
+        let tips = model
+            .frames
+            .iter()
+            .filter(|f| f.name.starts_with("tip_"))
+            .count();
         branched += usize::from(tips > 1);
     }
     assert!(prismatic >= 6, "{prismatic}");
@@ -91,10 +104,26 @@ fn planar_2r_arm_has_its_textbook_jacobian() {
     let none = Inertia::zero();
     let id = |x: f64| placement(Matrix3::identity(), Vector3::new(x, 0.0, 0.0));
     let j1 = b
-        .add_joint("q1", JointKind::Revolute, None, id(0.0), Vector3::z(), JointLimits::NONE, none)
+        .add_joint(
+            "q1",
+            JointKind::Revolute,
+            None,
+            id(0.0),
+            Vector3::z(),
+            JointLimits::NONE,
+            none,
+        )
         .unwrap();
     let j2 = b
-        .add_joint("q2", JointKind::Revolute, Some(j1), id(a1), Vector3::z(), JointLimits::NONE, none)
+        .add_joint(
+            "q2",
+            JointKind::Revolute,
+            Some(j1),
+            id(a1),
+            Vector3::z(),
+            JointLimits::NONE,
+            none,
+        )
         .unwrap();
     let tip = b.add_frame("tip", Some(j2), id(a2)).unwrap();
     let model = b.build();
@@ -121,7 +150,11 @@ fn planar_2r_arm_has_its_textbook_jacobian() {
     ]);
     assert_relative_eq!(j, expected, epsilon = 1e-14);
     let p = data.frame_placements[tip.0].translation.vector;
-    assert_relative_eq!(p, Vector3::new(a1 * c1 + a2 * c12, a1 * s1 + a2 * s12, 0.0), epsilon = 1e-14);
+    assert_relative_eq!(
+        p,
+        Vector3::new(a1 * c1 + a2 * c12, a1 * s1 + a2 * s12, 0.0),
+        epsilon = 1e-14
+    );
 }
 
 const TWO_GRIPPER: &str = include_str!("../../../../shared/models/two_gripper.urdf");
@@ -135,11 +168,19 @@ fn finger_jacobian_decomposes_as_in_eq_4() {
     let mut data = KinematicsData::new(&model);
     for tip_name in ["L_tipA", "L_tipB", "R_tipA", "R_tipB"] {
         let tip = model.frame_id(tip_name).unwrap();
-        let palm = if tip_name.starts_with('R') { model.frame_id("R_palm").unwrap() } else { palm };
+        let palm = if tip_name.starts_with('R') {
+            model.frame_id("R_palm").unwrap()
+        } else {
+            palm
+        };
         let q = seeded_q(&model, 7);
         forward_kinematics(&model, &mut data, &q).unwrap();
         let n = model.nq();
-        let (mut j_f, mut j_h, mut j_fh) = (Matrix6xX::zeros(n), Matrix6xX::zeros(n), Matrix6xX::zeros(n));
+        let (mut j_f, mut j_h, mut j_fh) = (
+            Matrix6xX::zeros(n),
+            Matrix6xX::zeros(n),
+            Matrix6xX::zeros(n),
+        );
         frame_jacobian(&model, &data, tip, &mut j_f);
         frame_jacobian(&model, &data, palm, &mut j_h);
         frame_jacobian_in_parent(&model, &data, tip, palm, &mut j_fh);
@@ -159,7 +200,9 @@ fn finger_jacobian_decomposes_as_in_eq_4() {
 
 #[test]
 fn system_jacobian_stacks_finger_jacobians_with_zero_blocks() {
-    let model = model_from_urdf_str(TWO_GRIPPER, "two_gripper.urdf").unwrap().model;
+    let model = model_from_urdf_str(TWO_GRIPPER, "two_gripper.urdf")
+        .unwrap()
+        .model;
     let tips: Vec<FrameId> = ["L_tipA", "L_tipB", "R_tipA", "R_tipB"]
         .iter()
         .map(|n| model.frame_id(n).unwrap())

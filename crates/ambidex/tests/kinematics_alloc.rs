@@ -1,6 +1,8 @@
 //! A kinematics update and a grasp-kinematics update allocate nothing once their workspaces
 //! exist (a counting global allocator watches).
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 

@@ -10,7 +10,9 @@ use std::cell::Cell;
 
 use ambidex::grasp::GraspKinematics;
 use ambidex::planner::tasks::TaskContext;
-use ambidex::planner::{Planner, PlannerState, PlannerWorkspace, PriorityScheme, RowSpace, RANK_TOLERANCE};
+use ambidex::planner::{
+    Planner, PlannerState, PlannerWorkspace, PriorityScheme, RowSpace, RANK_TOLERANCE,
+};
 use ambidex::scenario::Scenario;
 use nalgebra::{DMatrix, DVector};
 
@@ -74,11 +76,18 @@ fn phases(s: &Scenario, p: &Planner, st: &PlannerState) -> String {
     out.push(format!("ObjectTrajectory::sample: {a}"));
     let mut e = vec![0.0; d];
     let (a, _) = allocations(|| {
-        grasp.motion_space.pose_error(&x[..d], &gk.x_o.as_slice()[..d], &mut e);
+        grasp
+            .motion_space
+            .pose_error(&x[..d], &gk.x_o.as_slice()[..d], &mut e);
         grasp.motion_space.pose_rate_map(&gk.x_o.as_slice()[..d])
     });
     out.push(format!("MotionSpace::pose_error + pose_rate_map: {a}"));
-    let ctx = TaskContext { model, grasp, state: &st.grasp, kinematics: &gk };
+    let ctx = TaskContext {
+        model,
+        grasp,
+        state: &st.grasp,
+        kinematics: &gk,
+    };
     for t in &p.tasks {
         let mut sigma = vec![0.0; t.dim()];
         let mut j = DMatrix::zeros(t.dim(), n);
@@ -107,7 +116,9 @@ fn phases(s: &Scenario, p: &Planner, st: &PlannerState) -> String {
         rs.solve_first_block(&b, &mut y);
         rs.project_out(&mut y);
     });
-    out.push(format!("RowSpace clear/add_rows/solve_first_block/project_out: {a}"));
+    out.push(format!(
+        "RowSpace clear/add_rows/solve_first_block/project_out: {a}"
+    ));
     let mut q = DVector::zeros(n);
     let mut gs = st.grasp.clone();
     let (a, _) = allocations(|| {
@@ -145,7 +156,11 @@ fn check(p: &Planner, steps: usize) -> usize {
     }
     let total: usize = per_step.iter().map(|(a, _)| a).sum();
     if total > 0 {
-        let (k, (a, at)) = per_step.iter().enumerate().find(|(_, (a, _))| *a > 0).unwrap();
+        let (k, (a, at)) = per_step
+            .iter()
+            .enumerate()
+            .find(|(_, (a, _))| *a > 0)
+            .unwrap();
         panic!(
             "{steps} planner steps ({:?}, damping {}) allocated {total} times; first at step {} (t = {:.3} s, {a} allocations). Per phase at that state:\n  {}",
             p.priority,
@@ -166,7 +181,10 @@ fn planner_step_allocates_nothing_on_the_case_study() {
     // Steps 5-205 span the stack changes at t = 24, 25, 67, 68 ms: the removal and
     // reinsertion paths (predictions (32), (36), the metric (35)) are counted too.
     let events = check(&p, 200);
-    assert!(events >= 4, "only {events} stack changes in the counted steps");
+    assert!(
+        events >= 4,
+        "only {events} stack changes in the counted steps"
+    );
 }
 
 #[test]

@@ -2,6 +2,8 @@
 //! history of the built-in scenario (`scenarios/paper.toml`); the claims are
 //! ../shared/CASE-STUDY.md's.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use std::sync::OnceLock;
 
 use ambidex::planner::{plan, PlanRecord};
@@ -18,7 +20,11 @@ fn case_study() -> &'static (Scenario, PlanRecord) {
 }
 
 fn column(name: &str) -> Vec<f64> {
-    case_study().1.series.column(name).unwrap_or_else(|| panic!("no column {name}"))
+    case_study()
+        .1
+        .series
+        .column(name)
+        .unwrap_or_else(|| panic!("no column {name}"))
 }
 
 fn last(name: &str) -> f64 {
@@ -29,7 +35,10 @@ fn peak(name: &str) -> (usize, f64) {
     column(name)
         .into_iter()
         .enumerate()
-        .fold((0, f64::NEG_INFINITY), |b, (i, x)| if x > b.1 { (i, x) } else { b })
+        .fold(
+            (0, f64::NEG_INFINITY),
+            |b, (i, x)| if x > b.1 { (i, x) } else { b },
+        )
 }
 
 /// Times of stack changes, with the insertion of every task at t = 0 (38).
@@ -53,7 +62,11 @@ fn fig5_object_pose_error_of_every_extended_finger_vanishes() {
                 continue;
             }
             let near = change_times().iter().any(|c| (t[k] - c).abs() < 0.03);
-            assert!(near, "{name} peaks at t = {} away from any stack change", t[k]);
+            assert!(
+                near,
+                "{name} peaks at t = {} away from any stack change",
+                t[k]
+            );
         }
     }
 }
@@ -81,14 +94,22 @@ fn fig6a_supervisor_removes_tasks_2_and_4_and_reinserts_them_task_3_never() {
         .collect();
     for e in events.iter().filter(|e| e.removed) {
         let k = t.iter().position(|x| (x - e.t).abs() < 1e-9).unwrap();
-        assert!(cost[k] > 0.0, "task {} removed at {} with no constraint active", e.task, e.t);
+        assert!(
+            cost[k] > 0.0,
+            "task {} removed at {} with no constraint active",
+            e.task,
+            e.t
+        );
     }
 }
 
 #[test]
 fn fig6b_joint_limit_cost_rises_then_falls_to_zero() {
     let (k, max) = peak("cost_joint_limits");
-    assert!(max > 0.0 && k > 0, "the joint-limit cost never rises (peak {max} at sample {k})");
+    assert!(
+        max > 0.0 && k > 0,
+        "the joint-limit cost never rises (peak {max} at sample {k})"
+    );
     assert_eq!(column("cost_joint_limits")[0], 0.0);
     assert!(last("cost_joint_limits") < 1e-3 * max);
 }
@@ -107,7 +128,10 @@ fn fig6d_moment_residual_converges() {
     let eps = column("eps_m");
     assert!(eps[0] > 1e-6, "ε_m starts at {}", eps[0]);
     assert!(last("eps_m") < 1e-3 * eps[0]);
-    assert!(column("eps_f").iter().all(|x| x.abs() < 1e-20), "ε_f is identically zero for the box");
+    assert!(
+        column("eps_f").iter().all(|x| x.abs() < 1e-20),
+        "ε_f is identically zero for the box"
+    );
 }
 
 #[test]
@@ -128,11 +152,24 @@ fn fig6f_every_manipulability_ends_at_or_above_its_target() {
 #[test]
 fn no_constraint_is_violated() {
     for j in 1..=14 {
-        let max = column(&format!("q_{j}")).iter().map(|q| q.abs()).fold(0.0, f64::max);
+        let max = column(&format!("q_{j}"))
+            .iter()
+            .map(|q| q.abs())
+            .fold(0.0, f64::max);
         assert!(max < 1.74, "q_{j} reaches {max} rad");
     }
-    let clearance = case_study().0.file.planner.as_ref().unwrap().physical_clearance.unwrap();
-    let min = column("min_finger_distance").iter().copied().fold(f64::INFINITY, f64::min);
+    let clearance = case_study()
+        .0
+        .file
+        .planner
+        .as_ref()
+        .unwrap()
+        .physical_clearance
+        .unwrap();
+    let min = column("min_finger_distance")
+        .iter()
+        .copied()
+        .fold(f64::INFINITY, f64::min);
     assert!(min > clearance, "tips come within {min} m");
 }
 

@@ -17,8 +17,8 @@ use ambidex::kinematics::MotionSpace;
 use ambidex::model::{FrameId, Inertia, JointId, JointKind, JointLimits, Model, ModelBuilder};
 use ambidex::planner::constraints::{Constraint, FingerCollision, FingerPoints, JointLimitCost};
 use ambidex::planner::tasks::{
-    FrictionlessEquilibrium, Manipulability, ManipulabilityIndex, SecondaryTask, SymmetricPlacement,
-    TaskContext,
+    FrictionlessEquilibrium, Manipulability, ManipulabilityIndex, SecondaryTask,
+    SymmetricPlacement, TaskContext,
 };
 use ambidex::planner::{
     plan, ObjectTrajectory, Planner, PlannerState, PlannerWorkspace, PriorityScheme, RowSpace,
@@ -78,9 +78,19 @@ fn kinematics(model: &Model, grasp: &Grasp, state: &GraspState) -> GraspKinemati
 }
 
 /// σ_t and J_t at a state, J_t into a zeroed dim × n_tilde matrix as the planner does.
-fn task_eval(model: &Model, grasp: &Grasp, task: &dyn SecondaryTask, state: &GraspState) -> (Vec<f64>, DMatrix<f64>) {
+fn task_eval(
+    model: &Model,
+    grasp: &Grasp,
+    task: &dyn SecondaryTask,
+    state: &GraspState,
+) -> (Vec<f64>, DMatrix<f64>) {
     let gk = kinematics(model, grasp, state);
-    let ctx = TaskContext { model, grasp, state, kinematics: &gk };
+    let ctx = TaskContext {
+        model,
+        grasp,
+        state,
+        kinematics: &gk,
+    };
     let mut sigma = vec![f64::NAN; task.dim()];
     let mut jac = DMatrix::zeros(task.dim(), grasp.n_tilde());
     task.evaluate(&ctx, &mut sigma, &mut jac);
@@ -88,9 +98,19 @@ fn task_eval(model: &Model, grasp: &Grasp, task: &dyn SecondaryTask, state: &Gra
 }
 
 /// C_s and ∇C_s at a state (the gradient added into zeros with scale 1).
-fn constraint_eval(model: &Model, grasp: &Grasp, c: &dyn Constraint, state: &GraspState) -> (f64, DVector<f64>) {
+fn constraint_eval(
+    model: &Model,
+    grasp: &Grasp,
+    c: &dyn Constraint,
+    state: &GraspState,
+) -> (f64, DVector<f64>) {
     let gk = kinematics(model, grasp, state);
-    let ctx = TaskContext { model, grasp, state, kinematics: &gk };
+    let ctx = TaskContext {
+        model,
+        grasp,
+        state,
+        kinematics: &gk,
+    };
     let mut g = DVector::zeros(grasp.n_tilde());
     c.add_gradient(&ctx, 1.0, &mut g);
     (c.cost(&ctx), g)
@@ -98,7 +118,12 @@ fn constraint_eval(model: &Model, grasp: &Grasp, c: &dyn Constraint, state: &Gra
 
 /// Central differences of `f` (a vector function of the state) over every column of q̃,
 /// moving q̃ through `grasp.pack` / `grasp.unpack`.
-fn fd_jacobian(grasp: &Grasp, state: &GraspState, rows: usize, mut f: impl FnMut(&GraspState) -> Vec<f64>) -> DMatrix<f64> {
+fn fd_jacobian(
+    grasp: &Grasp,
+    state: &GraspState,
+    rows: usize,
+    mut f: impl FnMut(&GraspState) -> Vec<f64>,
+) -> DMatrix<f64> {
     let n = grasp.n_tilde();
     let mut q0 = DVector::zeros(n);
     grasp.pack(state, &mut q0);
@@ -123,7 +148,12 @@ fn fd_jacobian(grasp: &Grasp, state: &GraspState, rows: usize, mut f: impl FnMut
 /// MuJoCo-style check that the analytic Jacobian is not trivially small: every entry that the
 /// differences see as non-zero is non-zero analytically and at least `min_nonzero` entries are.
 /// Returns the number of non-zero entries.
-fn assert_jacobian(name: &str, analytic: &DMatrix<f64>, fd: &DMatrix<f64>, min_nonzero: usize) -> usize {
+fn assert_jacobian(
+    name: &str,
+    analytic: &DMatrix<f64>,
+    fd: &DMatrix<f64>,
+    min_nonzero: usize,
+) -> usize {
     assert_eq!(analytic.shape(), fd.shape());
     let mut nonzero = 0;
     for r in 0..fd.nrows() {
@@ -135,12 +165,18 @@ fn assert_jacobian(name: &str, analytic: &DMatrix<f64>, fd: &DMatrix<f64>, min_n
                 "{name}: J[{r},{c}] analytic {a:.9e} vs differences {d:.9e} (row scale {scale:.3e})\nanalytic {analytic}\ndifferences {fd}"
             );
             if d.abs() > 1e-4 * scale && scale > 1e-9 {
-                assert!(a != 0.0, "{name}: J[{r},{c}] is zero, differences give {d:e}");
+                assert!(
+                    a != 0.0,
+                    "{name}: J[{r},{c}] is zero, differences give {d:e}"
+                );
                 nonzero += 1;
             }
         }
     }
-    assert!(nonzero >= min_nonzero, "{name}: only {nonzero} non-zero entries, expected at least {min_nonzero}\n{analytic}");
+    assert!(
+        nonzero >= min_nonzero,
+        "{name}: only {nonzero} non-zero entries, expected at least {min_nonzero}\n{analytic}"
+    );
     nonzero
 }
 
@@ -150,10 +186,15 @@ fn joint(model: &Model, name: &str) -> usize {
 
 /// The simplified manipulability groups of the case study (73).
 fn simplified_groups(model: &Model) -> Vec<Vec<JointId>> {
-    [vec!["j2", "j3", "j4", "j5"], vec!["j2", "j6", "j7"], vec!["j9", "j10", "j11", "j12"], vec!["j9", "j13", "j14"]]
-        .iter()
-        .map(|g| g.iter().map(|n| model.joint_id(n).unwrap()).collect())
-        .collect()
+    [
+        vec!["j2", "j3", "j4", "j5"],
+        vec!["j2", "j6", "j7"],
+        vec!["j9", "j10", "j11", "j12"],
+        vec!["j9", "j13", "j14"],
+    ]
+    .iter()
+    .map(|g| g.iter().map(|n| model.joint_id(n).unwrap()).collect())
+    .collect()
 }
 
 /// The u column of finger `i` in q̃ (tips 3, 4 of the case study).
@@ -177,12 +218,17 @@ fn symmetric_placement_jacobian_matches_differences_and_formula_71() {
         // (71) with ξ̄ = 0: σ = |ξ_d − ξ| of u (tips 3, 4; targets -30 mm and 84.5 mm).
         for (row, (i, target)) in [(2usize, -0.03), (3, 0.0845)].into_iter().enumerate() {
             let d = target - st.eta[i][0];
-            assert!(d.abs() > 100.0 * H, "seed {seed}: too close to the kink of (71)");
+            assert!(
+                d.abs() > 100.0 * H,
+                "seed {seed}: too close to the kink of (71)"
+            );
             assert!((sigma[row] - d.abs()).abs() < 1e-15);
             // ∂σ/∂u = −sign(ξ_d − ξ): the only entry of the row.
             assert_eq!(jac[(row, u_column(&s.grasp, i))], -d.signum());
         }
-        let fd = fd_jacobian(&s.grasp, &st, 2, |x| task_eval(&s.model, &s.grasp, task, x).0);
+        let fd = fd_jacobian(&s.grasp, &st, 2, |x| {
+            task_eval(&s.model, &s.grasp, task, x).0
+        });
         assert_eq!(assert_jacobian("symmetric placement", &jac, &fd, 2), 2);
     }
     // Both signs of the slope occur at the initial state (tip 3 moves to −u, tip 4 to +u).
@@ -202,13 +248,23 @@ fn activation_thresholds_switch_rows_off_inside_the_band() {
     assert_eq!(sigma[0], 0.0);
     assert!(jac.row(0).iter().all(|x| *x == 0.0));
     assert!(sigma[1] > 0.0 && jac.row(1).amax() == 1.0);
-    let narrow = SymmetricPlacement::new(vec![2, 3], vec![-0.03, 0.0845], vec![d3 - 1e-3, 0.0], 1.0);
+    let narrow =
+        SymmetricPlacement::new(vec![2, 3], vec![-0.03, 0.0845], vec![d3 - 1e-3, 0.0], 1.0);
     let (sigma, _) = task_eval(&s.model, &s.grasp, &narrow, st);
     assert!((sigma[0] - d3).abs() < 1e-15);
 
     let groups = simplified_groups(&s.model);
-    let w1 = 0.5 * groups[0].iter().map(|j| st.q[j.0].sin().powi(2)).sum::<f64>();
-    let m = Manipulability::new(ManipulabilityIndex::Simplified(vec![groups[0].clone()]), vec![w1 + 0.1], vec![0.2], 1.0);
+    let w1 = 0.5
+        * groups[0]
+            .iter()
+            .map(|j| st.q[j.0].sin().powi(2))
+            .sum::<f64>();
+    let m = Manipulability::new(
+        ManipulabilityIndex::Simplified(vec![groups[0].clone()]),
+        vec![w1 + 0.1],
+        vec![0.2],
+        1.0,
+    );
     let (sigma, jac) = task_eval(&s.model, &s.grasp, &m, st);
     assert_eq!(sigma[0], 0.0);
     assert!(jac.iter().all(|x| *x == 0.0));
@@ -220,26 +276,55 @@ fn simplified_manipulability_jacobian_matches_differences_and_formula_73() {
     let groups = simplified_groups(&s.model);
     // The case study's targets, plus targets on the other side of w_i (the other slope sign).
     let st0 = perturbed(s, 11, 0.05, 0.002);
-    let w: Vec<f64> = groups.iter().map(|g| 0.5 * g.iter().map(|j| st0.q[j.0].sin().powi(2)).sum::<f64>()).collect();
+    let w: Vec<f64> = groups
+        .iter()
+        .map(|g| 0.5 * g.iter().map(|j| st0.q[j.0].sin().powi(2)).sum::<f64>())
+        .collect();
     let mixed = vec![w[0] + 0.3, w[1] - 0.3, w[2] - 0.2, w[3] + 0.2];
     for targets in [vec![1.80, 1.30, 1.80, 1.30], mixed] {
-        let task = Manipulability::new(ManipulabilityIndex::Simplified(groups.clone()), targets.clone(), vec![0.0; 4], 180.0);
+        let task = Manipulability::new(
+            ManipulabilityIndex::Simplified(groups.clone()),
+            targets.clone(),
+            vec![0.0; 4],
+            180.0,
+        );
         for seed in [11u64, 12, 13] {
             let st = perturbed(s, seed, 0.05, 0.002);
             let (sigma, jac) = task_eval(&s.model, &s.grasp, &task, &st);
             let mut rec = vec![0.0; 4];
             let gk = kinematics(&s.model, &s.grasp, &st);
-            task.record(&TaskContext { model: &s.model, grasp: &s.grasp, state: &st, kinematics: &gk }, &mut rec);
+            task.record(
+                &TaskContext {
+                    model: &s.model,
+                    grasp: &s.grasp,
+                    state: &st,
+                    kinematics: &gk,
+                },
+                &mut rec,
+            );
             for i in 0..4 {
                 // (73): w_i = ½ Σ sin² q_j over the group; (74): σ = |w_d − w|.
-                let wi = 0.5 * groups[i].iter().map(|j| st.q[j.0].sin().powi(2)).sum::<f64>();
+                let wi = 0.5
+                    * groups[i]
+                        .iter()
+                        .map(|j| st.q[j.0].sin().powi(2))
+                        .sum::<f64>();
                 assert!((rec[i] - wi).abs() < 1e-15);
-                assert!((targets[i] - wi).abs() > 1e-4, "seed {seed}: w_{} at the kink of (74)", i + 1);
+                assert!(
+                    (targets[i] - wi).abs() > 1e-4,
+                    "seed {seed}: w_{} at the kink of (74)",
+                    i + 1
+                );
                 assert!((sigma[i] - (targets[i] - wi).abs()).abs() < 1e-15);
             }
-            let fd = fd_jacobian(&s.grasp, &st, 4, |x| task_eval(&s.model, &s.grasp, &task, x).0);
+            let fd = fd_jacobian(&s.grasp, &st, 4, |x| {
+                task_eval(&s.model, &s.grasp, &task, x).0
+            });
             // Every group joint of every row (4 + 3 + 4 + 3) and nothing else.
-            assert_eq!(assert_jacobian("simplified manipulability", &jac, &fd, 14), 14);
+            assert_eq!(
+                assert_jacobian("simplified manipulability", &jac, &fd, 14),
+                14
+            );
         }
     }
 }
@@ -255,35 +340,73 @@ fn full_manipulability_jacobian_matches_differences_and_formula_72() {
         let w: Vec<f64> = (0..4)
             .map(|i| {
                 let support = s.model.frame_support(s.grasp.fingers[i].tip_frame);
-                let jf = DMatrix::from_fn(rows.len(), support.len(), |r, c| gk.finger_jacobians[i][(rows[r], support[c].0)]);
+                let jf = DMatrix::from_fn(rows.len(), support.len(), |r, c| {
+                    gk.finger_jacobians[i][(rows[r], support[c].0)]
+                });
                 (&jf * jf.transpose()).determinant().sqrt()
             })
             .collect();
         assert!(w.iter().all(|x| *x > 1e-4), "{w:?}");
         // Targets above and below w_i, so both slope signs of (74) are exercised.
-        let targets: Vec<f64> = w.iter().enumerate().map(|(i, x)| if i % 2 == 0 { 1.5 * x } else { 0.5 * x }).collect();
-        let task = Manipulability::new(ManipulabilityIndex::Full(vec![0, 1, 2, 3]), targets.clone(), vec![0.0; 4], 1.0);
+        let targets: Vec<f64> = w
+            .iter()
+            .enumerate()
+            .map(|(i, x)| if i % 2 == 0 { 1.5 * x } else { 0.5 * x })
+            .collect();
+        let task = Manipulability::new(
+            ManipulabilityIndex::Full(vec![0, 1, 2, 3]),
+            targets.clone(),
+            vec![0.0; 4],
+            1.0,
+        );
         let mut rec = vec![0.0; 4];
-        task.record(&TaskContext { model: &s.model, grasp: &s.grasp, state: &st, kinematics: &gk }, &mut rec);
+        task.record(
+            &TaskContext {
+                model: &s.model,
+                grasp: &s.grasp,
+                state: &st,
+                kinematics: &gk,
+            },
+            &mut rec,
+        );
         for i in 0..4 {
-            assert!((rec[i] - w[i]).abs() < 1e-12 * w[i].max(1.0), "w_{}: {} vs (72) {}", i + 1, rec[i], w[i]);
+            assert!(
+                (rec[i] - w[i]).abs() < 1e-12 * w[i].max(1.0),
+                "w_{}: {} vs (72) {}",
+                i + 1,
+                rec[i],
+                w[i]
+            );
         }
         let (sigma, jac) = task_eval(&s.model, &s.grasp, &task, &st);
         for i in 0..4 {
             assert!((sigma[i] - (targets[i] - w[i]).abs()).abs() < 1e-12);
         }
-        let fd = fd_jacobian(&s.grasp, &st, 4, |x| task_eval(&s.model, &s.grasp, &task, x).0);
+        let fd = fd_jacobian(&s.grasp, &st, 4, |x| {
+            task_eval(&s.model, &s.grasp, &task, x).0
+        });
         // In the plane, w is invariant to rotating the whole finger (its base joint j1 / j8)
         // and to moving the point the Jacobian refers to (a shear of the rows [x; y] by the
         // all-ones ω row), hence to its last joint (j5, j7, j12, j14): w_1 depends on j2-j4,
         // w_2 on j2, j6, w_3 on j9-j11, w_4 on j9, j13 — 10 entries.
         assert_eq!(assert_jacobian("full manipulability", &jac, &fd, 10), 10);
-        let deps = [vec!["j2", "j3", "j4"], vec!["j2", "j6"], vec!["j9", "j10", "j11"], vec!["j9", "j13"]];
+        let deps = [
+            vec!["j2", "j3", "j4"],
+            vec!["j2", "j6"],
+            vec!["j9", "j10", "j11"],
+            vec!["j9", "j13"],
+        ];
         for (i, d) in deps.iter().enumerate() {
             let scale = jac.row(i).amax();
             for c in 0..s.grasp.n_tilde() {
                 let expected = d.iter().any(|n| joint(&s.model, n) == c);
-                assert_eq!(jac[(i, c)].abs() > 1e-9 * scale, expected, "w_{} column {c}: {}", i + 1, jac[(i, c)]);
+                assert_eq!(
+                    jac[(i, c)].abs() > 1e-9 * scale,
+                    expected,
+                    "w_{} column {c}: {}",
+                    i + 1,
+                    jac[(i, c)]
+                );
             }
         }
     }
@@ -308,13 +431,19 @@ fn moment_residual_jacobian_matches_differences_on_the_case_study() {
             .iter()
             .zip(&st.eta)
             .map(|(f, eta)| {
-                let cp = s.grasp.object.eval(f.chart, &Vector2::new(eta[0], eta[1])).unwrap();
+                let cp = s
+                    .grasp
+                    .object
+                    .eval(f.chart, &Vector2::new(eta[0], eta[1]))
+                    .unwrap();
                 cp.position.cross(&cp.normal)
             })
             .sum();
         assert!((sigma[0] - 0.5 * m.norm_squared()).abs() < 1e-15);
         assert!(sigma[0] > 1e-6);
-        let fd = fd_jacobian(&s.grasp, &st, 1, |x| task_eval(&s.model, &s.grasp, task, x).0);
+        let fd = fd_jacobian(&s.grasp, &st, 1, |x| {
+            task_eval(&s.model, &s.grasp, task, x).0
+        });
         // Only the u columns of tips 3 and 4 (ε_m depends on the chart coordinates only).
         assert_eq!(assert_jacobian("moment residual", &jac, &fd, 2), 2);
         assert!(jac[(0, u_column(&s.grasp, 2))] != 0.0 && jac[(0, u_column(&s.grasp, 3))] != 0.0);
@@ -332,14 +461,32 @@ fn ellipsoid_grasp() -> (Model, Grasp, GraspState) {
     let mut tips = Vec::new();
     for k in 0..3 {
         let mut parent = None;
-        for (a, axis) in [Vector3::x(), Vector3::y(), Vector3::z()].iter().enumerate() {
-            let origin = if a == 0 { Vector3::new(0.1 * (k as f64 + 1.0), 0.0, 0.0) } else { Vector3::zeros() };
+        for (a, axis) in [Vector3::x(), Vector3::y(), Vector3::z()]
+            .iter()
+            .enumerate()
+        {
+            let origin = if a == 0 {
+                Vector3::new(0.1 * (k as f64 + 1.0), 0.0, 0.0)
+            } else {
+                Vector3::zeros()
+            };
             parent = Some(
-                b.add_joint(&format!("f{k}_{a}"), JointKind::Prismatic, parent, placement(Matrix3::identity(), origin), *axis, JointLimits::NONE, Inertia::zero())
-                    .unwrap(),
+                b.add_joint(
+                    &format!("f{k}_{a}"),
+                    JointKind::Prismatic,
+                    parent,
+                    placement(Matrix3::identity(), origin),
+                    *axis,
+                    JointLimits::NONE,
+                    Inertia::zero(),
+                )
+                .unwrap(),
             );
         }
-        tips.push(b.add_frame(&format!("tip{k}"), parent, Placement::identity()).unwrap());
+        tips.push(
+            b.add_frame(&format!("tip{k}"), parent, Placement::identity())
+                .unwrap(),
+        );
     }
     let model = b.build();
     let shape = Shape::ellipsoid(Vector3::new(0.05, 0.03, 0.04)).unwrap();
@@ -352,15 +499,31 @@ fn ellipsoid_grasp() -> (Model, Grasp, GraspState) {
             palm_frame: FrameId(0),
             alignment: Matrix3::identity(),
             chart: ChartId::new(0),
-            pad: ElasticPad { rest_length: 0.0245, stiffness: 1000.0, damping: 20.0 },
-            mask: ContactMask::new(&[ContactVariable::U, ContactVariable::V, ContactVariable::Theta2]),
+            pad: ElasticPad {
+                rest_length: 0.0245,
+                stiffness: 1000.0,
+                damping: 20.0,
+            },
+            mask: ContactMask::new(&[
+                ContactVariable::U,
+                ContactVariable::V,
+                ContactVariable::Theta2,
+            ]),
         })
         .collect();
-    let grasp = Grasp { object: shape, fingers, motion_space: MotionSpace::Spatial, nq: model.nq() };
+    let grasp = Grasp {
+        object: shape,
+        fingers,
+        motion_space: MotionSpace::Spatial,
+        nq: model.nq(),
+    };
     let xi = [(0.3, 0.2), (2.4, -0.5), (-1.9, 0.6)];
     let state = GraspState {
         q: DVector::from_fn(model.nq(), |i, _| 0.01 * (i as f64).sin()),
-        eta: xi.iter().map(|(u, v)| Vector5::new(*u, *v, 0.0, 0.1, 0.0)).collect(),
+        eta: xi
+            .iter()
+            .map(|(u, v)| Vector5::new(*u, *v, 0.0, 0.1, 0.0))
+            .collect(),
         delta_l: vec![0.002; 3],
     };
     (model, grasp, state)
@@ -374,16 +537,28 @@ fn force_and_moment_residual_jacobians_match_differences_on_a_curved_object() {
     assert!(sigma[0] > 1e-3 && sigma[1] > 1e-8, "{sigma:?}");
     let fd = fd_jacobian(&grasp, &st, 2, |x| task_eval(&model, &grasp, &task, x).0);
     // Both rows depend on u and v of all three fingers: 2 × 6 entries.
-    assert_eq!(assert_jacobian("force + moment residual (ellipsoid)", &jac, &fd, 12), 12);
+    assert_eq!(
+        assert_jacobian("force + moment residual (ellipsoid)", &jac, &fd, 12),
+        12
+    );
     // Dropping the `c° × ∂n̂°/∂ξ` term of ∂m/∂ξ would be visible: it is not small here.
     let gk = kinematics(&model, &grasp, &st);
-    let (_, m) = grasp.fingers.iter().enumerate().fold((Vector3::zeros(), Vector3::zeros()), |(f, m), (i, _)| {
-        let cp = &gk.fingers[i].chart_point;
-        (f + cp.normal, m + cp.position.cross(&cp.normal))
-    });
+    let (_, m) = grasp.fingers.iter().enumerate().fold(
+        (Vector3::zeros(), Vector3::zeros()),
+        |(f, m), (i, _)| {
+            let cp = &gk.fingers[i].chart_point;
+            (f + cp.normal, m + cp.position.cross(&cp.normal))
+        },
+    );
     let cp = &gk.fingers[0].chart_point;
-    let c_dn = m.dot(&cp.position.cross(&cp.normal_jacobian.column(0).into_owned()));
-    assert!(c_dn.abs() > 1e-3 * jac.row(1).amax(), "the c × ∂n term is negligible here: {c_dn:e}");
+    let c_dn = m.dot(
+        &cp.position
+            .cross(&cp.normal_jacobian.column(0).into_owned()),
+    );
+    assert!(
+        c_dn.abs() > 1e-3 * jac.row(1).amax(),
+        "the c × ∂n term is negligible here: {c_dn:e}"
+    );
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -397,7 +572,13 @@ fn joint_limit_gradient_matches_differences_past_the_safe_bounds() {
     assert_eq!(c.name(), "joint_limits");
     let mut st = perturbed(s, 41, 0.02, 0.001);
     // Push j3 and j11 above +1.6, j4 and j13 below −1.6; j2 just inside (inactive).
-    let (j2, j3, j4, j11, j13) = (joint(&s.model, "j2"), joint(&s.model, "j3"), joint(&s.model, "j4"), joint(&s.model, "j11"), joint(&s.model, "j13"));
+    let (j2, j3, j4, j11, j13) = (
+        joint(&s.model, "j2"),
+        joint(&s.model, "j3"),
+        joint(&s.model, "j4"),
+        joint(&s.model, "j11"),
+        joint(&s.model, "j13"),
+    );
     st.q[j3] = 1.65;
     st.q[j11] = 1.72;
     st.q[j4] = -1.68;
@@ -408,15 +589,28 @@ fn joint_limit_gradient_matches_differences_past_the_safe_bounds() {
     let term = |x: f64| 2.0 * ((2.2 * x * x).exp() - 1.0);
     let expected = term(0.05) + term(0.12) + term(0.08) + term(0.01);
     assert!((cost - expected).abs() < 1e-14, "{cost} vs (75) {expected}");
-    let fd = fd_jacobian(&s.grasp, &st, 1, |x| vec![constraint_eval(&s.model, &s.grasp, c, x).0]);
+    let fd = fd_jacobian(&s.grasp, &st, 1, |x| {
+        vec![constraint_eval(&s.model, &s.grasp, c, x).0]
+    });
     let g = DMatrix::from_row_slice(1, grad.len(), grad.as_slice());
     assert_eq!(assert_jacobian("joint limits", &g, &fd, 4), 4);
     // Signs: the cost grows away from the safe range on either side.
-    assert!(grad[j3] > 0.0 && grad[j11] > 0.0 && grad[j4] < 0.0 && grad[j13] < 0.0 && grad[j2] == 0.0);
+    assert!(
+        grad[j3] > 0.0 && grad[j11] > 0.0 && grad[j4] < 0.0 && grad[j13] < 0.0 && grad[j2] == 0.0
+    );
     // The weighted cost: scale multiplies the gradient.
     let gk = kinematics(&s.model, &s.grasp, &st);
     let mut g2 = DVector::zeros(s.grasp.n_tilde());
-    c.add_gradient(&TaskContext { model: &s.model, grasp: &s.grasp, state: &st, kinematics: &gk }, 0.25, &mut g2);
+    c.add_gradient(
+        &TaskContext {
+            model: &s.model,
+            grasp: &s.grasp,
+            state: &st,
+            kinematics: &gk,
+        },
+        0.25,
+        &mut g2,
+    );
     assert!((g2 - grad * 0.25).amax() < 1e-15);
 
     // Per-joint, asymmetric bounds: each joint's own q̲_j, q̄_j are used (not the first one's).
@@ -433,23 +627,44 @@ fn joint_limit_gradient_matches_differences_past_the_safe_bounds() {
     let expected: f64 = (0..n)
         .map(|j| {
             let q = st.q[j];
-            let x = if q > own.upper[j] { q - own.upper[j] } else if q < own.lower[j] { q - own.lower[j] } else { 0.0 };
+            let x = if q > own.upper[j] {
+                q - own.upper[j]
+            } else if q < own.lower[j] {
+                q - own.lower[j]
+            } else {
+                0.0
+            };
             0.5 * ((3.0 * x * x).exp() - 1.0)
         })
         .sum();
-    assert!((cost - expected).abs() < 1e-14 && cost > 0.0, "{cost} vs {expected}");
-    let fd = fd_jacobian(&s.grasp, &st, 1, |x| vec![constraint_eval(&s.model, &s.grasp, &own, x).0]);
+    assert!(
+        (cost - expected).abs() < 1e-14 && cost > 0.0,
+        "{cost} vs {expected}"
+    );
+    let fd = fd_jacobian(&s.grasp, &st, 1, |x| {
+        vec![constraint_eval(&s.model, &s.grasp, &own, x).0]
+    });
     let g = DMatrix::from_row_slice(1, grad.len(), grad.as_slice());
-    let active = (0..n).filter(|j| st.q[*j] > own.upper[*j] || st.q[*j] < own.lower[*j]).count();
+    let active = (0..n)
+        .filter(|j| st.q[*j] > own.upper[*j] || st.q[*j] < own.lower[*j])
+        .count();
     assert!(active >= 3, "{active}");
-    assert_eq!(assert_jacobian("joint limits (per joint)", &g, &fd, active), active);
+    assert_eq!(
+        assert_jacobian("joint limits (per joint)", &g, &fd, active),
+        active
+    );
 }
 
 /// The case study's collision constraint (76)-(77) (d_s = 50 mm, k = 1), measured between
 /// `points`.
 fn collision(s: &Scenario, points: FingerPoints) -> FingerCollision {
     let p = s.planner().unwrap();
-    FingerCollision { safety_distance: 0.05, gain: 1.0, weight: p.constraints[1].weight(), points }
+    FingerCollision {
+        safety_distance: 0.05,
+        gain: 1.0,
+        weight: p.constraints[1].weight(),
+        points,
+    }
 }
 
 #[test]
@@ -479,13 +694,21 @@ fn finger_collision_gradient_matches_differences_inside_the_safety_distance() {
         }
         assert!(active >= 2, "seed {seed}: only {active} pairs inside d_s");
         let (cost, grad) = constraint_eval(&s.model, &s.grasp, c, &st);
-        assert!((cost - expected).abs() < 1e-12 * expected, "{cost} vs (77) {expected}");
-        let fd = fd_jacobian(&s.grasp, &st, 1, |x| vec![constraint_eval(&s.model, &s.grasp, c, x).0]);
+        assert!(
+            (cost - expected).abs() < 1e-12 * expected,
+            "{cost} vs (77) {expected}"
+        );
+        let fd = fd_jacobian(&s.grasp, &st, 1, |x| {
+            vec![constraint_eval(&s.model, &s.grasp, c, x).0]
+        });
         let g = DMatrix::from_row_slice(1, grad.len(), grad.as_slice());
         // Tips 3 and 4 near tips 1 and 2: the joints of both grippers carry the gradient.
         assert_jacobian("finger collision", &g, &fd, 8);
         // Functions of q only: no contact-variable column.
-        assert!(grad.rows(s.grasp.nq, s.grasp.n_tilde() - s.grasp.nq).iter().all(|x| *x == 0.0));
+        assert!(grad
+            .rows(s.grasp.nq, s.grasp.n_tilde() - s.grasp.nq)
+            .iter()
+            .all(|x| *x == 0.0));
         // Pushing tips apart lowers the cost: moving along −∇C increases the smallest distance.
         let mut q = DVector::zeros(s.grasp.n_tilde());
         s.grasp.pack(&st, &mut q);
@@ -494,13 +717,33 @@ fn finger_collision_gradient_matches_differences_inside_the_safety_distance() {
         s.grasp.unpack(&q, &mut moved);
         assert!(constraint_eval(&s.model, &s.grasp, c, &moved).0 < cost);
         // A wider safety distance brings more pairs in, the gradient still matching.
-        let wide = FingerCollision { safety_distance: 0.08, gain: 2.0, weight: 1.0, points: FingerPoints::TipFrames };
+        let wide = FingerCollision {
+            safety_distance: 0.08,
+            gain: 2.0,
+            weight: 1.0,
+            points: FingerPoints::TipFrames,
+        };
         let (cost_w, grad_w) = constraint_eval(&s.model, &s.grasp, &wide, &st);
         assert!(cost_w > 2.0 * cost);
-        let fd = fd_jacobian(&s.grasp, &st, 1, |x| vec![constraint_eval(&s.model, &s.grasp, &wide, x).0]);
-        assert_jacobian("finger collision (d_s = 80 mm)", &DMatrix::from_row_slice(1, grad_w.len(), grad_w.as_slice()), &fd, 8);
-        let ctx = TaskContext { model: &s.model, grasp: &s.grasp, state: &st, kinematics: &gk };
-        let min_tips = (0..4).flat_map(|i| (i + 1..4).map(move |k| (i, k))).map(|(i, k)| (tips[i] - tips[k]).norm()).fold(f64::INFINITY, f64::min);
+        let fd = fd_jacobian(&s.grasp, &st, 1, |x| {
+            vec![constraint_eval(&s.model, &s.grasp, &wide, x).0]
+        });
+        assert_jacobian(
+            "finger collision (d_s = 80 mm)",
+            &DMatrix::from_row_slice(1, grad_w.len(), grad_w.as_slice()),
+            &fd,
+            8,
+        );
+        let ctx = TaskContext {
+            model: &s.model,
+            grasp: &s.grasp,
+            state: &st,
+            kinematics: &gk,
+        };
+        let min_tips = (0..4)
+            .flat_map(|i| (i + 1..4).map(move |k| (i, k)))
+            .map(|(i, k)| (tips[i] - tips[k]).norm())
+            .fold(f64::INFINITY, f64::min);
         assert!((FingerCollision::min_distance(&ctx) - min_tips).abs() < 1e-15);
         assert!((tip_frames.min_point_distance(&ctx) - min_tips).abs() < 1e-15);
     }
@@ -531,7 +774,11 @@ fn on_object_finger_collision_gradient_matches_differences_in_the_sliding_coordi
             .iter()
             .enumerate()
             .map(|(i, f)| {
-                let cp = s.grasp.object.eval(f.chart, &Vector2::new(st.eta[i][0], st.eta[i][1])).unwrap();
+                let cp = s
+                    .grasp
+                    .object
+                    .eval(f.chart, &Vector2::new(st.eta[i][0], st.eta[i][1]))
+                    .unwrap();
                 let local = cp.position + cp.normal * (f.pad.rest_length - st.delta_l[i]);
                 s.object_pose.transform_point(&Point3::from(local)).coords
             })
@@ -542,7 +789,10 @@ fn on_object_finger_collision_gradient_matches_differences_in_the_sliding_coordi
             for k in i + 1..4 {
                 let d = (points[i] - points[k]).norm();
                 if d <= 0.05 {
-                    assert!((0.05 - d).abs() > 100.0 * H, "seed {seed}: pair {i}-{k} at the kink of (77)");
+                    assert!(
+                        (0.05 - d).abs() > 100.0 * H,
+                        "seed {seed}: pair {i}-{k} at the kink of (77)"
+                    );
                     expected += (0.05 - d) / (d * d);
                     active.push((i, k));
                 }
@@ -550,24 +800,58 @@ fn on_object_finger_collision_gradient_matches_differences_in_the_sliding_coordi
         }
         // Tip 3 beside tip 1 on the top face, tip 4 beside tip 2 on the bottom one.
         assert_eq!(active, vec![(0, 2), (1, 3)], "seed {seed}");
-        assert!((cost - expected).abs() < 1e-12 * expected, "{cost} vs (77) {expected}");
+        assert!(
+            (cost - expected).abs() < 1e-12 * expected,
+            "{cost} vs (77) {expected}"
+        );
         // Not the tip-frame cost: q is perturbed, so the tips are off the object's points.
-        let (cost_t, _) = constraint_eval(&s.model, &s.grasp, &collision(s, FingerPoints::TipFrames), &st);
-        assert!((cost - cost_t).abs() > 1e-3 * cost, "seed {seed}: {cost} vs tip frames {cost_t}");
-        let fd = fd_jacobian(&s.grasp, &st, 1, |x| vec![constraint_eval(&s.model, &s.grasp, c, x).0]);
+        let (cost_t, _) = constraint_eval(
+            &s.model,
+            &s.grasp,
+            &collision(s, FingerPoints::TipFrames),
+            &st,
+        );
+        assert!(
+            (cost - cost_t).abs() > 1e-3 * cost,
+            "seed {seed}: {cost} vs tip frames {cost_t}"
+        );
+        let fd = fd_jacobian(&s.grasp, &st, 1, |x| {
+            vec![constraint_eval(&s.model, &s.grasp, c, x).0]
+        });
         let g = DMatrix::from_row_slice(1, grad.len(), grad.as_slice());
-        assert_eq!(assert_jacobian("finger collision (on object)", &g, &fd, 2), 2);
+        assert_eq!(
+            assert_jacobian("finger collision (on object)", &g, &fd, 2),
+            2
+        );
         // Only the u columns of tips 3 and 4: no joint, no angle θ₂.
         for col in 0..s.grasp.n_tilde() {
-            assert_eq!(grad[col] != 0.0, col == u3 || col == u4, "column {col}: {}", grad[col]);
+            assert_eq!(
+                grad[col] != 0.0,
+                col == u3 || col == u4,
+                "column {col}: {}",
+                grad[col]
+            );
         }
         // Signs: tip 3 (u = −x on the top face) right of tip 1 moves away as u falls; tip 4
         // (u = x + 54.5 mm on the bottom face) right of tip 2 moves away as u rises.
-        assert!(grad[u3] > 0.0 && grad[u4] < 0.0, "{} {}", grad[u3], grad[u4]);
+        assert!(
+            grad[u3] > 0.0 && grad[u4] < 0.0,
+            "{} {}",
+            grad[u3],
+            grad[u4]
+        );
         // Moving along −∇C separates the points: the cost falls, the smallest distance grows.
         let gk = kinematics(&s.model, &s.grasp, &st);
-        let ctx = TaskContext { model: &s.model, grasp: &s.grasp, state: &st, kinematics: &gk };
-        let min = (0..4).flat_map(|i| (i + 1..4).map(move |k| (i, k))).map(|(i, k)| (points[i] - points[k]).norm()).fold(f64::INFINITY, f64::min);
+        let ctx = TaskContext {
+            model: &s.model,
+            grasp: &s.grasp,
+            state: &st,
+            kinematics: &gk,
+        };
+        let min = (0..4)
+            .flat_map(|i| (i + 1..4).map(move |k| (i, k)))
+            .map(|(i, k)| (points[i] - points[k]).norm())
+            .fold(f64::INFINITY, f64::min);
         assert!((on_object.min_point_distance(&ctx) - min).abs() < 1e-15);
         let mut q = DVector::zeros(s.grasp.n_tilde());
         s.grasp.pack(&st, &mut q);
@@ -576,14 +860,29 @@ fn on_object_finger_collision_gradient_matches_differences_in_the_sliding_coordi
         s.grasp.unpack(&q, &mut moved);
         assert!(constraint_eval(&s.model, &s.grasp, c, &moved).0 < cost);
         let gk = kinematics(&s.model, &s.grasp, &moved);
-        assert!(on_object.min_point_distance(&TaskContext { model: &s.model, grasp: &s.grasp, state: &moved, kinematics: &gk }) > min);
+        assert!(
+            on_object.min_point_distance(&TaskContext {
+                model: &s.model,
+                grasp: &s.grasp,
+                state: &moved,
+                kinematics: &gk
+            }) > min
+        );
     }
     // Where the main task holds (the solved start), the points on the object are the tip frames.
     let mut st = s.initial_state.clone();
     st.delta_l.clone_from(&s.desired_compressions);
     let (cost_o, _) = constraint_eval(&s.model, &s.grasp, c, &st);
-    let (cost_t, _) = constraint_eval(&s.model, &s.grasp, &collision(s, FingerPoints::TipFrames), &st);
-    assert!(cost_t > 0.0 && (cost_o - cost_t).abs() < 1e-12 * cost_t, "on object {cost_o} vs tip frames {cost_t}");
+    let (cost_t, _) = constraint_eval(
+        &s.model,
+        &s.grasp,
+        &collision(s, FingerPoints::TipFrames),
+        &st,
+    );
+    assert!(
+        cost_t > 0.0 && (cost_o - cost_t).abs() < 1e-12 * cost_t,
+        "on object {cost_o} vs tip frames {cost_t}"
+    );
 }
 
 #[test]
@@ -595,16 +894,41 @@ fn constraint_costs_need_only_the_finger_frames() {
     let p = s.planner().unwrap();
     let (a, b) = (perturbed(s, 71, 0.05, 0.002), perturbed(s, 72, 0.05, 0.002));
     let mut partial = kinematics(&s.model, &s.grasp, &a);
-    partial.update_finger_frames(&s.model, &s.grasp, &b).unwrap();
+    partial
+        .update_finger_frames(&s.model, &s.grasp, &b)
+        .unwrap();
     let full = kinematics(&s.model, &s.grasp, &b);
     for c in &p.constraints {
-        let cp = c.cost(&TaskContext { model: &s.model, grasp: &s.grasp, state: &b, kinematics: &partial });
-        let cf = c.cost(&TaskContext { model: &s.model, grasp: &s.grasp, state: &b, kinematics: &full });
+        let cp = c.cost(&TaskContext {
+            model: &s.model,
+            grasp: &s.grasp,
+            state: &b,
+            kinematics: &partial,
+        });
+        let cf = c.cost(&TaskContext {
+            model: &s.model,
+            grasp: &s.grasp,
+            state: &b,
+            kinematics: &full,
+        });
         assert_eq!(cp, cf, "{}", c.name());
     }
-    let ca = p.constraints[1].cost(&TaskContext { model: &s.model, grasp: &s.grasp, state: &a, kinematics: &kinematics(&s.model, &s.grasp, &a) });
-    let cb = p.constraints[1].cost(&TaskContext { model: &s.model, grasp: &s.grasp, state: &b, kinematics: &full });
-    assert!(ca > 0.0 && cb > 0.0 && (ca - cb).abs() > 1e-6, "the two states must differ in cost: {ca} {cb}");
+    let ca = p.constraints[1].cost(&TaskContext {
+        model: &s.model,
+        grasp: &s.grasp,
+        state: &a,
+        kinematics: &kinematics(&s.model, &s.grasp, &a),
+    });
+    let cb = p.constraints[1].cost(&TaskContext {
+        model: &s.model,
+        grasp: &s.grasp,
+        state: &b,
+        kinematics: &full,
+    });
+    assert!(
+        ca > 0.0 && cb > 0.0 && (ca - cb).abs() > 1e-6,
+        "the two states must differ in cost: {ca} {cb}"
+    );
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -648,18 +972,34 @@ fn weighted_pseudo_inverse_satisfies_the_penrose_conditions_in_the_w_metric() {
         let w = DVector::from_fn(n, |_, _| rng.random_range(0.2..5.0));
         let wm = DMatrix::from_diagonal(&w);
         let (p, rank) = weighted_pinv(&j, &w);
-        assert_eq!(rank, m, "trial {trial}: a random {m}×{n} matrix has full row rank");
+        assert_eq!(
+            rank, m,
+            "trial {trial}: a random {m}×{n} matrix has full row rank"
+        );
         let tol = 1e-9;
         assert!(rel(&(&j * &p * &j), &j) < tol, "trial {trial}: J J† J ≠ J");
-        assert!(rel(&(&p * &j * &p), &p) < tol, "trial {trial}: J† J J† ≠ J†");
+        assert!(
+            rel(&(&p * &j * &p), &p) < tol,
+            "trial {trial}: J† J J† ≠ J†"
+        );
         let jp = &j * &p;
-        assert!(rel(&jp.transpose(), &jp) < tol, "trial {trial}: J J† not symmetric");
+        assert!(
+            rel(&jp.transpose(), &jp) < tol,
+            "trial {trial}: J J† not symmetric"
+        );
         let wpj = &wm * &p * &j;
-        assert!(rel(&wpj.transpose(), &wpj) < tol, "trial {trial}: W J† J not symmetric");
+        assert!(
+            rel(&wpj.transpose(), &wpj) < tol,
+            "trial {trial}: W J† J not symmetric"
+        );
         // The paper's closed form W⁻¹Jᵀ(JW⁻¹Jᵀ)⁻¹.
         let w_inv = DMatrix::from_diagonal(&w.map(|x| 1.0 / x));
         let closed = &w_inv * j.transpose() * (&j * &w_inv * j.transpose()).try_inverse().unwrap();
-        assert!(rel(&closed, &p) < 1e-8, "trial {trial}: J† ≠ W⁻¹Jᵀ(JW⁻¹Jᵀ)⁻¹ ({:e})", rel(&closed, &p));
+        assert!(
+            rel(&closed, &p) < 1e-8,
+            "trial {trial}: J† ≠ W⁻¹Jᵀ(JW⁻¹Jᵀ)⁻¹ ({:e})",
+            rel(&closed, &p)
+        );
         // The W-metric matters: with W ≠ I the ordinary pseudo-inverse differs.
         if n > m {
             let plain = j.clone().pseudo_inverse(1e-12).unwrap();
@@ -683,15 +1023,28 @@ fn truncated_pseudo_inverse_of_dependent_rows_is_a_reflexive_minimum_norm_invers
         let wm = DMatrix::from_diagonal(&w);
         let (p, rank) = weighted_pinv(&j, &w);
         assert_eq!(rank, r, "trial {trial}");
-        assert!(rel(&(&j * &p * &j), &j) < 1e-8, "trial {trial}: J J† J ≠ J ({:e})", rel(&(&j * &p * &j), &j));
-        assert!(rel(&(&p * &j * &p), &p) < 1e-8, "trial {trial}: J† J J† ≠ J†");
+        assert!(
+            rel(&(&j * &p * &j), &j) < 1e-8,
+            "trial {trial}: J J† J ≠ J ({:e})",
+            rel(&(&j * &p * &j), &j)
+        );
+        assert!(
+            rel(&(&p * &j * &p), &p) < 1e-8,
+            "trial {trial}: J† J J† ≠ J†"
+        );
         let wpj = &wm * &p * &j;
-        assert!(rel(&wpj.transpose(), &wpj) < 1e-8, "trial {trial}: W J† J not symmetric");
+        assert!(
+            rel(&wpj.transpose(), &wpj) < 1e-8,
+            "trial {trial}: W J† J not symmetric"
+        );
         // A consistent right-hand side is met exactly, with the W-minimum-norm solution.
         let x0 = DVector::from_fn(n, |_, _| rng.random_range(-1.0..1.0));
         let b = &j * &x0;
         let x = &p * &b;
-        assert!((&j * &x - &b).norm() < 1e-8 * b.norm().max(1.0), "trial {trial}");
+        assert!(
+            (&j * &x - &b).norm() < 1e-8 * b.norm().max(1.0),
+            "trial {trial}"
+        );
         // W-minimum norm ⟺ W^{1/2} x ⊥ null(Ĵ), Ĵ = J W^{-1/2}. (nalgebra 0.35's SVD, hence
         // its pseudo_inverse, is unreliable on rank-deficient matrices — nalgebra issue
         // #1172 — so the null space comes from the symmetric eigenproblem of ĴᵀĴ.)
@@ -705,7 +1058,11 @@ fn truncated_pseudo_inverse_of_dependent_rows_is_a_reflexive_minimum_norm_invers
             if eig.eigenvalues[k] < 1e-10 * top {
                 null_dim += 1;
                 let v = eig.eigenvectors.column(k);
-                assert!(v.dot(&y).abs() < 1e-8 * y.norm().max(1e-3), "trial {trial}: W^(1/2) x has {:e} along null(Ĵ)", v.dot(&y));
+                assert!(
+                    v.dot(&y).abs() < 1e-8 * y.norm().max(1e-3),
+                    "trial {trial}: W^(1/2) x has {:e} along null(Ĵ)",
+                    v.dot(&y)
+                );
             }
         }
         assert_eq!(null_dim, n - r, "trial {trial}");
@@ -772,7 +1129,12 @@ fn stack_strategy() -> impl Strategy<Value = Stack> {
     })
 }
 
-fn build_space(n: usize, blocks: &[Vec<Vec<f64>>], lambda: f64, weight: f64) -> (RowSpace, DMatrix<f64>) {
+fn build_space(
+    n: usize,
+    blocks: &[Vec<Vec<f64>>],
+    lambda: f64,
+    weight: f64,
+) -> (RowSpace, DMatrix<f64>) {
     let total: usize = blocks.iter().map(|b| b.len()).sum();
     let mut rs = RowSpace::new(n, total, ambidex::planner::RANK_TOLERANCE);
     let mut stacked = DMatrix::zeros(total, n);
@@ -853,18 +1215,37 @@ proptest! {
 /// the perturbed state below once a gain is multiplied by 10 (the exact step of a task within
 /// the few directions left to it), a 40 rad step over which e^{δ Δq²} of (75) overflows to +∞,
 /// which reaches any C̄, and task 4 is removed. q̃̇ itself does not depend on T.
-fn priority_planner(s: &Scenario, scheme: PriorityScheme, task_damping: f64, scale: [f64; 3], retarget: bool) -> Planner {
+fn priority_planner(
+    s: &Scenario,
+    scheme: PriorityScheme,
+    task_damping: f64,
+    scale: [f64; 3],
+    retarget: bool,
+) -> Planner {
     let mut p = s.planner().unwrap();
     p.priority = scheme;
     p.task_damping = task_damping;
     p.period = 1e-6;
-    p.supervisor = SupervisorSettings { remove_threshold: f64::INFINITY, insert_threshold: -1.0, transition_rate: 10.0 };
+    p.supervisor = SupervisorSettings {
+        remove_threshold: f64::INFINITY,
+        insert_threshold: -1.0,
+        transition_rate: 10.0,
+    };
     p.tasks = vec![
         Box::new(FrictionlessEquilibrium::new(false, true, 30.0 * scale[0])),
-        Box::new(SymmetricPlacement::new(vec![2, 3], vec![-0.03, 0.0845], vec![0.0, 0.0], 73.5 * scale[1])),
+        Box::new(SymmetricPlacement::new(
+            vec![2, 3],
+            vec![-0.03, 0.0845],
+            vec![0.0, 0.0],
+            73.5 * scale[1],
+        )),
         Box::new(Manipulability::new(
             ManipulabilityIndex::Simplified(simplified_groups(&s.model)),
-            if retarget { vec![1.0, 1.9, 0.5, 1.6] } else { vec![1.80, 1.30, 1.80, 1.30] },
+            if retarget {
+                vec![1.0, 1.9, 0.5, 1.6]
+            } else {
+                vec![1.80, 1.30, 1.80, 1.30]
+            },
             vec![0.0; 4],
             180.0 * scale[2],
         )),
@@ -917,11 +1298,23 @@ fn priority_states(s: &Scenario) -> Vec<PlannerState> {
 
 /// Singular values of task `h`'s W-scaled rows (h = 0: task 2) projected into the null space of
 /// the main task and the tasks above it, N([J̃; J_2; …]) (exact projectors).
-fn projected_singular_values(s: &Scenario, p: &Planner, st: &PlannerState, h: usize) -> DVector<f64> {
+fn projected_singular_values(
+    s: &Scenario,
+    p: &Planner,
+    st: &PlannerState,
+    h: usize,
+) -> DVector<f64> {
     let jacs = stack_jacobians(s, p, st);
     let n = s.grasp.n_tilde();
-    let scaled: Vec<DMatrix<f64>> = jacs.iter().map(|j| DMatrix::from_fn(j.nrows(), n, |r, c| j[(r, c)] / p.weights[c].sqrt())).collect();
-    let mut rs = RowSpace::new(n, scaled.iter().map(|j| j.nrows()).sum(), ambidex::planner::RANK_TOLERANCE);
+    let scaled: Vec<DMatrix<f64>> = jacs
+        .iter()
+        .map(|j| DMatrix::from_fn(j.nrows(), n, |r, c| j[(r, c)] / p.weights[c].sqrt()))
+        .collect();
+    let mut rs = RowSpace::new(
+        n,
+        scaled.iter().map(|j| j.nrows()).sum(),
+        ambidex::planner::RANK_TOLERANCE,
+    );
     for (k, j) in scaled.iter().enumerate().take(h + 1) {
         rs.add_rows(j, j.nrows(), k == 0, 0.0, 1.0);
     }
@@ -940,7 +1333,11 @@ fn rate(s: &Scenario, p: &Planner, st: &PlannerState) -> (DVector<f64>, StepRepo
     let mut ws = PlannerWorkspace::new(&s.model, &s.grasp, p);
     let mut x = st.clone();
     let report = p.step(&s.model, &s.grasp, &mut ws, &mut x).unwrap();
-    assert!(report.removed.is_none() && report.inserted.is_none(), "the supervisor acted at t = {}: {report:?}", st.t);
+    assert!(
+        report.removed.is_none() && report.inserted.is_none(),
+        "the supervisor acted at t = {}: {report:?}",
+        st.t
+    );
     assert!(x.q_tilde_dot.iter().all(|v| v.is_finite()));
     (x.q_tilde_dot, report)
 }
@@ -948,7 +1345,12 @@ fn rate(s: &Scenario, p: &Planner, st: &PlannerState) -> (DVector<f64>, StepRepo
 /// Task Jacobians at a state: J̃ first, then every task's (in priority order).
 fn stack_jacobians(s: &Scenario, p: &Planner, st: &PlannerState) -> Vec<DMatrix<f64>> {
     let gk = kinematics(&s.model, &s.grasp, &st.grasp);
-    let ctx = TaskContext { model: &s.model, grasp: &s.grasp, state: &st.grasp, kinematics: &gk };
+    let ctx = TaskContext {
+        model: &s.model,
+        grasp: &s.grasp,
+        state: &st.grasp,
+        kinematics: &gk,
+    };
     let mut jacs = vec![gk.j_tilde.clone()];
     for t in &p.tasks {
         let mut sigma = vec![0.0; t.dim()];
@@ -968,10 +1370,20 @@ fn rate_change(j: &DMatrix<f64>, qa: &DVector<f64>, qb: &DVector<f64>) -> f64 {
 
 /// Changing task h (its gain, or task 4's targets) leaves J̃ q̃̇ and J_t q̃̇ of every task above
 /// it unchanged and changes its own rate; returns the worst relative change above.
-fn check_strict_priority(scheme: PriorityScheme, task_damping: f64, states: &[PlannerState], tasks_above_exact: bool) -> f64 {
+fn check_strict_priority(
+    scheme: PriorityScheme,
+    task_damping: f64,
+    states: &[PlannerState],
+    tasks_above_exact: bool,
+) -> f64 {
     let s = scenario();
     let base = priority_planner(s, scheme, task_damping, [1.0, 1.0, 1.0], false);
-    let changes: [(usize, [f64; 3], bool); 4] = [(2, [1.0, 1.0, 10.0], false), (2, [1.0, 1.0, 1.0], true), (1, [1.0, 10.0, 1.0], false), (0, [10.0, 1.0, 1.0], false)];
+    let changes: [(usize, [f64; 3], bool); 4] = [
+        (2, [1.0, 1.0, 10.0], false),
+        (2, [1.0, 1.0, 1.0], true),
+        (1, [1.0, 10.0, 1.0], false),
+        (0, [10.0, 1.0, 1.0], false),
+    ];
     let mut worst = 0.0f64;
     for (which, scale, retarget) in changes {
         let changed = priority_planner(s, scheme, task_damping, scale, retarget);
@@ -979,7 +1391,11 @@ fn check_strict_priority(scheme: PriorityScheme, task_damping: f64, states: &[Pl
             let (qa, _) = rate(s, &base, st);
             let (qb, _) = rate(s, &changed, st);
             let jacs = stack_jacobians(s, &base, st);
-            assert!((&qb - &qa).norm() > 1e-6 * qa.norm(), "{scheme:?} task {}: the change had no effect", which + 2);
+            assert!(
+                (&qb - &qa).norm() > 1e-6 * qa.norm(),
+                "{scheme:?} task {}: the change had no effect",
+                which + 2
+            );
             // Level 0 is the main task; with damped projectors only it stays exact.
             let levels = if tasks_above_exact { which + 1 } else { 1 };
             for (level, j) in jacs.iter().enumerate().take(levels) {
@@ -995,7 +1411,11 @@ fn check_strict_priority(scheme: PriorityScheme, task_damping: f64, states: &[Pl
             let j = &jacs[which + 1];
             let own = (j * (&qb - &qa)).norm() / (j * &qa).norm().max(1e-300);
             // (ε_m's own term is small beside the main task's share of J_2 q̃̇: ≥ 4.5e-4 measured.)
-            assert!(own > 1e-5, "{scheme:?} state {k}: task {} rate changed by only {own:e}", which + 2);
+            assert!(
+                own > 1e-5,
+                "{scheme:?} state {k}: task {} rate changed by only {own:e}",
+                which + 2
+            );
         }
     }
     worst
@@ -1062,9 +1482,15 @@ fn successive_without_damping_keeps_the_main_task_at_an_algorithmic_singularity(
     let p = priority_planner(s, PriorityScheme::Successive, 0.0, [1.0, 1.0, 1.0], false);
     for (k, st) in [0, 30, 90].into_iter().zip(run_states(s, &[0, 30, 90])) {
         let sv = projected_singular_values(s, &p, &st, 1);
-        assert!(sv.min() < 1e-12 * sv.max() && sv.max() > 1e-3, "k = {k}: task 3 projected below task 2 has singular values {sv}");
+        assert!(
+            sv.min() < 1e-12 * sv.max() && sv.max() > 1e-3,
+            "k = {k}: task 3 projected below task 2 has singular values {sv}"
+        );
         let e = main_task_change_by_tasks(PriorityScheme::Successive, 0.0, &st);
-        assert!(e < 1e-9, "k = {k}: secondary tasks changed J̃ q̃̇ by {e:e} (relative)");
+        assert!(
+            e < 1e-9,
+            "k = {k}: secondary tasks changed J̃ q̃̇ by {e:e} (relative)"
+        );
     }
 }
 
@@ -1079,14 +1505,32 @@ fn pinch() -> (Model, Grasp, GraspState) {
     let mut tips = Vec::new();
     for (k, side) in [-1.0f64, 1.0].iter().enumerate() {
         let mut parent = None;
-        for (a, axis) in [Vector3::x(), Vector3::y(), Vector3::z()].iter().enumerate() {
-            let origin = if a == 0 { Vector3::new(side * 0.0735, 0.0, 0.0) } else { Vector3::zeros() };
+        for (a, axis) in [Vector3::x(), Vector3::y(), Vector3::z()]
+            .iter()
+            .enumerate()
+        {
+            let origin = if a == 0 {
+                Vector3::new(side * 0.0735, 0.0, 0.0)
+            } else {
+                Vector3::zeros()
+            };
             parent = Some(
-                b.add_joint(&format!("f{k}_{a}"), JointKind::Prismatic, parent, placement(Matrix3::identity(), origin), *axis, JointLimits::NONE, Inertia::zero())
-                    .unwrap(),
+                b.add_joint(
+                    &format!("f{k}_{a}"),
+                    JointKind::Prismatic,
+                    parent,
+                    placement(Matrix3::identity(), origin),
+                    *axis,
+                    JointLimits::NONE,
+                    Inertia::zero(),
+                )
+                .unwrap(),
             );
         }
-        tips.push(b.add_frame(&format!("tip{k}"), parent, Placement::identity()).unwrap());
+        tips.push(
+            b.add_frame(&format!("tip{k}"), parent, Placement::identity())
+                .unwrap(),
+        );
     }
     let model = b.build();
     let shape = Shape::new_box(Vector3::new(0.05, 0.03, 0.02)).unwrap();
@@ -1100,7 +1544,11 @@ fn pinch() -> (Model, Grasp, GraspState) {
                 palm_frame: FrameId(0),
                 alignment: Matrix3::identity(),
                 chart: shape.chart_by_name(face).unwrap(),
-                pad: ElasticPad { rest_length: 0.0245, stiffness: 1000.0, damping: 20.0 },
+                pad: ElasticPad {
+                    rest_length: 0.0245,
+                    stiffness: 1000.0,
+                    damping: 20.0,
+                },
                 mask: ContactMask::new(&[ContactVariable::Theta2]),
             })
             .collect(),
@@ -1115,7 +1563,11 @@ fn pinch() -> (Model, Grasp, GraspState) {
     for (f, c) in grasp.fingers.iter_mut().zip(&contacts) {
         f.alignment = c.alignment;
     }
-    let state = GraspState { q, eta: contacts.iter().map(|c| c.eta).collect(), delta_l: contacts.iter().map(|c| c.delta_l).collect() };
+    let state = GraspState {
+        q,
+        eta: contacts.iter().map(|c| c.eta).collect(),
+        delta_l: contacts.iter().map(|c| c.delta_l).collect(),
+    };
     (model, grasp, state)
 }
 
@@ -1190,7 +1642,14 @@ impl Constraint for Wall {
 const Z0: usize = 2; // finger 0's z joint: task A's
 const Z1: usize = 5; // finger 1's z joint: task B's
 
-fn pinch_planner(grasp: &Grasp, state: &GraspState, target_a: f64, gate: bool, mu: f64, scheme: PriorityScheme) -> Planner {
+fn pinch_planner(
+    grasp: &Grasp,
+    state: &GraspState,
+    target_a: f64,
+    gate: bool,
+    mu: f64,
+    scheme: PriorityScheme,
+) -> Planner {
     Planner {
         period: 1e-3,
         duration: if gate { 0.7 } else { 0.6 },
@@ -1200,12 +1659,29 @@ fn pinch_planner(grasp: &Grasp, state: &GraspState, target_a: f64, gate: bool, m
         task_damping: 0.0,
         priority: scheme,
         constraint_gain: 20.0,
-        supervisor: SupervisorSettings { remove_threshold: 1e-3, insert_threshold: 1e-4, transition_rate: mu },
+        supervisor: SupervisorSettings {
+            remove_threshold: 1e-3,
+            insert_threshold: 1e-4,
+            transition_rate: mu,
+        },
         tasks: vec![
-            Box::new(JointTask { joint: Z0, target: [target_a], gain: [10.0] }),
-            Box::new(JointTask { joint: Z1, target: [1.0], gain: [if gate { 4.0 } else { 10.0 }] }),
+            Box::new(JointTask {
+                joint: Z0,
+                target: [target_a],
+                gain: [10.0],
+            }),
+            Box::new(JointTask {
+                joint: Z1,
+                target: [1.0],
+                gain: [if gate { 4.0 } else { 10.0 }],
+            }),
         ],
-        constraints: vec![Box::new(Wall { joint: Z0, at: 0.5, k: 1.0, gate: gate.then_some(Z1) })],
+        constraints: vec![Box::new(Wall {
+            joint: Z0,
+            at: 0.5,
+            k: 1.0,
+            gate: gate.then_some(Z1),
+        })],
         trajectory: ObjectTrajectory::hold(MotionSpace::Planar, &Placement::identity()),
         desired_compressions: state.delta_l.clone(),
     }
@@ -1220,10 +1696,14 @@ struct PinchRun {
 fn run_pinch(p: &Planner, model: &Model, grasp: &Grasp, start: &GraspState) -> PinchRun {
     let mut ws = PlannerWorkspace::new(model, grasp, p);
     let mut st = p.initial_state(grasp, start);
-    let mut run = PinchRun { states: Vec::new(), reports: Vec::new() };
+    let mut run = PinchRun {
+        states: Vec::new(),
+        reports: Vec::new(),
+    };
     for _ in 0..(p.duration / p.period).round() as usize {
         run.states.push(st.clone());
-        run.reports.push(p.step(model, grasp, &mut ws, &mut st).unwrap());
+        run.reports
+            .push(p.step(model, grasp, &mut ws, &mut st).unwrap());
     }
     run.states.push(st);
     run
@@ -1232,7 +1712,12 @@ fn run_pinch(p: &Planner, model: &Model, grasp: &Grasp, start: &GraspState) -> P
 /// M_h = ‖∇C_Σ J_h†‖ of (35) by hand (J_h† = W⁻¹J_hᵀ(J_hW⁻¹J_hᵀ)⁻¹ of a one-row task).
 fn metric(p: &Planner, model: &Model, grasp: &Grasp, st: &GraspState, h: usize) -> f64 {
     let gk = kinematics(model, grasp, st);
-    let ctx = TaskContext { model, grasp, state: st, kinematics: &gk };
+    let ctx = TaskContext {
+        model,
+        grasp,
+        state: st,
+        kinematics: &gk,
+    };
     let mut g = DVector::zeros(grasp.n_tilde());
     for c in &p.constraints {
         c.add_gradient(&ctx, c.weight(), &mut g);
@@ -1250,28 +1735,61 @@ fn check_supervisor_removes_the_conflicting_task(mu: f64, scheme: PriorityScheme
     // Run 1: A's target (q = 1) lies behind the wall at 0.5.
     let p = pinch_planner(&grasp, &start, 1.0, false, mu, scheme);
     let run = run_pinch(&p, &model, &grasp, &start);
-    let removed: Vec<(usize, usize)> = run.reports.iter().enumerate().filter_map(|(k, r)| r.removed.map(|h| (k, h))).collect();
+    let removed: Vec<(usize, usize)> = run
+        .reports
+        .iter()
+        .enumerate()
+        .filter_map(|(k, r)| r.removed.map(|h| (k, h)))
+        .collect();
     let inserted: Vec<usize> = run.reports.iter().filter_map(|r| r.inserted).collect();
-    assert!(!removed.is_empty(), "μ = {mu}, {scheme:?}: task A was never removed");
-    assert!(removed.iter().all(|(_, h)| *h == 2), "μ = {mu}, {scheme:?}: removals {removed:?} (task B = 3 must never be)");
+    assert!(
+        !removed.is_empty(),
+        "μ = {mu}, {scheme:?}: task A was never removed"
+    );
+    assert!(
+        removed.iter().all(|(_, h)| *h == 2),
+        "μ = {mu}, {scheme:?}: removals {removed:?} (task B = 3 must never be)"
+    );
     // A is removed when (33) predicts C ≥ C̄: q[Z0] just past 0.5 + sqrt(C̄/k) ≈ 0.532, and
     // because its metric (35) is the largest: M_A > 0 = M_B.
     let (k, _) = removed[0];
     let st = &run.states[k];
     let next = st.q_tilde[Z0] + p.period * run.states[k + 1].q_tilde_dot[Z0];
-    assert!((next - 0.5).powi(2) >= 1e-3 * (1.0 - 1e-9) && st.q_tilde[Z0] < 0.5 + 1e-3f64.sqrt(), "removed at q = {}", st.q_tilde[Z0]);
-    let (ma, mb) = (metric(&p, &model, &grasp, &st.grasp, 0), metric(&p, &model, &grasp, &st.grasp, 1));
+    assert!(
+        (next - 0.5).powi(2) >= 1e-3 * (1.0 - 1e-9) && st.q_tilde[Z0] < 0.5 + 1e-3f64.sqrt(),
+        "removed at q = {}",
+        st.q_tilde[Z0]
+    );
+    let (ma, mb) = (
+        metric(&p, &model, &grasp, &st.grasp, 0),
+        metric(&p, &model, &grasp, &st.grasp, 1),
+    );
     assert!(ma > 1e-3 && mb == 0.0, "M_A = {ma:e}, M_B = {mb:e}");
     // (36) always predicts q[Z0] = 1 for A (behind the wall): A is never reinserted.
-    assert!(inserted.is_empty(), "μ = {mu}, {scheme:?}: task A reinserted while its step (36) hits the wall: {inserted:?}");
+    assert!(
+        inserted.is_empty(),
+        "μ = {mu}, {scheme:?}: task A reinserted while its step (36) hits the wall: {inserted:?}"
+    );
     let end = run.states.last().unwrap();
     assert!(!end.tasks[0].in_stack && end.tasks[1].in_stack);
     // The constraint term brings q[Z0] back to the wall; B reaches its target; the object
     // stays put (the main task's rows are untouched: x, y joints and θ₂ at rest).
-    assert!(end.q_tilde[Z0] < 0.5 + 1e-3 && end.q_tilde[Z0] > 0.45, "q_A = {}", end.q_tilde[Z0]);
-    assert!((end.q_tilde[Z1] - 1.0).abs() < 1e-2, "q_B = {}", end.q_tilde[Z1]);
+    assert!(
+        end.q_tilde[Z0] < 0.5 + 1e-3 && end.q_tilde[Z0] > 0.45,
+        "q_A = {}",
+        end.q_tilde[Z0]
+    );
+    assert!(
+        (end.q_tilde[Z1] - 1.0).abs() < 1e-2,
+        "q_B = {}",
+        end.q_tilde[Z1]
+    );
     for c in [0, 1, 3, 4, 6, 7] {
-        assert!(end.q_tilde[c].abs() < 1e-9, "column {c} moved to {}", end.q_tilde[c]);
+        assert!(
+            end.q_tilde[c].abs() < 1e-9,
+            "column {c} moved to {}",
+            end.q_tilde[c]
+        );
     }
     // The cost never went far past C̄.
     let wall = |st: &PlannerState| (st.q_tilde[Z0] - 0.5).max(0.0).powi(2);
@@ -1279,15 +1797,25 @@ fn check_supervisor_removes_the_conflicting_task(mu: f64, scheme: PriorityScheme
     // With μ > 0, A fades out over ~1/μ after its removal and drives q[Z0] on into the wall:
     // at later steps layer 1's condition (the predicted cost, here the next state's, ≥ C̄ and
     // rising) holds again while only B, whose metric is 0, is left in the stack — B must stay.
-    let rising_after = (k + 1..run.reports.len()).filter(|&j| wall(&run.states[j + 1]) >= 1e-3 && wall(&run.states[j + 1]) > wall(&run.states[j])).count();
+    let rising_after = (k + 1..run.reports.len())
+        .filter(|&j| {
+            wall(&run.states[j + 1]) >= 1e-3 && wall(&run.states[j + 1]) > wall(&run.states[j])
+        })
+        .count();
     if mu > 0.0 {
-        assert!(rising_after > 0, "μ = {mu}, {scheme:?}: the cost never rose past C̄ after the removal");
+        assert!(
+            rising_after > 0,
+            "μ = {mu}, {scheme:?}: the cost never rose past C̄ after the removal"
+        );
     }
 
     // Run 2: A's target (0.3) is inside the free region: nothing is ever removed.
     let p = pinch_planner(&grasp, &start, 0.3, false, mu, scheme);
     let run = run_pinch(&p, &model, &grasp, &start);
-    assert!(run.reports.iter().all(|r| r.removed.is_none() && r.inserted.is_none() && r.cost == 0.0));
+    assert!(run
+        .reports
+        .iter()
+        .all(|r| r.removed.is_none() && r.inserted.is_none() && r.cost == 0.0));
     let end = run.states.last().unwrap();
     assert!((end.q_tilde[Z0] - 0.3).abs() < 1e-3 && (end.q_tilde[Z1] - 1.0).abs() < 1e-2);
 }
@@ -1331,19 +1859,40 @@ fn check_reinsertion(mu: f64) {
     {
         let p = pinch_planner(&grasp, &start, 1.0, true, mu, PriorityScheme::Successive);
         let run = run_pinch(&p, &model, &grasp, &start);
-        let removed: Vec<(usize, usize)> = run.reports.iter().enumerate().filter_map(|(k, r)| r.removed.map(|h| (k, h))).collect();
-        let inserted: Vec<(usize, usize)> = run.reports.iter().enumerate().filter_map(|(k, r)| r.inserted.map(|h| (k, h))).collect();
+        let removed: Vec<(usize, usize)> = run
+            .reports
+            .iter()
+            .enumerate()
+            .filter_map(|(k, r)| r.removed.map(|h| (k, h)))
+            .collect();
+        let inserted: Vec<(usize, usize)> = run
+            .reports
+            .iter()
+            .enumerate()
+            .filter_map(|(k, r)| r.inserted.map(|h| (k, h)))
+            .collect();
         assert_eq!(removed.len(), 1, "μ = {mu}: {removed:?}");
         assert_eq!(removed[0].1, 2);
         assert_eq!(inserted.len(), 1, "μ = {mu}: {inserted:?}");
         assert_eq!(inserted[0].1, 2);
         let k = inserted[0].0;
-        let first_clear = run.states.iter().position(|s| s.q_tilde[Z1] >= 0.5).unwrap();
-        assert_eq!(k, first_clear, "μ = {mu}: reinserted at step {k}, the wall cleared at step {first_clear}");
+        let first_clear = run
+            .states
+            .iter()
+            .position(|s| s.q_tilde[Z1] >= 0.5)
+            .unwrap();
+        assert_eq!(
+            k, first_clear,
+            "μ = {mu}: reinserted at step {k}, the wall cleared at step {first_clear}"
+        );
         assert!(removed[0].0 < k);
         let end = run.states.last().unwrap();
         assert!(end.tasks.iter().all(|t| t.in_stack));
-        assert!((end.q_tilde[Z0] - 1.0).abs() < 1e-2, "q_A = {}", end.q_tilde[Z0]);
+        assert!(
+            (end.q_tilde[Z0] - 1.0).abs() < 1e-2,
+            "q_A = {}",
+            end.q_tilde[Z0]
+        );
     }
 }
 
@@ -1381,7 +1930,10 @@ fn transitions(mu: f64) -> Transitions {
             max_rho_step = max_rho_step.max((w[1] - w[0]).abs());
         }
     }
-    Transitions { jumps, max_rho_step }
+    Transitions {
+        jumps,
+        max_rho_step,
+    }
 }
 
 #[test]
@@ -1397,7 +1949,11 @@ fn smooth_transitions_keep_the_planned_velocity_continuous_at_stack_changes() {
     let smooth_max = smooth.jumps.iter().copied().fold(0.0, f64::max);
     assert!(smooth_max < BOUND, "smooth jumps {:?}", smooth.jumps);
     // (38): ρ moves by at most 1 − e^{−μT} per step (0.0198 at μ = 20 /s, T = 1 ms).
-    assert!(smooth.max_rho_step <= 1.0 - (-mu * 1e-3).exp() + 1e-12, "{}", smooth.max_rho_step);
+    assert!(
+        smooth.max_rho_step <= 1.0 - (-mu * 1e-3).exp() + 1e-12,
+        "{}",
+        smooth.max_rho_step
+    );
     assert_eq!(instant.max_rho_step, 1.0);
     // Instant switching jumps (measured: 0.45 to 254 at its 4 changes, the upper median 216):
     // the largest exceeds the bound by 20×, the median by 4×.
@@ -1408,4 +1964,3 @@ fn smooth_transitions_keep_the_planned_velocity_continuous_at_stack_changes() {
     assert!(max > 20.0 * BOUND, "instant jumps {:?}", instant.jumps);
     assert!(median > 4.0 * BOUND, "instant jumps {:?}", instant.jumps);
 }
-

@@ -1,6 +1,8 @@
 //! `model_to_urdf`: the exported URDF loads back into the same kinematic tree (same q order,
 //! every frame at the same place, same inertias), for random trees and the case study's robot.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use ambidex::kinematics::{forward_kinematics, KinematicsData};
 use ambidex::model::{model_from_urdf_str, model_to_urdf, random::random_tree, Model};
 use ambidex::scenario::Scenario;
@@ -23,13 +25,25 @@ fn round_trip(model: &Model) {
     for (f, frame) in model.frames.iter().enumerate() {
         let g = back.model.frame_id(&frame.name).unwrap();
         let (pa, pb) = (a.frame_placements[f], b.frame_placements[g.0]);
-        assert_relative_eq!(pa.translation.vector, pb.translation.vector, epsilon = 1e-12);
-        assert_relative_eq!(*pa.rotation.matrix(), *pb.rotation.matrix(), epsilon = 1e-12);
+        assert_relative_eq!(
+            pa.translation.vector,
+            pb.translation.vector,
+            epsilon = 1e-12
+        );
+        assert_relative_eq!(
+            *pa.rotation.matrix(),
+            *pb.rotation.matrix(),
+            epsilon = 1e-12
+        );
     }
     for (ja, jb) in model.joints.iter().zip(&back.model.joints) {
         assert_relative_eq!(ja.inertia.mass, jb.inertia.mass, epsilon = 1e-12);
         assert_relative_eq!(ja.inertia.com, jb.inertia.com, epsilon = 1e-12);
-        assert_relative_eq!(ja.inertia.rotational, jb.inertia.rotational, epsilon = 1e-12);
+        assert_relative_eq!(
+            ja.inertia.rotational,
+            jb.inertia.rotational,
+            epsilon = 1e-12
+        );
     }
 }
 

@@ -13,7 +13,9 @@ use crate::cli_error::CliError;
 
 /// Arguments of `ambidex classify`.
 #[derive(Debug, Args)]
-#[command(after_help = "Examples:\n  ambidex classify                       # the built-in case study\n  ambidex classify scenarios/paper.toml --json")]
+#[command(
+    after_help = "Examples:\n  ambidex classify                       # the built-in case study\n  ambidex classify scenarios/paper.toml --json"
+)]
 pub struct ClassifyArgs {
     /// A scenario file (default: the built-in case study).
     scenario: Option<PathBuf>,
@@ -54,7 +56,11 @@ pub fn describe(s: &Scenario, class: &GraspClass) -> String {
             f.columns,
             f.rank,
             f.null_space_dim,
-            if f.null_space_dim > 0 { "redundant" } else { "not redundant" },
+            if f.null_space_dim > 0 {
+                "redundant"
+            } else {
+                "not redundant"
+            },
             f.j_eta_rank
         );
     }
@@ -62,7 +68,15 @@ pub fn describe(s: &Scenario, class: &GraspClass) -> String {
         "  redundant: {}\n  indeterminate: {}",
         if class.redundant { "yes" } else { "no" },
         if class.indeterminate() {
-            format!("YES, {} object motion(s) possible with every active joint locked: {:?}", class.indeterminate_dim, class.indeterminate_motions.column_iter().map(|c| c.iter().copied().collect::<Vec<f64>>()).collect::<Vec<_>>())
+            format!(
+                "YES, {} object motion(s) possible with every active joint locked: {:?}",
+                class.indeterminate_dim,
+                class
+                    .indeterminate_motions
+                    .column_iter()
+                    .map(|c| c.iter().copied().collect::<Vec<f64>>())
+                    .collect::<Vec<_>>()
+            )
         } else {
             "no (the planner's precondition holds)".to_string()
         }
@@ -90,7 +104,10 @@ pub fn run(args: &ClassifyArgs) -> Result<ExitCode, CliError> {
                 "j_eta_rank": f.j_eta_rank,
             })).collect::<Vec<_>>(),
         });
-        println!("{}", serde_json::to_string_pretty(&doc).map_err(CliError::input)?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&doc).map_err(CliError::input)?
+        );
     } else {
         println!("{}", describe(&s, &class));
     }

@@ -14,7 +14,9 @@ use crate::parse;
 
 /// Arguments of `ambidex fk`.
 #[derive(Debug, Args)]
-#[command(after_help = "Example:\n  ambidex fk --urdf two_gripper.urdf --q -0.5,1.2,0,0,0,0,0,0,0,0,0,0,0,0 --frame L_tipA")]
+#[command(
+    after_help = "Example:\n  ambidex fk --urdf two_gripper.urdf --q -0.5,1.2,0,0,0,0,0,0,0,0,0,0,0,0 --frame L_tipA"
+)]
 pub struct FkArgs {
     /// The robot's URDF file.
     #[arg(long)]
@@ -56,7 +58,10 @@ pub fn joint_names(urdf: &UrdfModel) -> Vec<String> {
 /// Runs `ambidex fk`.
 pub fn run(args: &FkArgs) -> Result<ExitCode, CliError> {
     let urdf = model_from_urdf_file(&args.urdf)?;
-    let q = q_from_file_order(&urdf, &parse::numbers("q", &args.q).map_err(CliError::input)?)?;
+    let q = q_from_file_order(
+        &urdf,
+        &parse::numbers("q", &args.q).map_err(CliError::input)?,
+    )?;
     let model = &urdf.model;
     let frames: Vec<FrameId> = if args.frame.is_empty() {
         (0..model.frames.len()).map(FrameId).collect()

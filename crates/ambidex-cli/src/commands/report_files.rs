@@ -65,7 +65,10 @@ pub fn write(
     };
     write_report(&input, &report).map_err(CliError::input)?;
     Ok(ReportFiles {
-        figures: figures.iter().flat_map(|f| [f.png.clone(), f.svg.clone()]).collect(),
+        figures: figures
+            .iter()
+            .flat_map(|f| [f.png.clone(), f.svg.clone()])
+            .collect(),
         animation,
         report,
     })

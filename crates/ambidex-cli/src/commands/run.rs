@@ -15,13 +15,15 @@ use serde_json::{json, Map, Value};
 
 use super::classify::{initial_class, load_scenario};
 use super::report_files;
+use crate::cli_error::CliError;
 use ambidex::claims::{closed_loop_claims, planner_claims, Claim, ClaimSettings};
 use ambidex::sim::closed_loop::{self, ClosedLoopOptions, ClosedLoopRecord, OBJECT_FEEDBACK_GAIN};
-use crate::cli_error::CliError;
 
 /// Arguments of `ambidex run`.
 #[derive(Debug, Args, Default)]
-#[command(after_help = "Examples:\n  ambidex run                                  # the paper's case study into out/paper/\n  ambidex run --planner-only --out out/plan    # the planner alone (Figs. 5-6)\n  ambidex run my_scenario.toml --duration 2")]
+#[command(
+    after_help = "Examples:\n  ambidex run                                  # the paper's case study into out/paper/\n  ambidex run --planner-only --out out/plan    # the planner alone (Figs. 5-6)\n  ambidex run my_scenario.toml --duration 2"
+)]
 pub struct RunArgs {
     /// A scenario file (default: the built-in case study).
     pub scenario: Option<PathBuf>,
@@ -69,8 +71,14 @@ pub fn run(args: &RunArgs) -> Result<ExitCode, CliError> {
         planner.duration = d;
     }
     let started = Instant::now();
-    let record = plan(&scenario.model, &scenario.grasp, &planner, &scenario.initial_state, 1)
-        .map_err(|e| CliError::check(anyhow::anyhow!("{}: planner: {e}", scenario.name)))?;
+    let record = plan(
+        &scenario.model,
+        &scenario.grasp,
+        &planner,
+        &scenario.initial_state,
+        1,
+    )
+    .map_err(|e| CliError::check(anyhow::anyhow!("{}: planner: {e}", scenario.name)))?;
     let wall = started.elapsed().as_secs_f64();
     fs::create_dir_all(&out)
         .with_context(|| format!("cannot create the output folder {}", out.display()))
@@ -88,7 +96,11 @@ pub fn run(args: &RunArgs) -> Result<ExitCode, CliError> {
         };
         let cl = closed_loop::run(&scenario, &options)
             .map_err(|e| CliError::check(anyhow::anyhow!("{}: closed loop: {e}", scenario.name)))?;
-        claims.extend(closed_loop_claims(&cl.series, cl.contact_breaks.len(), &settings));
+        claims.extend(closed_loop_claims(
+            &cl.series,
+            cl.contact_breaks.len(),
+            &settings,
+        ));
         summary["closed_loop"] = closed_loop_summary(&cl);
         with_planner_columns(&cl.series, &record.series, args.object_feedback)
     };
@@ -114,7 +126,10 @@ pub fn run(args: &RunArgs) -> Result<ExitCode, CliError> {
             files.animation.display()
         );
         for c in claims.iter().filter(|c| !c.pass) {
-            println!("  claim not met: {}: {} (measured {})", c.figure, c.statement, c.measured);
+            println!(
+                "  claim not met: {}: {} (measured {})",
+                c.figure, c.statement, c.measured
+            );
         }
     }
     Ok(ExitCode::SUCCESS)
@@ -139,7 +154,11 @@ fn closed_loop_summary(cl: &ClosedLoopRecord) -> Value {
 /// object feedback the online planner takes exactly the off-line plan's steps, so the plan's
 /// columns (costs, residuals, manipulabilities, tip distance) are the run's; with feedback the
 /// plan differs and only the closed loop's own columns are kept.
-fn with_planner_columns(closed: &TimeSeries, plan: &TimeSeries, object_feedback: bool) -> TimeSeries {
+fn with_planner_columns(
+    closed: &TimeSeries,
+    plan: &TimeSeries,
+    object_feedback: bool,
+) -> TimeSeries {
     if object_feedback || closed.len() != plan.len() {
         return closed.clone();
     }
@@ -204,7 +223,14 @@ fn text_summary(record: &PlanRecord, wall: f64, out: &Path) -> String {
     let events: Vec<String> = record
         .events
         .iter()
-        .map(|e| format!("task {} {} at {:.3} s", e.task, if e.removed { "removed" } else { "reinserted" }, e.t))
+        .map(|e| {
+            format!(
+                "task {} {} at {:.3} s",
+                e.task,
+                if e.removed { "removed" } else { "reinserted" },
+                e.t
+            )
+        })
         .collect();
     format!(
         "planner: {} samples in {:.3} s wall\n  final object pose error (max over fingers): {:.2e} m, {:.2e} rad\n  stack changes: {}\n  constraint peaks: joint limits {:.3e}, collision {:.3e}\n  files: {}/timeseries.csv, {}/summary.json",

@@ -27,7 +27,9 @@ enum ScenarioCommand {
         file: PathBuf,
     },
     /// Prints the resolved scenario (TOML, defaults filled in).
-    #[command(after_help = "Example:\n  ambidex scenario show            # the built-in case study")]
+    #[command(
+        after_help = "Example:\n  ambidex scenario show            # the built-in case study"
+    )]
     Show {
         /// A scenario file (default: the built-in case study).
         file: Option<PathBuf>,

@@ -64,7 +64,9 @@ pub fn classify(model: &Model, grasp: &Grasp, gk: &GraspKinematics) -> GraspClas
     for (i, finger) in grasp.fingers.iter().enumerate() {
         let support = model.frame_support(finger.tip_frame);
         let free: Vec<usize> = finger.mask.free_indices().collect();
-        let j_eta = DMatrix::from_fn(d, free.len(), |r, c| gk.fingers[i].j_eta[(rows[r], free[c])]);
+        let j_eta = DMatrix::from_fn(d, free.len(), |r, c| {
+            gk.fingers[i].j_eta[(rows[r], free[c])]
+        });
         let extended = DMatrix::from_fn(d, support.len() + free.len(), |r, c| {
             if c < support.len() {
                 gk.finger_jacobians[i][(rows[r], support[c].0)]
@@ -81,7 +83,9 @@ pub fn classify(model: &Model, grasp: &Grasp, gk: &GraspKinematics) -> GraspClas
             j_eta_rank: rank(&j_eta),
         });
         // The part of G_iᵀ v_o that J_η cannot absorb: project onto range(J_η)^⊥.
-        let g_t = DMatrix::from_fn(d, d, |r, c| gk.fingers[i].grasp_transpose[(rows[r], rows[c])]);
+        let g_t = DMatrix::from_fn(d, d, |r, c| {
+            gk.fingers[i].grasp_transpose[(rows[r], rows[c])]
+        });
         let perp = range_complement(&j_eta, d);
         constraints.push(perp.transpose() * g_t);
     }

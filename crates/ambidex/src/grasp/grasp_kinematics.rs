@@ -69,14 +69,15 @@ impl GraspKinematics {
         self.j_tilde.fill(0.0);
         self.grasp_transpose.fill(0.0);
         for (i, finger) in grasp.fingers.iter().enumerate() {
-            let chart = grasp
-                .object
-                .chart(finger.chart)
-                .ok_or_else(|| ModelError::UnknownName {
-                    what: "object chart",
-                    name: format!("{:?} (finger {})", finger.chart, finger.name),
-                    known: format!("{} charts", grasp.object.chart_count()),
-                })?;
+            let chart =
+                grasp
+                    .object
+                    .chart(finger.chart)
+                    .ok_or_else(|| ModelError::UnknownName {
+                        what: "object chart",
+                        name: format!("{:?} (finger {})", finger.chart, finger.name),
+                        known: format!("{} charts", grasp.object.chart_count()),
+                    })?;
             let fk = finger.kinematics(chart, &self.kinematics, &state.eta[i], state.delta_l[i]);
             frame_jacobian(
                 model,

@@ -78,12 +78,13 @@ pub fn initial_contacts(
         .fingers
         .iter()
         .map(|finger| {
-            let chart = grasp
-                .object
-                .chart(finger.chart)
-                .ok_or_else(|| GraspSetupError::UnknownChart {
-                    finger: finger.name.clone(),
-                })?;
+            let chart =
+                grasp
+                    .object
+                    .chart(finger.chart)
+                    .ok_or_else(|| GraspSetupError::UnknownChart {
+                        finger: finger.name.clone(),
+                    })?;
             let tip = &data.frame_placements[finger.tip_frame.0];
             let p = object
                 .inverse_transform_point(&Point3::from(tip.translation.vector))
@@ -138,12 +139,13 @@ pub fn solve_grasp_configuration(
     };
     let mut targets = Vec::with_capacity(grasp.fingers.len());
     for (i, finger) in grasp.fingers.iter().enumerate() {
-        let chart = grasp
-            .object
-            .chart(finger.chart)
-            .ok_or_else(|| GraspSetupError::UnknownChart {
-                finger: finger.name.clone(),
-            })?;
+        let chart =
+            grasp
+                .object
+                .chart(finger.chart)
+                .ok_or_else(|| GraspSetupError::UnknownChart {
+                    finger: finger.name.clone(),
+                })?;
         let cp = chart.eval(&xi[i]);
         let local = cp.position + cp.normal * (finger.pad.rest_length - delta_l[i]);
         targets.push(object.transform_point(&Point3::from(local)).coords);

@@ -52,7 +52,21 @@ impl Grasp {
 
     /// Column in q̃ of finger `i`'s first free contact variable.
     pub fn eta_offset(&self, i: usize) -> usize {
-        self.nq + self.fingers[..i].iter().map(|f| f.mask.count()).sum::<usize>()
+        self.nq
+            + self.fingers[..i]
+                .iter()
+                .map(|f| f.mask.count())
+                .sum::<usize>()
+    }
+
+    /// Finger `i`'s free contact variables as (index in η_i, column in q̃) pairs.
+    pub fn free_columns(&self, i: usize) -> impl Iterator<Item = (usize, usize)> + '_ {
+        let offset = self.eta_offset(i);
+        self.fingers[i]
+            .mask
+            .free_indices()
+            .enumerate()
+            .map(move |(k, var)| (var, offset + k))
     }
 
     /// Rows of the main task: the motion space's dimension times the number of fingers.

@@ -118,7 +118,8 @@ pub fn frame_jacobian_derivative(
             return out;
         }
         if revolute(j) {
-            out.fixed_rows_mut::<3>(0).copy_from(&z_k.cross(&z_j.cross(&r)));
+            out.fixed_rows_mut::<3>(0)
+                .copy_from(&z_k.cross(&z_j.cross(&r)));
             out.fixed_rows_mut::<3>(3).copy_from(&z_k.cross(&z_j));
         } else {
             out.fixed_rows_mut::<3>(0).copy_from(&z_k.cross(&z_j));

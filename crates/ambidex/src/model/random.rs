@@ -29,7 +29,10 @@ pub fn random_tree(n: usize, seed: u64) -> Model {
         } else {
             JointKind::Revolute
         };
-        let origin = placement(euler_xyz(&random_vec(&mut rng, 3.0)), random_vec(&mut rng, 0.2));
+        let origin = placement(
+            euler_xyz(&random_vec(&mut rng, 3.0)),
+            random_vec(&mut rng, 0.2),
+        );
         let axis = random_vec(&mut rng, 1.0) + Vector3::new(0.0, 0.0, 0.2);
         let inertia = random_inertia(&mut rng);
         // `add_joint` only fails on invalid input, which this generator never makes.
@@ -55,8 +58,13 @@ pub fn random_tree(n: usize, seed: u64) -> Model {
     let mut k = 0;
     for (i, leaf) in has_child.iter().map(|c| !c).enumerate() {
         if leaf {
-            let p = placement(euler_xyz(&random_vec(&mut rng, 3.0)), random_vec(&mut rng, 0.1));
-            if b.add_frame(&format!("tip_{k}"), Some(JointId(i)), p).is_ok() {
+            let p = placement(
+                euler_xyz(&random_vec(&mut rng, 3.0)),
+                random_vec(&mut rng, 0.1),
+            );
+            if b.add_frame(&format!("tip_{k}"), Some(JointId(i)), p)
+                .is_ok()
+            {
                 k += 1;
             }
         }

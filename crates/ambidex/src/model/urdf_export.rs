@@ -41,7 +41,8 @@ fn inertial(i: &Inertia) -> String {
 /// vector in both); continuous joints are revolute joints without position limits.
 pub fn model_to_urdf(model: &Model) -> String {
     let is_identity = |p: &Placement| {
-        p.translation.vector.norm() < 1e-15 && (p.rotation.matrix() - Matrix3::identity()).norm() < 1e-15
+        p.translation.vector.norm() < 1e-15
+            && (p.rotation.matrix() - Matrix3::identity()).norm() < 1e-15
     };
     // The link of each body: the first frame at the joint itself, else "<joint>_link".
     let body_link: Vec<String> = model
@@ -68,10 +69,19 @@ pub fn model_to_urdf(model: &Model) -> String {
         None => base.clone(),
     };
     let mut out = String::new();
-    let _ = writeln!(out, "<?xml version=\"1.0\"?>\n<robot name=\"{}\">", model.name);
+    let _ = writeln!(
+        out,
+        "<?xml version=\"1.0\"?>\n<robot name=\"{}\">",
+        model.name
+    );
     let _ = writeln!(out, "  <link name=\"{base}\"/>");
     for (j, joint) in model.joints.iter().enumerate() {
-        let _ = writeln!(out, "  <link name=\"{}\">{}</link>", body_link[j], inertial(&joint.inertia));
+        let _ = writeln!(
+            out,
+            "  <link name=\"{}\">{}</link>",
+            body_link[j],
+            inertial(&joint.inertia)
+        );
         let l = &joint.limits;
         let kind = match joint.kind {
             JointKind::Revolute if !(l.lower.is_finite() && l.upper.is_finite()) => "continuous",
@@ -100,7 +110,10 @@ pub fn model_to_urdf(model: &Model) -> String {
         );
     }
     for f in &model.frames {
-        let at_body = f.parent.map(|p| body_link[p.0] == f.name).unwrap_or(f.name == base);
+        let at_body = f
+            .parent
+            .map(|p| body_link[p.0] == f.name)
+            .unwrap_or(f.name == base);
         if at_body {
             continue;
         }

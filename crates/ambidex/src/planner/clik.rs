@@ -274,7 +274,9 @@ impl Planner {
             if !safe || st.tasks[h].in_stack {
                 continue;
             }
-            if self.predicted_cost(model, grasp, ws, st, Some(h))? <= self.supervisor.insert_threshold {
+            if self.predicted_cost(model, grasp, ws, st, Some(h))?
+                <= self.supervisor.insert_threshold
+            {
                 st.tasks[h].in_stack = true;
                 report.inserted = Some(h + 2);
                 break;
@@ -303,7 +305,9 @@ impl Planner {
             }
             if let Some(chart) = grasp.object.chart(f.chart) {
                 let eta = &st.grasp.eta[i];
-                let margin = chart.domain().margin(&nalgebra::Vector2::new(eta[0], eta[1]));
+                let margin = chart
+                    .domain()
+                    .margin(&nalgebra::Vector2::new(eta[0], eta[1]));
                 if margin.is_nan() || margin < 0.0 {
                     return Err(PlannerError::LeftChart {
                         t: st.t,
@@ -326,8 +330,8 @@ impl Planner {
             let x = &ws.kinematics.x_o.as_slice()[d * i..d * (i + 1)];
             space.pose_error(&ws.x_od, x, &mut ws.e_o.as_mut_slice()[d * i..d * (i + 1)]);
             let gamma = space.pose_rate_map(x);
-            for r in 0..d {
-                rate[r] = ws.x_od_dot[r] + self.object_gain * ws.e_o[d * i + r];
+            for (r, rate_r) in rate.iter_mut().enumerate().take(d) {
+                *rate_r = ws.x_od_dot[r] + self.object_gain * ws.e_o[d * i + r];
             }
             // v_i = Γ(x_oi) ẋ (planar Γ = I); then b_i = G_iᵀ v_i (the reduced block).
             let mut v = [0.0f64; 6];
@@ -342,7 +346,13 @@ impl Planner {
         }
     }
 
-    fn evaluate_tasks(&self, model: &Model, grasp: &Grasp, ws: &mut PlannerWorkspace, st: &PlannerState) {
+    fn evaluate_tasks(
+        &self,
+        model: &Model,
+        grasp: &Grasp,
+        ws: &mut PlannerWorkspace,
+        st: &PlannerState,
+    ) {
         let ctx = TaskContext {
             model,
             grasp,
@@ -377,7 +387,15 @@ impl Planner {
             report.singular_ratio = Some(ws.rows.first_block_min_ratio);
         }
         if self.damping > 0.0 {
-            damped_rows_solve(&ws.j_scaled, m, &ws.b, self.damping, &mut ws.main_gram, &mut ws.solve, &mut ws.y);
+            damped_rows_solve(
+                &ws.j_scaled,
+                m,
+                &ws.b,
+                self.damping,
+                &mut ws.main_gram,
+                &mut ws.solve,
+                &mut ws.y,
+            );
         } else {
             ws.rows.solve_first_block(&ws.b, &mut ws.y);
         }
@@ -394,13 +412,21 @@ impl Planner {
             }
             match self.priority {
                 PriorityScheme::Augmented => {
-                    own_pseudo_inverse_times(&mut ws.task_rows, &ws.jac_scaled[h], dim, &ws.ke, &mut ws.u);
+                    own_pseudo_inverse_times(
+                        &mut ws.task_rows,
+                        &ws.jac_scaled[h],
+                        dim,
+                        &ws.ke,
+                        &mut ws.u,
+                    );
                     ws.rows.project_out(&mut ws.u);
                 }
                 PriorityScheme::Successive => {
                     // r = K e − Ĵ_h ŷ (what the tasks above leave to do), rows A = Ĵ_h P.
                     for k in 0..dim {
-                        ws.ke[k] -= (0..ws.y.len()).map(|c| ws.jac_scaled[h][(k, c)] * ws.y[c]).sum::<f64>();
+                        ws.ke[k] -= (0..ws.y.len())
+                            .map(|c| ws.jac_scaled[h][(k, c)] * ws.y[c])
+                            .sum::<f64>();
                         for c in 0..ws.u.len() {
                             ws.u[c] = ws.jac_scaled[h][(k, c)];
                         }
@@ -409,14 +435,23 @@ impl Planner {
                             ws.projected[(k, c)] = ws.u[c];
                         }
                     }
-                    damped_rows_solve(&ws.projected, dim, &ws.ke, self.task_damping, &mut ws.gram, &mut ws.solve, &mut ws.u);
+                    damped_rows_solve(
+                        &ws.projected,
+                        dim,
+                        &ws.ke,
+                        self.task_damping,
+                        &mut ws.gram,
+                        &mut ws.solve,
+                        &mut ws.u,
+                    );
                 }
             }
             ws.y.axpy(status.rho, &ws.u, 1.0);
             // The task's rows enter the projectors below it with its gain ρ_h, so the tasks
             // below and the constraint term see it fade in and out as smoothly as (38) makes
             // its own term (a task in the stack at full gain projects exactly).
-            ws.rows.add_rows(&ws.jac_scaled[h], dim, false, self.task_damping, status.rho);
+            ws.rows
+                .add_rows(&ws.jac_scaled[h], dim, false, self.task_damping, status.rho);
         }
         // Constraints (31): −k_∇ N(J^A_{m+1}) ∇C_Σᵀ, i.e. −k_∇ P W^{1/2} ∇C_Σ when scaled.
         let cost = self.constraint_gradient(model, grasp, &ws.kinematics, &st.grasp, &mut ws.grad);
@@ -469,7 +504,13 @@ impl Planner {
             None => ws.u.copy_from(&st.q_tilde_dot),
             Some(h) => {
                 let dim = self.tasks[h].dim();
-                own_pseudo_inverse_times(&mut ws.task_rows, &ws.jac_scaled[h], dim, &ws.err[h], &mut ws.u);
+                own_pseudo_inverse_times(
+                    &mut ws.task_rows,
+                    &ws.jac_scaled[h],
+                    dim,
+                    &ws.err[h],
+                    &mut ws.u,
+                );
                 for c in 0..ws.u.len() {
                     ws.u[c] *= ws.w_inv_sqrt[c];
                 }
@@ -481,7 +522,8 @@ impl Planner {
         ws.y.copy_from(&st.q_tilde);
         ws.y.axpy(step, &ws.u, 1.0);
         grasp.unpack(&ws.y, &mut ws.predicted);
-        ws.prediction.update_finger_frames(model, grasp, &ws.predicted)?;
+        ws.prediction
+            .update_finger_frames(model, grasp, &ws.predicted)?;
         let ctx = TaskContext {
             model,
             grasp,
@@ -509,8 +551,16 @@ impl Planner {
             for k in 0..task.dim() {
                 ws.ke.fill(0.0);
                 ws.ke[k] = 1.0;
-                own_pseudo_inverse_times(&mut ws.task_rows, &ws.jac_scaled[h], task.dim(), &ws.ke, &mut ws.u);
-                let dot: f64 = (0..ws.u.len()).map(|c| ws.grad[c] * ws.w_inv_sqrt[c] * ws.u[c]).sum();
+                own_pseudo_inverse_times(
+                    &mut ws.task_rows,
+                    &ws.jac_scaled[h],
+                    task.dim(),
+                    &ws.ke,
+                    &mut ws.u,
+                );
+                let dot: f64 = (0..ws.u.len())
+                    .map(|c| ws.grad[c] * ws.w_inv_sqrt[c] * ws.u[c])
+                    .sum();
                 sq += dot * dot;
             }
             let metric = sq.sqrt();
@@ -532,7 +582,13 @@ fn scale_columns(j: &DMatrix<f64>, s: &DVector<f64>, out: &mut DMatrix<f64>) {
 }
 
 /// u = Ĵ⁺ v for a task's own W-scaled Jacobian (its first `dim` rows), rank-robust.
-fn own_pseudo_inverse_times(rows: &mut RowSpace, j: &DMatrix<f64>, dim: usize, v: &DVector<f64>, u: &mut DVector<f64>) {
+fn own_pseudo_inverse_times(
+    rows: &mut RowSpace,
+    j: &DMatrix<f64>,
+    dim: usize,
+    v: &DVector<f64>,
+    u: &mut DVector<f64>,
+) {
     rows.clear();
     rows.add_rows(j, dim, true, 0.0, 1.0);
     rows.solve_first_block(v, u);
@@ -560,7 +616,9 @@ fn damped_rows_solve(
         }
     }
     // Cholesky G = L Lᵀ in the lower triangle; a zero pivot marks a dropped row.
-    let max_diag = (0..dim).map(|j| gram[(j, j)]).fold(f64::MIN_POSITIVE, f64::max);
+    let max_diag = (0..dim)
+        .map(|j| gram[(j, j)])
+        .fold(f64::MIN_POSITIVE, f64::max);
     for j in 0..dim {
         let mut d = gram[(j, j)];
         for k in 0..j {
@@ -584,14 +642,22 @@ fn damped_rows_solve(
         for k in 0..i {
             s -= gram[(i, k)] * x[k];
         }
-        x[i] = if gram[(i, i)] > 0.0 { s / gram[(i, i)] } else { 0.0 };
+        x[i] = if gram[(i, i)] > 0.0 {
+            s / gram[(i, i)]
+        } else {
+            0.0
+        };
     }
     for i in (0..m).rev() {
         let mut s = x[i];
         for k in i + 1..m {
             s -= gram[(k, i)] * x[k];
         }
-        x[i] = if gram[(i, i)] > 0.0 { s / gram[(i, i)] } else { 0.0 };
+        x[i] = if gram[(i, i)] > 0.0 {
+            s / gram[(i, i)]
+        } else {
+            0.0
+        };
     }
     u.fill(0.0);
     for (i, xi) in x.iter().enumerate().take(m) {

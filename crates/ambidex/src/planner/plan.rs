@@ -45,15 +45,21 @@ pub fn plan_columns(model: &Model, grasp: &Grasp, planner: &Planner) -> Vec<Stri
     c.extend((1..=n).map(|i| format!("obj_err_ori_{i}")));
     c.extend((0..planner.tasks.len()).map(|h| format!("stack_{}", h + 2)));
     c.extend((0..planner.tasks.len()).map(|h| format!("rho_{}", h + 2)));
-    c.extend(planner.constraints.iter().map(|k| format!("cost_{}", k.name())));
+    c.extend(
+        planner
+            .constraints
+            .iter()
+            .map(|k| format!("cost_{}", k.name())),
+    );
     for t in &planner.tasks {
         c.extend(t.channels());
     }
     c.extend((1..=model.nq()).map(|j| format!("q_{j}")));
     c.extend((1..=model.nq()).map(|j| format!("qdot_{j}")));
-    c.extend((model.nq()..grasp.n_tilde()).map(|k| {
-        format!("eta_{}", grasp.eta_name(k).unwrap_or_else(|| k.to_string()))
-    }));
+    c.extend(
+        (model.nq()..grasp.n_tilde())
+            .map(|k| format!("eta_{}", grasp.eta_name(k).unwrap_or_else(|| k.to_string()))),
+    );
     c.push("min_finger_distance".into());
     c
 }
@@ -84,10 +90,18 @@ pub fn plan(
         before.clone_from(&st);
         let report = planner.step(model, grasp, &mut ws, &mut st)?;
         if let Some(task) = report.removed {
-            events.push(StackEvent { task, t: before.t, removed: true });
+            events.push(StackEvent {
+                task,
+                t: before.t,
+                removed: true,
+            });
         }
         if let Some(task) = report.inserted {
-            events.push(StackEvent { task, t: before.t, removed: false });
+            events.push(StackEvent {
+                task,
+                t: before.t,
+                removed: false,
+            });
         }
         if let Some(ratio) = report.singular_ratio {
             singular_count += 1;
@@ -137,10 +151,18 @@ fn fill_row(
     put(at.t);
     let e = ws.e_o.as_slice();
     for i in 0..n {
-        put(e[d * i..d * (i + 1)][lin.clone()].iter().map(|x| x * x).sum::<f64>().sqrt());
+        put(e[d * i..d * (i + 1)][lin.clone()]
+            .iter()
+            .map(|x| x * x)
+            .sum::<f64>()
+            .sqrt());
     }
     for i in 0..n {
-        put(e[d * i..d * (i + 1)][ang.clone()].iter().map(|x| x * x).sum::<f64>().sqrt());
+        put(e[d * i..d * (i + 1)][ang.clone()]
+            .iter()
+            .map(|x| x * x)
+            .sum::<f64>()
+            .sqrt());
     }
     for s in &after.tasks {
         put(if s.in_stack { 1.0 } else { 0.0 });

@@ -188,7 +188,9 @@ mod tests {
 
     #[test]
     fn solves_and_projects_like_the_pseudo_inverse() {
-        let j = DMatrix::from_fn(3, 6, |i, k| ((i * 7 + k * 3) as f64).sin() + ((i * k) as f64).cos());
+        let j = DMatrix::from_fn(3, 6, |i, k| {
+            ((i * 7 + k * 3) as f64).sin() + ((i * k) as f64).cos()
+        });
         let mut rs = RowSpace::new(6, 8, 1e-10);
         rs.add_rows(&j, 3, true, 0.0, 1.0);
         let b = DVector::from_vec(vec![0.3, -1.0, 0.5]);

@@ -40,7 +40,12 @@ impl ObjectTrajectory {
                 x.copy_from_slice(pose);
                 x_dot.fill(0.0);
             }
-            ObjectTrajectory::MinimumJerk { start, goal, t0, t1 } => {
+            ObjectTrajectory::MinimumJerk {
+                start,
+                goal,
+                t0,
+                t1,
+            } => {
                 let span = (t1 - t0).max(f64::MIN_POSITIVE);
                 let s = ((t - t0) / span).clamp(0.0, 1.0);
                 // s ↦ 10s³ − 15s⁴ + 6s⁵ and its derivative 30s²(1 − s)².

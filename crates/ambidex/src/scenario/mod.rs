@@ -5,8 +5,8 @@
 mod build;
 mod controller;
 mod error;
-mod planner;
 pub mod file;
+mod planner;
 mod syntax;
 
 use std::path::Path;
@@ -70,6 +70,10 @@ impl Scenario {
 
     /// The built-in case study.
     pub fn paper() -> Result<Self, ScenarioError> {
-        Self::from_toml(PAPER_SCENARIO, "scenarios/paper.toml (built in)", Path::new("."))
+        Self::from_toml(
+            PAPER_SCENARIO,
+            "scenarios/paper.toml (built in)",
+            Path::new("."),
+        )
     }
 }

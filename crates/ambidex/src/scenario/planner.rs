@@ -7,8 +7,7 @@ use super::file::{ConstraintSection, TaskSection};
 use super::{Scenario, ScenarioError};
 use crate::planner::constraints::{Constraint, FingerCollision, FingerPoints, JointLimitCost};
 use crate::planner::tasks::{
-    FrictionlessEquilibrium, Manipulability, ManipulabilityIndex, SecondaryTask,
-    SymmetricPlacement,
+    FrictionlessEquilibrium, Manipulability, ManipulabilityIndex, SecondaryTask, SymmetricPlacement,
 };
 use crate::planner::{ObjectTrajectory, Planner, PriorityScheme, SupervisorSettings};
 
@@ -17,12 +16,20 @@ impl Scenario {
     pub fn planner(&self) -> Result<Planner, ScenarioError> {
         let c = Check { file: &self.name };
         let p = self.file.planner.as_ref().ok_or_else(|| {
-            c.invalid("planner", "(missing)", "a [planner] table (see scenarios/paper.toml)")
+            c.invalid(
+                "planner",
+                "(missing)",
+                "a [planner] table (see scenarios/paper.toml)",
+            )
         })?;
         c.positive("planner.duration", p.duration)?;
         c.positive("planner.period", p.period)?;
         if p.period > p.duration {
-            return Err(c.invalid("planner.period", p.period, "a period no longer than planner.duration"));
+            return Err(c.invalid(
+                "planner.period",
+                p.period,
+                "a period no longer than planner.duration",
+            ));
         }
         c.positive("planner.object_gain", p.object_gain)?;
         c.positive("planner.default_weight", p.default_weight)?;
@@ -37,7 +44,10 @@ impl Scenario {
             return Err(c.invalid(
                 "planner.supervisor.insert_threshold",
                 s.insert_threshold,
-                format!("a value below remove_threshold = {} (C̲ < C̄)", s.remove_threshold),
+                format!(
+                    "a value below remove_threshold = {} (C̲ < C̄)",
+                    s.remove_threshold
+                ),
             ));
         }
         if let Some(d) = p.physical_clearance {
@@ -46,7 +56,9 @@ impl Scenario {
         let mut weights = DVector::from_element(self.grasp.n_tilde(), p.default_weight);
         if let Some(w) = p.contact_weight {
             c.positive("planner.contact_weight", w)?;
-            weights.rows_mut(self.model.nq(), self.grasp.n_free()).fill(w);
+            weights
+                .rows_mut(self.model.nq(), self.grasp.n_free())
+                .fill(w);
         }
         for (name, w) in &p.joint_weights {
             let field = format!("planner.joint_weights.{name}");
@@ -110,16 +122,31 @@ impl Scenario {
                     format!("\"{name}\""),
                     format!(
                         "a finger of [[contacts]]: {}",
-                        self.grasp.fingers.iter().map(|f| f.name.as_str()).collect::<Vec<_>>().join(", ")
+                        self.grasp
+                            .fingers
+                            .iter()
+                            .map(|f| f.name.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
                     ),
                 )
             })
     }
 
-    fn task(&self, c: &Check, k: usize, t: &TaskSection) -> Result<Box<dyn SecondaryTask>, ScenarioError> {
+    fn task(
+        &self,
+        c: &Check,
+        k: usize,
+        t: &TaskSection,
+    ) -> Result<Box<dyn SecondaryTask>, ScenarioError> {
         let field = format!("planner.tasks[{k}]");
         let lengths = |name: &str, got: usize, want: usize| {
-            c.len(format!("{field}.{name}"), got, want, "one per finger or index of the task")
+            c.len(
+                format!("{field}.{name}"),
+                got,
+                want,
+                "one per finger or index of the task",
+            )
         };
         Ok(match t {
             TaskSection::FrictionlessEquilibrium { residuals, gain } => {
@@ -140,11 +167,20 @@ impl Scenario {
                     }
                 }
                 if !force && !moment {
-                    return Err(c.invalid(format!("{field}.residuals"), "[]", "at least one of \"force\", \"moment\""));
+                    return Err(c.invalid(
+                        format!("{field}.residuals"),
+                        "[]",
+                        "at least one of \"force\", \"moment\"",
+                    ));
                 }
                 Box::new(FrictionlessEquilibrium::new(force, moment, *gain))
             }
-            TaskSection::SymmetricPlacement { fingers, desired, thresholds, gain } => {
+            TaskSection::SymmetricPlacement {
+                fingers,
+                desired,
+                thresholds,
+                gain,
+            } => {
                 c.positive(format!("{field}.gain"), *gain)?;
                 lengths("desired", desired.len(), fingers.len())?;
                 lengths("thresholds", thresholds.len(), fingers.len())?;
@@ -156,14 +192,32 @@ impl Scenario {
                 for (r, name) in fingers.iter().enumerate() {
                     let f = format!("{field}.fingers[{r}]");
                     let i = self.finger_index(c, &f, name)?;
-                    if !self.grasp.fingers[i].mask.is_free(crate::contact::ContactVariable::U) {
-                        return Err(c.invalid(f, format!("\"{name}\""), "a finger whose contact variable \"u\" is free (a sliding finger)"));
+                    if !self.grasp.fingers[i]
+                        .mask
+                        .is_free(crate::contact::ContactVariable::U)
+                    {
+                        return Err(c.invalid(
+                            f,
+                            format!("\"{name}\""),
+                            "a finger whose contact variable \"u\" is free (a sliding finger)",
+                        ));
                     }
                     idx.push(i);
                 }
-                Box::new(SymmetricPlacement::new(idx, desired.clone(), thresholds.clone(), *gain))
+                Box::new(SymmetricPlacement::new(
+                    idx,
+                    desired.clone(),
+                    thresholds.clone(),
+                    *gain,
+                ))
             }
-            TaskSection::Manipulability { index, groups, desired, thresholds, gain } => {
+            TaskSection::Manipulability {
+                index,
+                groups,
+                desired,
+                thresholds,
+                gain,
+            } => {
                 c.positive(format!("{field}.gain"), *gain)?;
                 lengths("desired", desired.len(), groups.len())?;
                 lengths("thresholds", thresholds.len(), groups.len())?;
@@ -179,7 +233,11 @@ impl Scenario {
                             for (r, name) in group.iter().enumerate() {
                                 let f = format!("{field}.groups[{g}][{r}]");
                                 ids.push(self.model.joint_id(name).map_err(|_| {
-                                    c.invalid(f, format!("\"{name}\""), format!("a joint name: {}", joint_names(self)))
+                                    c.invalid(
+                                        f,
+                                        format!("\"{name}\""),
+                                        format!("a joint name: {}", joint_names(self)),
+                                    )
                                 })?);
                             }
                             out.push(ids);
@@ -191,37 +249,76 @@ impl Scenario {
                         for (g, group) in groups.iter().enumerate() {
                             let f = format!("{field}.groups[{g}]");
                             let [name] = group.as_slice() else {
-                                return Err(c.invalid(f, format!("{group:?}"), "one finger name per group for the full index (72)"));
+                                return Err(c.invalid(
+                                    f,
+                                    format!("{group:?}"),
+                                    "one finger name per group for the full index (72)",
+                                ));
                             };
                             out.push(self.finger_index(c, &f, name)?);
                         }
                         ManipulabilityIndex::Full(out)
                     }
                     other => {
-                        return Err(c.invalid(format!("{field}.index"), format!("\"{other}\""), "\"full\" (72) or \"simplified\" (73)"))
+                        return Err(c.invalid(
+                            format!("{field}.index"),
+                            format!("\"{other}\""),
+                            "\"full\" (72) or \"simplified\" (73)",
+                        ))
                     }
                 };
-                Box::new(Manipulability::new(index, desired.clone(), thresholds.clone(), *gain))
+                Box::new(Manipulability::new(
+                    index,
+                    desired.clone(),
+                    thresholds.clone(),
+                    *gain,
+                ))
             }
         })
     }
 
-    fn constraint(&self, c: &Check, k: usize, s: &ConstraintSection) -> Result<Box<dyn Constraint>, ScenarioError> {
+    fn constraint(
+        &self,
+        c: &Check,
+        k: usize,
+        s: &ConstraintSection,
+    ) -> Result<Box<dyn Constraint>, ScenarioError> {
         let field = format!("planner.constraints[{k}]");
         Ok(match s {
-            ConstraintSection::JointLimits { lower, upper, delta, k: kj, weight } => {
+            ConstraintSection::JointLimits {
+                lower,
+                upper,
+                delta,
+                k: kj,
+                weight,
+            } => {
                 c.finite(format!("{field}.lower"), *lower)?;
                 c.finite(format!("{field}.upper"), *upper)?;
                 if lower >= upper {
-                    return Err(c.invalid(format!("{field}.lower"), lower, format!("a value below upper = {upper}")));
+                    return Err(c.invalid(
+                        format!("{field}.lower"),
+                        lower,
+                        format!("a value below upper = {upper}"),
+                    ));
                 }
                 c.positive(format!("{field}.delta"), *delta)?;
                 c.positive(format!("{field}.k"), *kj)?;
                 c.positive(format!("{field}.weight"), *weight)?;
                 let n = self.model.nq();
-                Box::new(JointLimitCost { lower: vec![*lower; n], upper: vec![*upper; n], delta: *delta, k: *kj, weight: *weight })
+                Box::new(JointLimitCost {
+                    lower: vec![*lower; n],
+                    upper: vec![*upper; n],
+                    delta: *delta,
+                    k: *kj,
+                    weight: *weight,
+                })
             }
-            ConstraintSection::FingerCollision { safety_distance, gain, weight, points } => {
+            ConstraintSection::FingerCollision {
+                safety_distance,
+                gain,
+                weight,
+                points,
+            } => {
                 c.positive(format!("{field}.safety_distance"), *safety_distance)?;
                 c.positive(format!("{field}.gain"), *gain)?;
                 c.positive(format!("{field}.weight"), *weight)?;
@@ -229,15 +326,29 @@ impl Scenario {
                     "tips" => FingerPoints::TipFrames,
                     "on_object" => FingerPoints::OnObject(self.object_pose),
                     other => {
-                        return Err(c.invalid(format!("{field}.points"), format!("\"{other}\""), "\"tips\" or \"on_object\""))
+                        return Err(c.invalid(
+                            format!("{field}.points"),
+                            format!("\"{other}\""),
+                            "\"tips\" or \"on_object\"",
+                        ))
                     }
                 };
-                Box::new(FingerCollision { safety_distance: *safety_distance, gain: *gain, weight: *weight, points })
+                Box::new(FingerCollision {
+                    safety_distance: *safety_distance,
+                    gain: *gain,
+                    weight: *weight,
+                    points,
+                })
             }
         })
     }
 }
 
 fn joint_names(s: &Scenario) -> String {
-    s.model.joints.iter().map(|j| j.name.as_str()).collect::<Vec<_>>().join(", ")
+    s.model
+        .joints
+        .iter()
+        .map(|j| j.name.as_str())
+        .collect::<Vec<_>>()
+        .join(", ")
 }

@@ -103,7 +103,9 @@ impl Constraint for FingerCollision {
         let mut c = 0.0;
         for i in 0..n {
             for k in i + 1..n {
-                c += self.term((self.point(ctx, i).0 - self.point(ctx, k).0).norm()).0;
+                c += self
+                    .term((self.point(ctx, i).0 - self.point(ctx, k).0).norm())
+                    .0;
             }
         }
         c
@@ -128,18 +130,16 @@ impl Constraint for FingerCollision {
                     match d_xi {
                         None => {
                             for c in 0..ctx.grasp.nq {
-                                let dp = jf[finger][(0, c)] * u.x + jf[finger][(1, c)] * u.y + jf[finger][(2, c)] * u.z;
+                                let dp = jf[finger][(0, c)] * u.x
+                                    + jf[finger][(1, c)] * u.y
+                                    + jf[finger][(2, c)] * u.z;
                                 gradient[c] += scale * dc_dd * sign * dp;
                             }
                         }
                         Some(dxi) => {
-                            let f = &ctx.grasp.fingers[finger];
-                            let mut col = ctx.grasp.eta_offset(finger);
-                            for var in f.mask.free_indices() {
-                                if var < 2 {
-                                    gradient[col] += scale * dc_dd * sign * u.dot(&dxi.column(var));
-                                }
-                                col += 1;
+                            for (var, col) in ctx.grasp.free_columns(finger).filter(|(v, _)| *v < 2)
+                            {
+                                gradient[col] += scale * dc_dd * sign * u.dot(&dxi.column(var));
                             }
                         }
                     }

@@ -58,20 +58,17 @@ impl SecondaryTask for FrictionlessEquilibrium {
                 continue;
             }
             sigma[row] = 0.5 * resultant.norm_squared();
-            for (i, finger) in ctx.grasp.fingers.iter().enumerate() {
+            for i in 0..ctx.grasp.fingers.len() {
                 let cp = &ctx.kinematics.fingers[i].chart_point;
-                let mut col = ctx.grasp.eta_offset(i);
-                for k in finger.mask.free_indices() {
-                    if k < 2 {
-                        let dn = cp.normal_jacobian.column(k).into_owned();
-                        let d = if is_moment {
-                            cp.tangents.column(k).cross(&cp.normal) + cp.position.cross(&dn)
-                        } else {
-                            dn
-                        };
-                        jacobian[(row, col)] = resultant.dot(&d);
-                    }
-                    col += 1;
+                // Only the chart coordinates ξ = (u, v) move n̂° and c°.
+                for (var, col) in ctx.grasp.free_columns(i).filter(|(var, _)| *var < 2) {
+                    let dn = cp.normal_jacobian.column(var).into_owned();
+                    let d = if is_moment {
+                        cp.tangents.column(var).cross(&cp.normal) + cp.position.cross(&dn)
+                    } else {
+                        dn
+                    };
+                    jacobian[(row, col)] = resultant.dot(&d);
                 }
             }
             row += 1;

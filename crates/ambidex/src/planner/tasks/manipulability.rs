@@ -30,7 +30,12 @@ pub struct Manipulability {
 
 impl Manipulability {
     /// The task with targets, thresholds and scalar gain (K_t = gain · I).
-    pub fn new(index: ManipulabilityIndex, targets: Vec<f64>, thresholds: Vec<f64>, gain: f64) -> Self {
+    pub fn new(
+        index: ManipulabilityIndex,
+        targets: Vec<f64>,
+        thresholds: Vec<f64>,
+        gain: f64,
+    ) -> Self {
         let n = targets.len();
         Self {
             index,
@@ -50,7 +55,12 @@ impl Manipulability {
     }
 
     /// w_i, and if `gradient` is given, ∂w_i/∂q written into its row `row` (q columns).
-    fn index_value(&self, ctx: &TaskContext, i: usize, gradient: Option<(&mut DMatrix<f64>, usize, f64)>) -> f64 {
+    fn index_value(
+        &self,
+        ctx: &TaskContext,
+        i: usize,
+        gradient: Option<(&mut DMatrix<f64>, usize, f64)>,
+    ) -> f64 {
         match &self.index {
             ManipulabilityIndex::Simplified(groups) => {
                 let q = &ctx.state.q;
@@ -71,7 +81,11 @@ impl Manipulability {
 /// (72) for one finger, and its gradient `∂w/∂q_k = w · Σ_j (A⁻¹ J)_j · (∂J/∂q_k)_j` with
 /// A = J Jᵀ (from ∂ log det A = tr(A⁻¹ ∂A)). Rows outside the motion space are replaced by
 /// identity rows of A so the determinant is that of the selected block.
-fn full_index(ctx: &TaskContext, finger: usize, gradient: Option<(&mut DMatrix<f64>, usize, f64)>) -> f64 {
+fn full_index(
+    ctx: &TaskContext,
+    finger: usize,
+    gradient: Option<(&mut DMatrix<f64>, usize, f64)>,
+) -> f64 {
     let f = &ctx.grasp.fingers[finger];
     let jf = &ctx.kinematics.finger_jacobians[finger];
     let rows = ctx.grasp.motion_space.twist_rows();
@@ -118,10 +132,10 @@ impl SecondaryTask for Manipulability {
     }
 
     fn evaluate(&self, ctx: &TaskContext, sigma: &mut [f64], jacobian: &mut DMatrix<f64>) {
-        for i in 0..self.count() {
+        for (i, s) in sigma.iter_mut().enumerate().take(self.count()) {
             let w = self.index_value(ctx, i, None);
             let (value, slope) = thresholded_distance(self.targets[i] - w, self.thresholds[i]);
-            sigma[i] = value;
+            *s = value;
             if slope != 0.0 {
                 self.index_value(ctx, i, Some((jacobian, i, slope)));
             }
