@@ -94,7 +94,18 @@ pub fn run(args: &RunArgs) -> Result<ExitCode, CliError> {
             duration: args.duration,
             ..ClosedLoopOptions::default()
         };
-        let cl = closed_loop::run(&scenario, &options)
+        let duration = args.duration.unwrap_or(planner.duration);
+        let bar = progress_bar(args.quiet, duration);
+        let result = closed_loop::run_reporting(&scenario, &options, &mut |t| {
+            if let Some(b) = &bar {
+                b.set_position((t * 1000.0).round() as u64);
+                b.set_message(format!("t = {t:.3} s of {duration} s"));
+            }
+        });
+        if let Some(b) = bar {
+            b.finish_and_clear();
+        }
+        let cl = result
             .map_err(|e| CliError::check(anyhow::anyhow!("{}: closed loop: {e}", scenario.name)))?;
         claims.extend(closed_loop_claims(
             &cl.series,
@@ -261,4 +272,20 @@ fn claims_json(claims: &[Claim]) -> Value {
             })
             .collect(),
     )
+}
+
+/// A progress bar on standard error, in milliseconds of simulated time, with the wall time and
+/// an estimate to finish; none with `--quiet` or when standard error is not a terminal.
+fn progress_bar(quiet: bool, duration: f64) -> Option<indicatif::ProgressBar> {
+    use std::io::IsTerminal;
+    if quiet || !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let bar = indicatif::ProgressBar::new((duration * 1000.0).round() as u64);
+    let style = indicatif::ProgressStyle::with_template(
+        "simulating {bar:40} {msg}  wall {elapsed_precise}, eta {eta}",
+    )
+    .ok()?;
+    bar.set_style(style);
+    Some(bar)
 }

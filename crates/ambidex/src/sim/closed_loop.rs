@@ -214,6 +214,32 @@ pub fn run_with(
     parts: LoopParts,
     options: &ClosedLoopOptions,
 ) -> Result<ClosedLoopRecord, ClosedLoopError> {
+    run_with_progress(scenario, parts, options, &mut |_| {})
+}
+
+/// [`run`], calling `progress` with the simulated time (s) at every planner instant (for a
+/// progress display; the library itself prints nothing).
+pub fn run_reporting(
+    scenario: &Scenario,
+    options: &ClosedLoopOptions,
+    progress: &mut dyn FnMut(f64),
+) -> Result<ClosedLoopRecord, ClosedLoopError> {
+    let parts = LoopParts {
+        planner: scenario.planner()?,
+        controller: scenario.controller()?,
+        world: scenario.world()?,
+        settings: scenario.simulation_settings()?,
+    };
+    run_with_progress(scenario, parts, options, progress)
+}
+
+/// [`run_with`], calling `progress` with the simulated time (s) at every planner instant.
+pub fn run_with_progress(
+    scenario: &Scenario,
+    parts: LoopParts,
+    options: &ClosedLoopOptions,
+    progress: &mut dyn FnMut(f64),
+) -> Result<ClosedLoopRecord, ClosedLoopError> {
     let LoopParts {
         mut planner,
         controller,
@@ -286,6 +312,7 @@ pub fn run_with(
         let t = state.t;
         // Planner instant: (feedback), then one planner step from q̃_d(κ).
         if c % controls_per_plan == 0 {
+            progress(t);
             if let Some(gain) = options.object_feedback {
                 space.pose_coordinates(&data.sensors.object_pose, &mut x_sim);
                 space.pose_error(&x_od, &x_sim, &mut x_err);

@@ -1,0 +1,101 @@
+//! `ambidex run`: the main job writes its files; `--quiet` prints nothing, and a standard error
+//! that is not a terminal gets no progress bar.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn out_dir(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join("run")
+        .join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+#[test]
+fn the_default_run_writes_data_figures_animation_and_report_without_progress_on_a_pipe() {
+    let out = out_dir("default");
+    let run = Command::new(env!("CARGO_BIN_EXE_ambidex"))
+        .args(["run", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    // Standard error is a pipe here: no progress bar, nothing at all.
+    assert!(
+        run.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(
+        stdout.contains("closed loop:") && stdout.contains("report:"),
+        "{stdout}"
+    );
+    for f in [
+        "timeseries.csv",
+        "summary.json",
+        "report.html",
+        "animation.html",
+    ] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    for fig in [
+        "fig5_position",
+        "fig6a_stack",
+        "fig7_position",
+        "fig8_force_errors",
+        "fig9a_torques",
+        "fig10b_final",
+    ] {
+        assert!(
+            out.join("figures").join(format!("{fig}.png")).is_file(),
+            "{fig}.png missing"
+        );
+        assert!(
+            out.join("figures").join(format!("{fig}.svg")).is_file(),
+            "{fig}.svg missing"
+        );
+    }
+    let header = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    let header = header.lines().next().unwrap();
+    for c in [
+        "t",
+        "obj_err_pos_1",
+        "cost_collision",
+        "eps_m",
+        "f_n_4",
+        "force_err_1",
+        "obj_sim_err_pos",
+        "tau_14",
+        "q_sim_14",
+    ] {
+        assert!(header.split(',').any(|h| h == c), "column {c} missing");
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert!(summary["closed_loop"]["contact_breaks"]
+        .as_array()
+        .unwrap()
+        .is_empty());
+    assert!(summary["claims"].as_array().unwrap().len() >= 13);
+}
+
+#[test]
+fn quiet_prints_nothing() {
+    let out = out_dir("quiet");
+    let run = Command::new(env!("CARGO_BIN_EXE_ambidex"))
+        .args(["run", "--planner-only", "--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(run.status.success());
+    assert!(run.stdout.is_empty() && run.stderr.is_empty());
+    assert!(out.join("report.html").is_file());
+}
