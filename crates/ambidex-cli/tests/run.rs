@@ -99,3 +99,37 @@ fn quiet_prints_nothing() {
     assert!(run.stdout.is_empty() && run.stderr.is_empty());
     assert!(out.join("report.html").is_file());
 }
+
+#[test]
+fn the_plots_come_from_the_run_a_changed_scenario_changes_them() {
+    let paper = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper.toml");
+    let text = std::fs::read_to_string(&paper).unwrap();
+    // Tip 3 starts 5 mm further right: its sliding history, hence Fig. 6(e), changes.
+    let changed = text.replacen("xi = [-0.015, 0.0]", "xi = [-0.02, 0.0]", 1);
+    assert_ne!(text, changed);
+    let dir = out_dir("changed_scenario");
+    std::fs::create_dir_all(&dir).unwrap();
+    let variant = dir.join("variant.toml");
+    std::fs::write(&variant, changed).unwrap();
+    let mut pngs = Vec::new();
+    for (name, scenario) in [("a", paper), ("b", variant)] {
+        let out = dir.join(name);
+        let run = Command::new(env!("CARGO_BIN_EXE_ambidex"))
+            .args(["run", "--planner-only", "--quiet"])
+            .arg(&scenario)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        pngs.push(std::fs::read(out.join("figures/fig6e_sigma.png")).unwrap());
+    }
+    assert_ne!(
+        pngs[0], pngs[1],
+        "the plot did not change with the scenario"
+    );
+}
