@@ -133,3 +133,23 @@ fn the_plots_come_from_the_run_a_changed_scenario_changes_them() {
         "the plot did not change with the scenario"
     );
 }
+
+#[test]
+fn a_bad_scenario_gives_exit_code_2_and_one_paragraph() {
+    let dir = out_dir("bad");
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, "name = \"x\"\nmotion_space = \"planer\"\n").unwrap();
+    let run = Command::new(env!("CARGO_BIN_EXE_ambidex"))
+        .args(["run"])
+        .arg(&bad)
+        .output()
+        .unwrap();
+    assert_eq!(run.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(
+        err.starts_with("error: ") && err.contains("bad.toml") && !err.trim().contains("\n\n"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"));
+}

@@ -12,6 +12,9 @@ use crate::cli_error::CliError;
 
 /// Arguments of `ambidex scenario`.
 #[derive(Debug, Args)]
+#[command(
+    after_help = "Examples:\n  ambidex scenario validate scenarios/paper.toml\n  ambidex scenario show > resolved.toml\n  ambidex scenario export --urdf paper.urdf"
+)]
 pub struct ScenarioArgs {
     #[command(subcommand)]
     command: ScenarioCommand,
