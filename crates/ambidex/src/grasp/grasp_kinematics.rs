@@ -66,8 +66,8 @@ impl GraspKinematics {
         forward_kinematics(model, &mut self.kinematics, &state.q)?;
         let rows = grasp.motion_space.twist_rows();
         let d = rows.len();
-        self.j_tilde.fill(0.0);
-        self.grasp_transpose.fill(0.0);
+        self.j_tilde.as_mut_slice().fill(0.0);
+        self.grasp_transpose.as_mut_slice().fill(0.0);
         for (i, finger) in grasp.fingers.iter().enumerate() {
             let chart =
                 grasp

@@ -360,7 +360,7 @@ impl Planner {
             kinematics: &ws.kinematics,
         };
         for (h, task) in self.tasks.iter().enumerate() {
-            ws.jac[h].fill(0.0);
+            ws.jac[h].as_mut_slice().fill(0.0);
             task.evaluate(&ctx, ws.sigma[h].as_mut_slice(), &mut ws.jac[h]);
             for k in 0..task.dim() {
                 ws.err[h][k] = task.desired()[k] - ws.sigma[h][k];
@@ -481,7 +481,7 @@ impl Planner {
             state,
             kinematics,
         };
-        grad.fill(0.0);
+        grad.as_mut_slice().fill(0.0);
         let mut cost = 0.0;
         for c in &self.constraints {
             cost += c.weight() * c.cost(&ctx);
@@ -574,9 +574,15 @@ impl Planner {
 
 /// out = J · diag(s) (column scaling), same shape.
 fn scale_columns(j: &DMatrix<f64>, s: &DVector<f64>, out: &mut DMatrix<f64>) {
-    for c in 0..j.ncols() {
-        for r in 0..j.nrows() {
-            out[(r, c)] = j[(r, c)] * s[c];
+    let rows = j.nrows();
+    for ((src, dst), sc) in j
+        .as_slice()
+        .chunks_exact(rows.max(1))
+        .zip(out.as_mut_slice().chunks_exact_mut(rows.max(1)))
+        .zip(s.iter())
+    {
+        for (d, x) in dst.iter_mut().zip(src) {
+            *d = x * sc;
         }
     }
 }
