@@ -4,9 +4,9 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::sync::OnceLock;
+
+mod common;
 
 use ambidex::control::sampled_stability::sampled_stability;
 use ambidex::control::{Measurement, Reference, TipForce};
@@ -14,6 +14,7 @@ use ambidex::planner::plan;
 use ambidex::scenario::Scenario;
 use ambidex::sim::closed_loop::{run, ClosedLoopOptions, ClosedLoopRecord};
 use ambidex::sim::{forward, SimData, SimState};
+use common::allocations_in;
 use nalgebra::{DVector, Vector3};
 
 /// The three runs the claims are checked on.
@@ -355,37 +356,6 @@ fn the_printed_gains_are_unstable_at_the_control_rate_and_the_scenarios_are_not(
 // ---------------------------------------------------------------------------------------------
 // No allocation in a control step.
 
-struct CountingAllocator;
-
-thread_local! {
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-fn count() {
-    ALLOCATIONS.with(|c| c.set(c.get() + 1));
-}
-
-unsafe impl GlobalAlloc for CountingAllocator {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        count();
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: CountingAllocator = CountingAllocator;
-
 #[test]
 fn control_steps_allocate_nothing() {
     let s = Scenario::paper().unwrap();
@@ -400,31 +370,31 @@ fn control_steps_allocate_nothing() {
     let q_d = s.initial_state.q.clone();
     let v_d = DVector::from_element(s.model.nq(), 0.01);
     let mut tips = vec![TipForce::default(); 4];
-    let before = ALLOCATIONS.with(Cell::get);
-    for _ in 0..100 {
-        for (tip, c) in tips.iter_mut().zip(&data.sensors.contacts) {
-            *tip = TipForce {
-                force: c.force,
-                normal: c.normal,
-                normal_force: c.normal_force,
+    let n = allocations_in(|| {
+        for _ in 0..100 {
+            for (tip, c) in tips.iter_mut().zip(&data.sensors.contacts) {
+                *tip = TipForce {
+                    force: c.force,
+                    normal: c.normal,
+                    normal_force: c.normal_force,
+                };
+            }
+            let measured = Measurement {
+                q: &data.sensors.q,
+                v: &data.sensors.v,
+                tips: &tips,
             };
+            controller
+                .step(
+                    &s.model,
+                    &mut ws,
+                    &mut cs,
+                    &Reference { q: &q_d, v: &v_d },
+                    &measured,
+                    &mut tau,
+                )
+                .unwrap();
         }
-        let measured = Measurement {
-            q: &data.sensors.q,
-            v: &data.sensors.v,
-            tips: &tips,
-        };
-        controller
-            .step(
-                &s.model,
-                &mut ws,
-                &mut cs,
-                &Reference { q: &q_d, v: &v_d },
-                &measured,
-                &mut tau,
-            )
-            .unwrap();
-    }
-    let n = ALLOCATIONS.with(Cell::get) - before;
+    });
     assert_eq!(n, 0, "{n} allocations in 100 control steps");
 }
