@@ -5,6 +5,7 @@ mod classify;
 mod dynamics;
 mod fk;
 mod report_files;
+mod robustness;
 mod run;
 mod scenario;
 
@@ -27,6 +28,8 @@ pub enum Command {
     Dynamics(dynamics::DynamicsArgs),
     /// Runs a scenario (default: the paper's case study) and writes its results.
     Run(run::RunArgs),
+    /// The case study under faults (sensor noise and bias, model mismatch), as a table.
+    Robustness(robustness::RobustnessArgs),
     /// Inspects a scenario: validate, show the resolved file, export the robot as URDF.
     Scenario(scenario::ScenarioArgs),
 }
@@ -39,6 +42,7 @@ pub fn run(command: Option<Command>) -> Result<ExitCode, CliError> {
         Some(Command::CheckGains(args)) => check_gains::run(&args),
         Some(Command::Dynamics(args)) => dynamics::run(&args),
         Some(Command::Run(args)) => run::run(&args),
+        Some(Command::Robustness(args)) => robustness::run(&args),
         Some(Command::Scenario(args)) => scenario::run(&args),
         None => run::run(&run::RunArgs::default()),
     }

@@ -17,6 +17,8 @@
 use std::time::{Duration, Instant};
 
 use nalgebra::DVector;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use thiserror::Error;
 
 use super::reference::{Interpolation, ReferenceGenerator};
@@ -44,6 +46,21 @@ pub struct ClosedLoopOptions {
     pub record_every: Option<usize>,
     /// How the reference is filled in between planner samples.
     pub interpolation: Interpolation,
+    /// A fault of the fingertip force sensors the controller reads (the simulator is exact).
+    pub sensor_fault: Option<SensorFault>,
+}
+
+/// Fingertip force-sensor errors: every measured normal force reads
+/// `max(0, f_n + bias + noise)`, noise white and Gaussian with standard deviation `noise`,
+/// drawn from a seeded generator (same seed, same run).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensorFault {
+    /// Bias added to every normal force (N).
+    pub bias: f64,
+    /// Standard deviation of the noise (N).
+    pub noise: f64,
+    /// Seed of the noise.
+    pub seed: u64,
 }
 
 impl ClosedLoopOptions {
@@ -133,6 +150,13 @@ impl From<ScenarioError> for ClosedLoopError {
     fn from(e: ScenarioError) -> Self {
         Self::Scenario(Box::new(e))
     }
+}
+
+/// A standard normal sample (Box-Muller), from two uniform draws.
+fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
+    let u1: f64 = rng.random_range(f64::MIN_POSITIVE..1.0);
+    let u2: f64 = rng.random_range(0.0..1.0);
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
 }
 
 /// The column names of a closed-loop record for `scenario` and `planner`.
@@ -298,6 +322,7 @@ pub fn run_with_progress(
     let mut v_ref = DVector::zeros(nq);
     let mut tau = DVector::zeros(nq);
     let mut tips = vec![TipForce::default(); n_fingers];
+    let mut rng = ChaCha8Rng::seed_from_u64(options.sensor_fault.map_or(0, |f| f.seed));
     let mut rho_before = vec![0.0; planner.tasks.len()];
     let mut eta_before = DVector::zeros(grasp.n_tilde() - nq);
     let mut stack_events = Vec::with_capacity(64);
@@ -353,6 +378,10 @@ pub fn run_with_progress(
                 normal: s.normal,
                 normal_force: s.normal_force,
             };
+            if let Some(fault) = &options.sensor_fault {
+                let reading = s.normal_force + fault.bias + fault.noise * gaussian(&mut rng);
+                tip.normal_force = reading.max(0.0);
+            }
         }
         let refs = Reference {
             q: &q_ref,

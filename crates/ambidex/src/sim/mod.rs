@@ -36,6 +36,7 @@ mod object;
 pub mod planar_tree;
 pub mod reference;
 mod robot;
+pub mod robustness;
 mod sensors;
 mod settings;
 mod state;
