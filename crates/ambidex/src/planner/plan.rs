@@ -77,6 +77,9 @@ pub fn plan(
     let every = record_every.max(1);
     let columns = plan_columns(model, grasp, planner);
     let mut row = vec![0.0; columns.len()];
+    // Each task's number of recorded channels, and room for the largest.
+    let channels: Vec<usize> = planner.tasks.iter().map(|t| t.channels().len()).collect();
+    let mut scratch = vec![0.0; channels.iter().copied().max().unwrap_or(0)];
     let mut series = TimeSeries::new(columns, steps / every + 2);
     let mut ws = PlannerWorkspace::new(model, grasp, planner);
     let mut st = planner.initial_state(grasp, start);
@@ -112,7 +115,17 @@ pub fn plan(
         q_tilde.push(before.q_tilde.clone());
         q_tilde_dot.push(st.q_tilde_dot.clone());
         if k % every == 0 || k == steps {
-            fill_row(model, grasp, planner, &ws, &before, &st, &mut row);
+            fill_row(
+                model,
+                grasp,
+                planner,
+                &ws,
+                &before,
+                &st,
+                &channels,
+                &mut scratch,
+                &mut row,
+            );
             series.push_row(&row);
         }
     }
@@ -128,6 +141,7 @@ pub fn plan(
 
 /// One row of [`plan_columns`] for the state `at` (whose kinematics `ws` holds) and the
 /// velocity and stack of `after`.
+#[allow(clippy::too_many_arguments)]
 fn fill_row(
     model: &Model,
     grasp: &Grasp,
@@ -135,6 +149,8 @@ fn fill_row(
     ws: &PlannerWorkspace,
     at: &PlannerState,
     after: &PlannerState,
+    channels: &[usize],
+    scratch: &mut [f64],
     row: &mut [f64],
 ) {
     let n = grasp.fingers.len();
@@ -179,11 +195,9 @@ fn fill_row(
     for k in &planner.constraints {
         put(k.cost(&ctx));
     }
-    let mut buf = [0.0f64; 32];
-    for t in &planner.tasks {
-        let nc = t.channels().len().min(buf.len());
-        t.record(&ctx, &mut buf[..nc]);
-        for x in &buf[..nc] {
+    for (t, &nc) in planner.tasks.iter().zip(channels) {
+        t.record(&ctx, &mut scratch[..nc]);
+        for x in &scratch[..nc] {
             put(*x);
         }
     }
