@@ -15,7 +15,7 @@ pub use clik::{
     Planner, PlannerError, PlannerState, PlannerWorkspace, PriorityScheme, StackEvent, StepReport,
     SupervisorSettings, RANK_TOLERANCE,
 };
-pub use plan::{plan, PlanRecord, SingularStep};
+pub use plan::{joint_columns, plan, plan_columns, state_columns, PlanRecord, SingularStep};
 pub use row_space::RowSpace;
 pub use trajectory::ObjectTrajectory;
 pub use transition::TaskStatus;

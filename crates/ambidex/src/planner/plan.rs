@@ -39,12 +39,7 @@ pub struct PlanRecord {
 
 /// The column names of a planner run's time history.
 pub fn plan_columns(model: &Model, grasp: &Grasp, planner: &Planner) -> Vec<String> {
-    let n = grasp.fingers.len();
-    let mut c = vec!["t".to_string()];
-    c.extend((1..=n).map(|i| format!("obj_err_pos_{i}")));
-    c.extend((1..=n).map(|i| format!("obj_err_ori_{i}")));
-    c.extend((0..planner.tasks.len()).map(|h| format!("stack_{}", h + 2)));
-    c.extend((0..planner.tasks.len()).map(|h| format!("rho_{}", h + 2)));
+    let mut c = state_columns(grasp, planner);
     c.extend(
         planner
             .constraints
@@ -54,13 +49,31 @@ pub fn plan_columns(model: &Model, grasp: &Grasp, planner: &Planner) -> Vec<Stri
     for t in &planner.tasks {
         c.extend(t.channels());
     }
-    c.extend((1..=model.nq()).map(|j| format!("q_{j}")));
+    c.extend(joint_columns(model, grasp));
+    c.push("min_finger_distance".into());
+    c
+}
+
+/// The planner-state columns every history starts with: `t`, `obj_err_pos_i`,
+/// `obj_err_ori_i`, `stack_h`, `rho_h`.
+pub fn state_columns(grasp: &Grasp, planner: &Planner) -> Vec<String> {
+    let n = grasp.fingers.len();
+    let mut c = vec!["t".to_string()];
+    c.extend((1..=n).map(|i| format!("obj_err_pos_{i}")));
+    c.extend((1..=n).map(|i| format!("obj_err_ori_{i}")));
+    c.extend((0..planner.tasks.len()).map(|h| format!("stack_{}", h + 2)));
+    c.extend((0..planner.tasks.len()).map(|h| format!("rho_{}", h + 2)));
+    c
+}
+
+/// The planned joint columns: `q_j`, `qdot_j` and the free contact variables `eta_<finger>.<var>`.
+pub fn joint_columns(model: &Model, grasp: &Grasp) -> Vec<String> {
+    let mut c: Vec<String> = (1..=model.nq()).map(|j| format!("q_{j}")).collect();
     c.extend((1..=model.nq()).map(|j| format!("qdot_{j}")));
     c.extend(
         (model.nq()..grasp.n_tilde())
             .map(|k| format!("eta_{}", grasp.eta_name(k).unwrap_or_else(|| k.to_string()))),
     );
-    c.push("min_finger_distance".into());
     c
 }
 

@@ -171,19 +171,11 @@ fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
 pub fn columns(scenario: &Scenario, planner: &Planner) -> Vec<String> {
     let n = scenario.grasp.fingers.len();
     let nq = scenario.model.nq();
-    let mut c = vec!["t".to_string()];
-    c.extend((1..=n).map(|i| format!("obj_err_pos_{i}")));
-    c.extend((1..=n).map(|i| format!("obj_err_ori_{i}")));
-    c.extend((0..planner.tasks.len()).map(|h| format!("stack_{}", h + 2)));
-    c.extend((0..planner.tasks.len()).map(|h| format!("rho_{}", h + 2)));
-    c.extend((1..=nq).map(|j| format!("q_{j}")));
-    c.extend((1..=nq).map(|j| format!("qdot_{j}")));
-    c.extend((nq..scenario.grasp.n_tilde()).map(|k| {
-        format!(
-            "eta_{}",
-            scenario.grasp.eta_name(k).unwrap_or_else(|| k.to_string())
-        )
-    }));
+    let mut c = crate::planner::state_columns(&scenario.grasp, planner);
+    c.extend(crate::planner::joint_columns(
+        &scenario.model,
+        &scenario.grasp,
+    ));
     c.extend((1..=nq).map(|j| format!("q_sim_{j}")));
     c.extend((1..=nq).map(|j| format!("tau_{j}")));
     c.extend((1..=n).map(|i| format!("f_n_{i}")));
