@@ -153,3 +153,46 @@ fn a_bad_scenario_gives_exit_code_2_and_one_paragraph() {
     );
     assert!(!err.contains("panicked"));
 }
+
+/// `ambidex run` twice, and once more with a different number of worker threads, writes a
+/// byte-equal `timeseries.csv` (and `summary.json` apart from its wall times); `ambidex
+/// robustness` prints the same table with one thread as with four.
+#[test]
+fn runs_are_bit_for_bit_repeatable_whatever_the_thread_count() {
+    let csv_of = |name: &str, threads: &str| {
+        let out = out_dir(name);
+        let status = Command::new(env!("CARGO_BIN_EXE_ambidex"))
+            .args(["run", "--quiet", "--duration", "0.5", "--out"])
+            .arg(&out)
+            .env("RAYON_NUM_THREADS", threads)
+            .status()
+            .unwrap();
+        assert!(status.success());
+        std::fs::read(out.join("timeseries.csv")).unwrap()
+    };
+    let a = csv_of("repeat_a", "1");
+    let b = csv_of("repeat_b", "1");
+    let c = csv_of("repeat_c", "2");
+    assert!(a.len() > 10_000);
+    assert!(a == b, "two runs differ");
+    assert!(a == c, "a run with another thread count differs");
+
+    let table = |threads: &str| {
+        let out = Command::new(env!("CARGO_BIN_EXE_ambidex"))
+            .args(["robustness", "--threads", threads])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        out.stdout
+    };
+    let one = table("1");
+    assert!(String::from_utf8_lossy(&one).contains("| nominal |"));
+    assert!(
+        one == table("4"),
+        "the robustness table depends on the thread count"
+    );
+}

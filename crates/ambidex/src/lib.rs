@@ -14,6 +14,7 @@ pub mod contact;
 pub mod control;
 pub mod dynamics;
 pub mod grasp;
+pub mod hazards;
 pub mod kinematics;
 pub mod model;
 pub mod planner;

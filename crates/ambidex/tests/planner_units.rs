@@ -1684,6 +1684,7 @@ fn pinch_planner(
         })],
         trajectory: ObjectTrajectory::hold(MotionSpace::Planar, &Placement::identity()),
         desired_compressions: state.delta_l.clone(),
+        hazards: ambidex::hazards::HazardPolicy::default(),
     }
 }
 

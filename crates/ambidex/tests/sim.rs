@@ -12,8 +12,8 @@ use ambidex::kinematics::MotionSpace;
 use ambidex::model::{FrameId, Inertia, JointKind, JointLimits, Model, ModelBuilder};
 use ambidex::scenario::Scenario;
 use ambidex::sim::{
-    energy, forward, step, ContactEvent, Friction, PadContact, RigidObject, SimData, SimError,
-    SimState, World,
+    energy, forward, step, EndStops, Friction, PadContact, RigidObject, SimData, SimError,
+    SimEvent, SimState, World,
 };
 use ambidex::spatial::{placement, Placement};
 use ambidex::surface::Shape;
@@ -31,9 +31,14 @@ fn paper() -> Scenario {
     Scenario::paper().unwrap()
 }
 
-/// The case study's world with the pads' damping and the friction switched off.
+/// The case study's world with the pads' damping, the friction and the joints' end stops
+/// switched off.
 fn conservative_paper_world() -> World {
-    let mut w = paper().world().unwrap();
+    let mut w = paper()
+        .world()
+        .unwrap()
+        .with_end_stops(EndStops::NONE)
+        .unwrap();
     for c in &mut w.contacts {
         c.pad.damping = 0.0;
         c.friction = Friction::NONE;
@@ -247,10 +252,7 @@ fn a_dropped_object_comes_to_rest_on_a_fingertip_with_its_weight() {
         step(&world, &mut data, &mut state, &tau).unwrap();
     }
     assert!(
-        matches!(
-            data.events.first(),
-            Some(ContactEvent::Made { finger: 0, .. })
-        ),
+        matches!(data.events.first(), Some(SimEvent::Made { finger: 0, .. })),
         "{:?}",
         data.events
     );
@@ -348,6 +350,10 @@ fn friction_slides_with_the_coulomb_force_outside_the_cone() {
 
 /// A pendulum: one revolute joint about z with a 0.1 kg point-like bob 0.1 m away.
 fn pendulum() -> World {
+    pendulum_with_limits(JointLimits::NONE)
+}
+
+fn pendulum_with_limits(limits: JointLimits) -> World {
     let mut b = ModelBuilder::new("pendulum");
     let inertia = Inertia {
         mass: 0.1,
@@ -360,12 +366,10 @@ fn pendulum() -> World {
         None,
         Placement::identity(),
         Vector3::z(),
-        JointLimits::NONE,
+        limits,
         inertia,
     )
     .unwrap();
-    let (_, tips) = fixed_tips(&[]);
-    let _ = tips;
     World::new(
         b.build(),
         box_object(),
@@ -515,8 +519,8 @@ fn a_finger_pulled_off_loses_contact_and_the_run_goes_on() {
         let r = step(&world, &mut data, &mut state, &tau).unwrap();
         if r.contacts_lost > 0 && lost.is_none() {
             lost = data.events.iter().find_map(|e| match e {
-                ContactEvent::Lost { finger, t } => Some((*finger, *t)),
-                ContactEvent::Made { .. } => None,
+                SimEvent::Lost { finger, t } => Some((*finger, *t)),
+                _ => None,
             });
         }
     }
@@ -526,9 +530,82 @@ fn a_finger_pulled_off_loses_contact_and_the_run_goes_on() {
     assert!(data
         .events
         .iter()
-        .any(|e| matches!(e, ContactEvent::Lost { finger: 2, .. })));
+        .any(|e| matches!(e, SimEvent::Lost { finger: 2, .. })));
     assert!(!data.sensors.contacts[2].in_contact);
     assert_eq!(data.sensors.contacts[2].normal_force, 0.0);
+}
+
+#[test]
+fn a_joint_driven_into_its_end_stop_is_held_there_and_reported() {
+    // The pendulum, gravity off, limits ±0.2 rad, pushed by 0.5 N m: it comes to rest
+    // τ / k = 0.01 rad past the upper limit, and the entry is one AtLimit event.
+    let limits = JointLimits {
+        lower: -0.2,
+        upper: 0.2,
+        ..JointLimits::NONE
+    };
+    let mut world = pendulum_with_limits(limits);
+    world.gravity = Vector3::zeros();
+    let k = world.end_stops.stiffness;
+    let far = placement(Matrix3::identity(), Vector3::new(0.0, 5.0, 0.0));
+    let mut state = SimState::at_rest(&world, &DVector::zeros(1), &far);
+    let mut data = SimData::new(&world);
+    forward(&world, &mut data, &mut state).unwrap();
+    let tau = DVector::from_element(1, 0.5);
+    let mut entered = 0;
+    for _ in 0..10_000 {
+        entered += step(&world, &mut data, &mut state, &tau)
+            .unwrap()
+            .joints_at_limit;
+    }
+    assert!(
+        (state.q[0] - (0.2 + 0.5 / k)).abs() < 1e-6,
+        "q = {}, expected {}",
+        state.q[0],
+        0.2 + 0.5 / k
+    );
+    assert!(state.v[0].abs() < 1e-6);
+    let at_limit: Vec<_> = data
+        .events
+        .iter()
+        .filter_map(|e| match e {
+            SimEvent::AtLimit {
+                joint, t, limit, ..
+            } => Some((*joint, *t, *limit)),
+            _ => None,
+        })
+        .collect();
+    // Every entry is one event (this heavy bob bounces out a few times before it settles).
+    assert_eq!(entered, at_limit.len());
+    assert!(!at_limit.is_empty());
+    let (joint, t, limit) = at_limit[0];
+    assert_eq!((joint, limit), (0, 0.2));
+    // From rest under 0.5 N m (inertia 0.1 · 0.1² + 1e-6): q = ½ α t² reaches 0.2 at t ≈ 0.09 s.
+    let alpha: f64 = 0.5 / (0.1 * 0.01 + 1e-6);
+    let expected = (2.0 * 0.2 / alpha).sqrt();
+    assert!(
+        (t - expected).abs() < 2e-3,
+        "entered at {t}, expected {expected}"
+    );
+
+    // Without the stops (k = d = 0) the same push goes straight through.
+    let free = pendulum_with_limits(limits)
+        .with_end_stops(EndStops::NONE)
+        .unwrap();
+    let mut state = SimState::at_rest(&free, &DVector::zeros(1), &far);
+    let mut data = SimData::new(&free);
+    forward(&free, &mut data, &mut state).unwrap();
+    for _ in 0..2_500 {
+        step(&free, &mut data, &mut state, &tau).unwrap();
+    }
+    assert!(state.q[0] > 1.0, "q = {}", state.q[0]);
+    // Bad end stops are refused.
+    assert!(pendulum()
+        .with_end_stops(EndStops {
+            stiffness: f64::NAN,
+            damping: 0.0,
+        })
+        .is_err());
 }
 
 // ---------------------------------------------------------------------------------------------

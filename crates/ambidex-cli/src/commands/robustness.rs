@@ -14,25 +14,39 @@ use crate::cli_error::CliError;
 /// Arguments of `ambidex robustness`.
 #[derive(Debug, Args)]
 #[command(
-    after_help = "Example:\n  ambidex robustness            # the built-in case study, every fault\n  ambidex robustness --seed 7"
+    after_help = "Example:\n  ambidex robustness            # the built-in case study, every fault\n  ambidex robustness --seed 7 --threads 2"
 )]
 pub struct RobustnessArgs {
     /// A scenario file (default: the built-in case study).
     scenario: Option<PathBuf>,
-    /// Seed of the sensor noise (the same seed gives the same table).
+    /// Seed of the random faults (the same seed gives the same table).
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Worker threads (default: one per core). The table does not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
 }
 
 /// Runs `ambidex robustness`.
 pub fn run(args: &RobustnessArgs) -> Result<ExitCode, CliError> {
     let scenario = load_scenario(args.scenario.as_ref())?;
-    // Each run is independent and deterministic: the order of the table does not depend on
-    // the number of threads.
-    let outcomes: Vec<FaultOutcome> = standard_faults()
-        .into_par_iter()
-        .map(|fault| run_fault(&scenario, fault, args.seed))
-        .collect();
+    if args.threads == Some(0) {
+        return Err(CliError::input(anyhow::anyhow!(
+            "--threads 0 is invalid: expected at least one thread"
+        )));
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads.unwrap_or(0))
+        .build()
+        .map_err(|e| CliError::input(anyhow::anyhow!("cannot start the worker threads: {e}")))?;
+    // Each run is independent and deterministic, and `collect` keeps the faults' order: the
+    // table does not depend on the number of threads.
+    let outcomes: Vec<FaultOutcome> = pool.install(|| {
+        standard_faults()
+            .into_par_iter()
+            .map(|fault| run_fault(&scenario, fault, args.seed))
+            .collect()
+    });
     println!("{}", table(&outcomes));
     Ok(ExitCode::SUCCESS)
 }

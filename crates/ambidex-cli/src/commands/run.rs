@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
+use ambidex::hazards::HazardLog;
 use ambidex::planner::{plan, PlanRecord};
 use ambidex::record::TimeSeries;
 use ambidex::scenario::Scenario;
@@ -157,7 +158,24 @@ fn closed_loop_summary(cl: &ClosedLoopRecord) -> Value {
         "final_object_error_pos": cl.final_object_error.0,
         "final_object_error_ori": cl.final_object_error.1,
         "steps": cl.steps,
+        "hazards": hazards_json(&cl.hazards),
         "wall_time_s": cl.wall_time.as_secs_f64(),
+    })
+}
+
+/// A hazard log for `summary.json`: the counts by `[hazards]` setting and the first hazards,
+/// each with its setting, time and message.
+fn hazards_json(log: &HazardLog) -> Value {
+    json!({
+        "singular_steps": log.singular_steps,
+        "task_rank_losses": log.task_rank_losses,
+        "joint_limits": log.joint_limits,
+        "contacts_lost": log.contacts_lost,
+        "first": log.hazards.iter().map(|h| json!({
+            "setting": h.setting(),
+            "t": h.time(),
+            "message": h.to_string(),
+        })).collect::<Vec<_>>(),
     })
 }
 
@@ -217,7 +235,8 @@ fn planner_summary(scenario: &Scenario, record: &PlanRecord, wall: f64) -> Value
         })).collect::<Vec<_>>(),
         "removals": record.events.iter().filter(|e| e.removed).map(|e| json!({"task": e.task, "t": e.t})).collect::<Vec<_>>(),
         "insertions": record.events.iter().filter(|e| !e.removed).map(|e| json!({"task": e.task, "t": e.t})).collect::<Vec<_>>(),
-        "singular_steps": record.singular_count,
+        "singular_steps": record.hazards.singular_steps,
+        "hazards": hazards_json(&record.hazards),
         "final": Value::Object(finals),
         "wall_time_s": wall,
     })

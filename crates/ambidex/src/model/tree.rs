@@ -41,6 +41,17 @@ impl JointLimits {
         effort: f64::INFINITY,
         velocity: f64::INFINITY,
     };
+
+    /// The position limit `q` is past, if any (`lower` below it, `upper` above it).
+    pub fn passed(&self, q: f64) -> Option<f64> {
+        if q < self.lower {
+            Some(self.lower)
+        } else if q > self.upper {
+            Some(self.upper)
+        } else {
+            None
+        }
+    }
 }
 
 /// A joint and the body it moves.

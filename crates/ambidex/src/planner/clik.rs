@@ -10,11 +10,19 @@ use super::tasks::{SecondaryTask, TaskContext};
 use super::trajectory::ObjectTrajectory;
 use super::transition::TaskStatus;
 use crate::grasp::{Grasp, GraspKinematics, GraspState};
+use crate::hazards::{HazardPolicy, HazardStop};
 use crate::model::{Model, ModelError};
 
 /// Relative size below which a row of an augmented Jacobian counts as dependent on the rows
 /// before it (the truncation of [`RowSpace`]).
 pub const RANK_TOLERANCE: f64 = 1e-9;
+
+/// Relative size of a main-task row's independent part below which a step is reported as
+/// (near) singular ([`StepReport::singular_ratio`]): a ratio r bounds the smallest singular
+/// value of the W-scaled J̃ by about r times a row norm, so below 1e-3 the step's joint rates
+/// grow by three orders of magnitude over a well-conditioned grasp's (the case study stays
+/// above 8e-3), well before the truncation at [`RANK_TOLERANCE`] drops the row.
+pub const SINGULAR_RATIO: f64 = 1e-3;
 
 /// Supervisor settings, (33), (37), (38).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -73,6 +81,8 @@ pub struct Planner {
     pub trajectory: ObjectTrajectory,
     /// Δl_d = f_d / k per finger (m).
     pub desired_compressions: Vec<f64>,
+    /// What a run does on each hazard (the scenario's `[hazards]`).
+    pub hazards: HazardPolicy,
 }
 
 /// The planner's state: time, q̃_d and the stack.
@@ -109,7 +119,7 @@ pub struct StepReport {
     /// A task reinserted at this step (its priority number).
     pub inserted: Option<usize>,
     /// The main task's Jacobian was (near) singular: the smallest ratio of a row's part
-    /// independent of the rows before it to its norm, below [`RANK_TOLERANCE`]·10³.
+    /// independent of the rows before it to its norm, below [`SINGULAR_RATIO`].
     pub singular_ratio: Option<f64>,
     /// C_Σ at the step's start.
     pub cost: f64,
@@ -139,6 +149,9 @@ pub enum PlannerError {
         /// Domain margin (negative outside).
         margin: f64,
     },
+    /// A hazard the policy says to stop on.
+    #[error(transparent)]
+    Stopped(#[from] HazardStop),
 }
 
 /// Every buffer a step needs, allocated once (n = n_tilde, m = main-task rows).
@@ -383,7 +396,7 @@ impl Planner {
         scale_columns(&ws.kinematics.j_tilde, &ws.w_inv_sqrt, &mut ws.j_scaled);
         ws.rows.clear();
         ws.rows.add_rows(&ws.j_scaled, m, true, 0.0, 1.0);
-        if ws.rows.first_block_min_ratio < RANK_TOLERANCE * 1e3 {
+        if ws.rows.first_block_min_ratio < SINGULAR_RATIO {
             report.singular_ratio = Some(ws.rows.first_block_min_ratio);
         }
         if self.damping > 0.0 {

@@ -13,9 +13,9 @@ mod transition;
 
 pub use clik::{
     Planner, PlannerError, PlannerState, PlannerWorkspace, PriorityScheme, StackEvent, StepReport,
-    SupervisorSettings, RANK_TOLERANCE,
+    SupervisorSettings, RANK_TOLERANCE, SINGULAR_RATIO,
 };
-pub use plan::{joint_columns, plan, plan_columns, state_columns, PlanRecord, SingularStep};
+pub use plan::{joint_columns, log_step_hazards, plan, plan_columns, state_columns, PlanRecord};
 pub use row_space::RowSpace;
 pub use trajectory::ObjectTrajectory;
 pub use transition::TaskStatus;

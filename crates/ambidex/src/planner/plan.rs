@@ -5,20 +5,12 @@ use nalgebra::DVector;
 
 use super::constraints::FingerCollision;
 use super::tasks::TaskContext;
-use super::{Planner, PlannerError, PlannerState, PlannerWorkspace, StackEvent};
+use super::{Planner, PlannerError, PlannerState, PlannerWorkspace, StackEvent, StepReport};
 use crate::grasp::{Grasp, GraspState};
+use crate::hazards::{Hazard, HazardLog, HazardStop};
 use crate::kinematics::MotionSpace;
 use crate::model::Model;
 use crate::record::TimeSeries;
-
-/// A step whose main-task Jacobian was (near) singular.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SingularStep {
-    /// When (s).
-    pub t: f64,
-    /// The conditioning indicator (smallest independent-part ratio of a row).
-    pub ratio: f64,
-}
 
 /// The outcome of a planner run.
 #[derive(Debug, Clone)]
@@ -27,10 +19,9 @@ pub struct PlanRecord {
     pub series: TimeSeries,
     /// Every removal and insertion.
     pub events: Vec<StackEvent>,
-    /// Steps with a (near) singular main-task Jacobian (the first 100) and their count.
-    pub singular_steps: Vec<SingularStep>,
-    /// Number of singular steps in all.
-    pub singular_count: usize,
+    /// The hazards met (singular steps, planned joints past their limits), each logged under
+    /// the planner's [`HazardPolicy`] "continue".
+    pub hazards: HazardLog,
     /// The planned q̃_d at every planner sample (n_tilde each), for the controller.
     pub q_tilde: Vec<DVector<f64>>,
     /// The planned q̃̇_d at every planner sample.
@@ -98,8 +89,8 @@ pub fn plan(
     let mut st = planner.initial_state(grasp, start);
     let mut before: PlannerState = st.clone();
     let mut events = Vec::with_capacity(64);
-    let mut singular_steps = Vec::with_capacity(100);
-    let mut singular_count = 0;
+    let mut hazards = HazardLog::new(planner.hazards);
+    let mut past_limits = vec![false; model.nq()];
     let mut q_tilde = Vec::with_capacity(steps + 1);
     let mut q_tilde_dot = Vec::with_capacity(steps + 1);
     for k in 0..=steps {
@@ -119,12 +110,14 @@ pub fn plan(
                 removed: false,
             });
         }
-        if let Some(ratio) = report.singular_ratio {
-            singular_count += 1;
-            if singular_steps.len() < 100 {
-                singular_steps.push(SingularStep { t: before.t, ratio });
-            }
-        }
+        log_step_hazards(
+            model,
+            &report,
+            before.t,
+            &before.q_tilde,
+            &mut past_limits,
+            &mut hazards,
+        )?;
         q_tilde.push(before.q_tilde.clone());
         q_tilde_dot.push(st.q_tilde_dot.clone());
         if k % every == 0 || k == steps {
@@ -145,11 +138,42 @@ pub fn plan(
     Ok(PlanRecord {
         series,
         events,
-        singular_steps,
-        singular_count,
+        hazards,
         q_tilde,
         q_tilde_dot,
     })
+}
+
+/// Logs the hazards of the planner step that started at time `t` from q_d = `q` (the joints of
+/// q̃_d, or all of it; under
+/// `log`'s policy): a (near) singular main task, and each joint of q_d that left its limits at
+/// this step (`past` holds, per joint, whether it already was outside). Fails where the policy
+/// says stop.
+pub fn log_step_hazards(
+    model: &Model,
+    report: &StepReport,
+    t: f64,
+    q: &DVector<f64>,
+    past: &mut [bool],
+    log: &mut HazardLog,
+) -> Result<(), HazardStop> {
+    if let Some(ratio) = report.singular_ratio {
+        log.report(Hazard::SingularStep { t, ratio })?;
+    }
+    for (j, joint) in model.joints.iter().enumerate() {
+        let q = q[j];
+        let limit = joint.limits.passed(q);
+        if let (Some(limit), false) = (limit, past[j]) {
+            log.report(Hazard::PlannedJointLimit {
+                t,
+                joint: joint.name.clone(),
+                q,
+                limit,
+            })?;
+        }
+        past[j] = limit.is_some();
+    }
+    Ok(())
 }
 
 /// One row of [`plan_columns`] for the state `at` (whose kinematics `ws` holds) and the

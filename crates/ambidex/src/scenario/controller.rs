@@ -1,13 +1,17 @@
-//! The controller (40) and the simulated world of a scenario, from its `[controller]` and
-//! `[simulation]` tables, every value checked.
+//! The controller (40), the simulated world and the hazard policy of a scenario, from its
+//! `[controller]`, `[simulation]` and `[hazards]` tables, every value checked.
 
 use super::build::Check;
+use super::file::OnHazardName;
 use super::{Scenario, ScenarioError};
 use crate::control::{
     Controller, JointPd, ParallelForcePosition, FORCE_FILTER_TIME, ORIENTATION_LENGTH,
 };
+use crate::hazards::{HazardPolicy, OnHazard};
 use crate::model::JointId;
-use crate::sim::{Friction, PadContact, RigidObject, SimError, SimulationSettings, World};
+use crate::sim::{
+    EndStops, Friction, PadContact, RigidObject, SimError, SimulationSettings, World,
+};
 
 impl Scenario {
     /// The timing of a simulated run from `[simulation]` (the paper's 0.2 ms RK4 step with
@@ -37,9 +41,25 @@ impl Scenario {
         })
     }
 
+    /// What a run does on each hazard, from `[hazards]` (every one "continue" by default).
+    pub fn hazard_policy(&self) -> HazardPolicy {
+        let h = &self.file.hazards;
+        let on = |name: OnHazardName| match name {
+            OnHazardName::Stop => OnHazard::Stop,
+            OnHazardName::Continue => OnHazard::Continue,
+        };
+        HazardPolicy {
+            singular_step: on(h.singular_step),
+            task_rank: on(h.task_rank),
+            joint_limit: on(h.joint_limit),
+            contact_lost: on(h.contact_lost),
+        }
+    }
+
     /// The simulated world: the scenario's robot and object, one pad per contact with the
     /// object's friction coefficient (the pad's shear stiffness and damping taken equal to its
-    /// normal k and d: the file has no separate values), gravity, the RK4 step.
+    /// normal k and d: the file has no separate values), gravity, the RK4 step, the joints' end
+    /// stops (`simulation.end_stop_stiffness`, `end_stop_damping`; default [`EndStops::SERVO`]).
     pub fn world(&self) -> Result<World, ScenarioError> {
         let settings = self.simulation_settings()?;
         let friction = self.file.object.friction;
@@ -63,6 +83,15 @@ impl Scenario {
             mass: self.file.object.mass,
             inertia: self.object_inertia,
         };
+        let c = Check { file: &self.name };
+        let section = self.file.simulation.as_ref();
+        let mut end_stops = EndStops::SERVO;
+        if let Some(k) = section.and_then(|s| s.end_stop_stiffness) {
+            end_stops.stiffness = c.non_negative("simulation.end_stop_stiffness", k)?;
+        }
+        if let Some(d) = section.and_then(|s| s.end_stop_damping) {
+            end_stops.damping = c.non_negative("simulation.end_stop_damping", d)?;
+        }
         World::new(
             self.model.clone(),
             object,
@@ -71,6 +100,7 @@ impl Scenario {
             self.grasp.motion_space,
             settings.step,
         )
+        .and_then(|w| w.with_end_stops(end_stops))
         .map_err(|e| self.sim_error(e))
     }
 

@@ -36,6 +36,9 @@ pub struct ScenarioFile {
     /// The dynamic simulation.
     #[serde(default)]
     pub simulation: Option<SimulationSection>,
+    /// What a run does on each numerical hazard (see [`crate::hazards`]).
+    #[serde(default)]
+    pub hazards: HazardsSection,
 }
 
 fn default_gravity() -> [f64; 3] {
@@ -432,6 +435,41 @@ pub struct SimulationSection {
     /// Record every this many control periods.
     #[serde(default = "one_usize")]
     pub record_every: usize,
+    /// Stiffness of the joints' end stops at their position limits (N m/rad).
+    #[serde(default)]
+    pub end_stop_stiffness: Option<f64>,
+    /// Damping of the end stops (N m s/rad).
+    #[serde(default)]
+    pub end_stop_damping: Option<f64>,
+}
+
+/// `[hazards]`: `"stop"` or `"continue"` per hazard with a degraded mode (default continue).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HazardsSection {
+    /// A (near) singular main-task Jacobian.
+    #[serde(default)]
+    pub singular_step: OnHazardName,
+    /// A secondary task's Jacobian of zero rank.
+    #[serde(default)]
+    pub task_rank: OnHazardName,
+    /// A planned or simulated joint at its mechanical limit.
+    #[serde(default)]
+    pub joint_limit: OnHazardName,
+    /// A contact lost in the simulator.
+    #[serde(default)]
+    pub contact_lost: OnHazardName,
+}
+
+/// What a run does on a hazard, by name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OnHazardName {
+    /// Stop with an error naming the hazard.
+    Stop,
+    /// Log it and go on in its degraded mode.
+    #[default]
+    Continue,
 }
 
 fn one_usize() -> usize {

@@ -108,6 +108,7 @@ impl Scenario {
             constraints,
             trajectory: ObjectTrajectory::hold(self.grasp.motion_space, &self.object_pose),
             desired_compressions: self.desired_compressions.clone(),
+            hazards: self.hazard_policy(),
         })
     }
 

@@ -22,10 +22,11 @@ use rand_chacha::ChaCha8Rng;
 use thiserror::Error;
 
 use super::reference::{Interpolation, ReferenceGenerator};
-use super::{forward, step, ContactEvent, SimData, SimError, SimState, SimulationSettings, World};
+use super::{forward, step, SimData, SimError, SimEvent, SimState, SimulationSettings, World};
 use crate::control::{ControlError, Controller, Measurement, Reference, TipForce};
+use crate::hazards::{Hazard, HazardLog, HazardStop};
 use crate::kinematics::MotionSpace;
-use crate::planner::{ObjectTrajectory, Planner, PlannerError, StackEvent};
+use crate::planner::{log_step_hazards, ObjectTrajectory, Planner, PlannerError, StackEvent};
 use crate::record::TimeSeries;
 use crate::scenario::{Scenario, ScenarioError};
 use crate::spatial::Placement;
@@ -48,19 +49,42 @@ pub struct ClosedLoopOptions {
     pub interpolation: Interpolation,
     /// A fault of the fingertip force sensors the controller reads (the simulator is exact).
     pub sensor_fault: Option<SensorFault>,
+    /// A fault of the joint encoders the controller reads.
+    pub encoder_fault: Option<EncoderFault>,
+    /// Late or dropped control samples.
+    pub timing_fault: Option<TimingFault>,
+    /// Seed of every random fault (same seed, same run).
+    pub fault_seed: u64,
 }
 
 /// Fingertip force-sensor errors: every measured normal force reads
-/// `max(0, f_n + bias + noise)`, noise white and Gaussian with standard deviation `noise`,
-/// drawn from a seeded generator (same seed, same run).
+/// `max(0, f_n + bias + noise)`, noise white and Gaussian with standard deviation `noise`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SensorFault {
     /// Bias added to every normal force (N).
     pub bias: f64,
     /// Standard deviation of the noise (N).
     pub noise: f64,
-    /// Seed of the noise.
-    pub seed: u64,
+}
+
+/// Joint-encoder errors: the controller reads `q + n_q` and `q̇ + n_v`, white Gaussian noise
+/// drawn independently per joint and control period.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EncoderFault {
+    /// Standard deviation of the position noise (rad or m).
+    pub position_noise: f64,
+    /// Standard deviation of the velocity noise (rad/s or m/s).
+    pub velocity_noise: f64,
+}
+
+/// Control-timing faults between the controller and the actuators (zero-order hold).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TimingFault {
+    /// Every torque reaches the actuators this many control periods late (0: on time).
+    pub delay: usize,
+    /// Each sample is lost with this probability; the actuators then hold the last torque
+    /// they received.
+    pub drop_probability: f64,
 }
 
 impl ClosedLoopOptions {
@@ -91,7 +115,7 @@ pub struct ClosedLoopRecord {
     /// The planner's stack changes.
     pub stack_events: Vec<StackEvent>,
     /// Every contact made and lost.
-    pub contact_events: Vec<ContactEvent>,
+    pub contact_events: Vec<SimEvent>,
     /// The contacts lost, by finger name.
     pub contact_breaks: Vec<ContactBreak>,
     /// Largest applied |τ_j| per joint (N m).
@@ -107,6 +131,9 @@ pub struct ClosedLoopRecord {
     pub final_force_errors: Vec<f64>,
     /// The simulated object's position (m) and orientation (rad) error at the end.
     pub final_object_error: (f64, f64),
+    /// The hazards met (singular planner steps, joints at their limits, contacts lost), each
+    /// logged under the scenario's `[hazards]` "continue".
+    pub hazards: HazardLog,
     /// Integration steps taken.
     pub steps: usize,
     /// The wall time of the loop (s of real time, set-up excluded).
@@ -140,6 +167,20 @@ pub enum ClosedLoopError {
         planner: f64,
         /// Control period (s).
         control: f64,
+    },
+    /// A simulator hazard the policy says to stop on (planner hazards stop as
+    /// [`PlannerError::Stopped`]).
+    #[error(transparent)]
+    Stopped(#[from] HazardStop),
+    /// An option of the run is out of range.
+    #[error("closed-loop option {field} = {value} is invalid: expected {expected}")]
+    BadOption {
+        /// The option.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+        /// What is accepted.
+        expected: &'static str,
     },
     /// The planner's trajectory cannot take object feedback.
     #[error("object feedback needs a planner trajectory with a pose to correct")]
@@ -256,6 +297,7 @@ pub fn run_with_progress(
     options: &ClosedLoopOptions,
     progress: &mut dyn FnMut(f64),
 ) -> Result<ClosedLoopRecord, ClosedLoopError> {
+    check_options(options)?;
     let LoopParts {
         mut planner,
         controller,
@@ -314,7 +356,11 @@ pub fn run_with_progress(
     let mut v_ref = DVector::zeros(nq);
     let mut tau = DVector::zeros(nq);
     let mut tips = vec![TipForce::default(); n_fingers];
-    let mut rng = ChaCha8Rng::seed_from_u64(options.sensor_fault.map_or(0, |f| f.seed));
+    let mut rng = ChaCha8Rng::seed_from_u64(options.fault_seed);
+    let mut q_read = DVector::zeros(nq);
+    let mut v_read = DVector::zeros(nq);
+    let mut actuators = Actuators::new(nq, options.timing_fault);
+    let mut tau_command = DVector::zeros(nq);
     let mut rho_before = vec![0.0; planner.tasks.len()];
     let mut eta_before = DVector::zeros(grasp.n_tilde() - nq);
     let mut stack_events = Vec::with_capacity(64);
@@ -323,6 +369,8 @@ pub fn run_with_progress(
     let mut max_tracking_norm = vec![0.0_f64; n_fingers];
     let mut saturated_steps = 0;
     let mut steps = 0;
+    let mut hazards = HazardLog::new(planner.hazards);
+    let mut past_limits = vec![false; nq];
 
     let started = Instant::now();
     for c in 0..=controls {
@@ -345,6 +393,15 @@ pub fn run_with_progress(
             eta_before.copy_from(&plan_state.q_tilde.rows(nq, grasp.n_tilde() - nq));
             let plan_t0 = plan_state.t;
             let report = planner.step(model, grasp, &mut plan_ws, &mut plan_state)?;
+            log_step_hazards(
+                model,
+                &report,
+                plan_t0,
+                &q_plan,
+                &mut past_limits,
+                &mut hazards,
+            )
+            .map_err(PlannerError::from)?;
             if let Some(task) = report.removed {
                 stack_events.push(StackEvent {
                     task,
@@ -375,13 +432,21 @@ pub fn run_with_progress(
                 tip.normal_force = reading.max(0.0);
             }
         }
+        q_read.copy_from(&data.sensors.q);
+        v_read.copy_from(&data.sensors.v);
+        if let Some(fault) = &options.encoder_fault {
+            for j in 0..nq {
+                q_read[j] += fault.position_noise * gaussian(&mut rng);
+                v_read[j] += fault.velocity_noise * gaussian(&mut rng);
+            }
+        }
         let refs = Reference {
             q: &q_ref,
             v: &v_ref,
         };
         let measured = Measurement {
-            q: &data.sensors.q,
-            v: &data.sensors.v,
+            q: &q_read,
+            v: &v_read,
             tips: &tips,
         };
         let report = controller
@@ -391,9 +456,10 @@ pub fn run_with_progress(
                 &mut ctrl_state,
                 &refs,
                 &measured,
-                &mut tau,
+                &mut tau_command,
             )
             .map_err(|source| ClosedLoopError::Control { t, source })?;
+        actuators.apply(&tau_command, &mut rng, &mut tau);
         saturated_steps += usize::from(report.saturated > 0);
         for j in 0..nq {
             max_abs_tau[j] = max_abs_tau[j].max(tau[j].abs());
@@ -421,7 +487,9 @@ pub fn run_with_progress(
             break;
         }
         for _ in 0..steps_per_control {
+            let seen = data.events.len();
             step(&world, &mut data, &mut state, &tau)?;
+            log_sim_hazards(&world, &data.events[seen..], &mut hazards)?;
             steps += 1;
         }
     }
@@ -433,11 +501,11 @@ pub fn run_with_progress(
     let contact_breaks = contact_events
         .iter()
         .filter_map(|e| match e {
-            ContactEvent::Lost { finger, t } => Some(ContactBreak {
+            SimEvent::Lost { finger, t } => Some(ContactBreak {
                 finger: world.contacts[*finger].name.clone(),
                 t: *t,
             }),
-            ContactEvent::Made { .. } => None,
+            SimEvent::Made { .. } | SimEvent::AtLimit { .. } => None,
         })
         .collect();
     Ok(ClosedLoopRecord {
@@ -451,9 +519,124 @@ pub fn run_with_progress(
         max_tracking_norm,
         final_force_errors,
         final_object_error,
+        hazards,
         steps,
         wall_time,
     })
+}
+
+/// Logs the simulator's new `events` that are hazards (contacts lost, joints entering their end
+/// stops) under `log`'s policy. Fails where the policy says stop.
+fn log_sim_hazards(
+    world: &World,
+    events: &[SimEvent],
+    log: &mut HazardLog,
+) -> Result<(), HazardStop> {
+    for e in events {
+        match *e {
+            SimEvent::Lost { finger, t } => log.report(Hazard::ContactLost {
+                t,
+                finger: world.contacts[finger].name.clone(),
+            })?,
+            SimEvent::AtLimit { joint, t, q, limit } => {
+                log.report(Hazard::SimulatedJointLimit {
+                    t,
+                    joint: world.model.joints[joint].name.clone(),
+                    q,
+                    limit,
+                })?
+            }
+            SimEvent::Made { .. } => {}
+        }
+    }
+    Ok(())
+}
+
+/// Every fault size finite and non-negative, a probability in [0, 1], a gain positive.
+fn check_options(options: &ClosedLoopOptions) -> Result<(), ClosedLoopError> {
+    let bad = |field, value, expected| {
+        Err(ClosedLoopError::BadOption {
+            field,
+            value,
+            expected,
+        })
+    };
+    let mut sizes: Vec<(&'static str, f64)> = Vec::new();
+    if let Some(f) = options.sensor_fault {
+        sizes.push(("sensor_fault.noise", f.noise));
+        if !f.bias.is_finite() {
+            return bad("sensor_fault.bias", f.bias, "a finite force (N)");
+        }
+    }
+    if let Some(f) = options.encoder_fault {
+        sizes.push(("encoder_fault.position_noise", f.position_noise));
+        sizes.push(("encoder_fault.velocity_noise", f.velocity_noise));
+    }
+    for (field, value) in sizes {
+        if !(value.is_finite() && value >= 0.0) {
+            return bad(field, value, "a finite standard deviation >= 0");
+        }
+    }
+    if let Some(f) = options.timing_fault {
+        if !(0.0..=1.0).contains(&f.drop_probability) {
+            return bad(
+                "timing_fault.drop_probability",
+                f.drop_probability,
+                "a probability in [0, 1]",
+            );
+        }
+    }
+    if let Some(k) = options.object_feedback {
+        if !(k.is_finite() && k > 0.0) {
+            return bad("object_feedback", k, "a finite gain > 0 (1/s)");
+        }
+    }
+    Ok(())
+}
+
+/// The path from the controller's torques to the actuators: a delay line of whole control
+/// periods and lost samples (the actuators hold the last torque they received). Without a
+/// [`TimingFault`] the torques pass straight through. Buffers allocated once.
+struct Actuators {
+    fault: Option<TimingFault>,
+    /// The commands in flight, oldest at `head` (`delay` of them), each with whether it was
+    /// received.
+    queue: Vec<(DVector<f64>, bool)>,
+    head: usize,
+}
+
+impl Actuators {
+    fn new(nq: usize, fault: Option<TimingFault>) -> Self {
+        let delay = fault.map_or(0, |f| f.delay);
+        Self {
+            fault,
+            queue: vec![(DVector::zeros(nq), false); delay],
+            head: 0,
+        }
+    }
+
+    /// Sends `command` and writes what the actuators apply over the next period into `tau`
+    /// (which holds the torque applied over the last one).
+    fn apply(&mut self, command: &DVector<f64>, rng: &mut ChaCha8Rng, tau: &mut DVector<f64>) {
+        let Some(fault) = self.fault else {
+            tau.copy_from(command);
+            return;
+        };
+        let received = !(fault.drop_probability > 0.0 && rng.random_bool(fault.drop_probability));
+        if self.queue.is_empty() {
+            if received {
+                tau.copy_from(command);
+            }
+            return;
+        }
+        let (oldest, oldest_received) = &mut self.queue[self.head];
+        if *oldest_received {
+            tau.copy_from(oldest);
+        }
+        oldest.copy_from(command);
+        *oldest_received = received;
+        self.head = (self.head + 1) % self.queue.len();
+    }
 }
 
 /// Shifts the planner's desired object pose to `x_od + correction` (a held pose, or both ends of

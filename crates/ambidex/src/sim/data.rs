@@ -6,10 +6,10 @@ use super::contact::ContactState;
 use super::planar_tree::PlanarData;
 use super::sensors::Sensors;
 use super::state::SimState;
-use super::{ContactEvent, World};
+use super::{SimEvent, World};
 use crate::dynamics::DynamicsData;
 
-/// Room for contact events kept in [`SimData::events`]; later ones are counted in
+/// Room for events kept in [`SimData::events`]; later ones are counted in
 /// [`SimData::dropped_events`] (no allocation during a run).
 pub const EVENT_CAPACITY: usize = 256;
 
@@ -24,7 +24,7 @@ pub struct SimData {
     pub(crate) planar: PlanarData,
     /// The tree-sparse `M = Lᵀ D L` factor of the last evaluation (n × n, lower triangle).
     pub(crate) factor: DMatrix<f64>,
-    /// τ_c, the joint torques of the pad forces (n).
+    /// τ_c, the joint torques of the pad forces and of the end stops (n).
     pub contact_torques: DVector<f64>,
     /// The joint accelerations of the last evaluation (n).
     pub joint_accelerations: DVector<f64>,
@@ -38,8 +38,9 @@ pub struct SimData {
     // --- Sensors: written at the end of every step (and by `forward`). ---
     /// What the robot's and the object's sensors read at the current state.
     pub sensors: Sensors,
-    /// Contact made/lost events, in time order (at most [`EVENT_CAPACITY`]).
-    pub events: Vec<ContactEvent>,
+    /// Contacts made and lost, joints entering their end stops, in time order (at most
+    /// [`EVENT_CAPACITY`]).
+    pub events: Vec<SimEvent>,
     /// Events that did not fit in `events`.
     pub dropped_events: usize,
 
@@ -71,6 +72,8 @@ pub struct SimData {
     pub(crate) cache_valid: bool,
     /// Contact flags of the current state, for events (c).
     pub(crate) in_contact: Vec<bool>,
+    /// Per joint, whether it is past a position limit at the current state (n).
+    pub(crate) at_limit: Vec<bool>,
     /// Which friction anchors the last return map moved (c).
     pub(crate) anchor_moved: Vec<bool>,
 }
@@ -104,12 +107,13 @@ impl SimData {
             cached_object_accelerations: (Vector3::zeros(), Vector3::zeros()),
             cache_valid: false,
             in_contact: vec![false; c],
+            at_limit: vec![false; n],
             anchor_moved: vec![false; c],
         }
     }
 
     /// Records an event without allocating.
-    pub(crate) fn push_event(&mut self, e: ContactEvent) {
+    pub(crate) fn push_event(&mut self, e: SimEvent) {
         if self.events.len() < EVENT_CAPACITY {
             self.events.push(e);
         } else {

@@ -47,9 +47,10 @@ pub enum SimError {
     },
 }
 
-/// A change of a contact, recorded (never an error): contact is made and broken by geometry.
+/// Something the simulator records (never an error): a contact made or lost (contact is made
+/// and broken by geometry), a joint entering its end stop.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum ContactEvent {
+pub enum SimEvent {
     /// Finger `finger` (index in [`super::World::contacts`]) started touching at time `t` (s).
     Made {
         /// The contact's index.
@@ -57,11 +58,22 @@ pub enum ContactEvent {
         /// When (s).
         t: f64,
     },
-    /// `ContactLost { finger, t }`: finger `finger` stopped touching at time `t` (s).
+    /// Finger `finger` stopped touching at time `t` (s).
     Lost {
         /// The contact's index.
         finger: usize,
         /// When (s).
         t: f64,
+    },
+    /// Joint `joint` passed its position limit `limit` (entering the end stop) at time `t` (s).
+    AtLimit {
+        /// The joint's index.
+        joint: usize,
+        /// When (s).
+        t: f64,
+        /// Its position at that step's end (rad or m).
+        q: f64,
+        /// The limit it passed (rad or m).
+        limit: f64,
     },
 }

@@ -78,7 +78,8 @@ pub(crate) fn evaluate_contacts(
 }
 
 /// τ_c and the object's accelerations from the pad forces in `data.contacts` (each acting on the
-/// object through its finger point).
+/// object through its finger point); τ_c also carries the joints' end-stop torques at the
+/// stage's (q, q̇).
 pub(crate) fn assemble_contact_forces(
     world: &World,
     data: &mut SimData,
@@ -98,6 +99,7 @@ pub(crate) fn assemble_contact_forces(
         ..
     } = data;
     contact_torques(world, dynamics, planar, contacts, tau_c);
+    robot::add_end_stop_torques(world, &data.q, &data.v, &mut data.contact_torques);
     data.object_accelerations = world.object.accelerations(
         world.motion_space,
         &object.rotation,

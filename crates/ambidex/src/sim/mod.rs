@@ -7,7 +7,7 @@
 //! [`SimState`] is the integrated state. [`step`] is the one short function that calls the
 //! stages of a step in order (MuJoCo's `mj_step`); it allocates nothing. Numerical trouble is a
 //! [`SimError`] with the time (the state keeps its last valid value); contacts made and lost are
-//! [`ContactEvent`]s in [`SimData::events`], never errors.
+//! [`SimEvent`]s in [`SimData::events`], never errors.
 //!
 //! Per evaluation of the dynamics: the robot's positions, twists, M(q) and b(q, q̇) (from
 //! [`crate::dynamics::forward_dynamics`], or [`planar_tree`] when every joint turns about ±ẑ —
@@ -46,10 +46,10 @@ mod world;
 pub use contact::{ContactState, Friction, PadContact};
 pub use data::{SimData, EVENT_CAPACITY};
 pub use energy::{energy, Energy};
-pub use error::{ContactEvent, SimError};
+pub use error::{SimError, SimEvent};
 pub use object::RigidObject;
 pub use sensors::{ContactSensor, Sensors};
 pub use settings::SimulationSettings;
 pub use state::SimState;
 pub use step::{forward, step, StepReport};
-pub use world::World;
+pub use world::{EndStops, World};

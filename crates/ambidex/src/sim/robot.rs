@@ -7,7 +7,7 @@ use nalgebra::{DMatrix, DVector, Vector3};
 
 use super::contact::ContactState;
 use super::planar_tree::{PlanarData, PlanarTree};
-use super::world::{TipMount, World};
+use super::world::{EndStops, TipMount, World};
 use super::SimData;
 use crate::dynamics::{forward_dynamics, DynamicsData, DynamicsError, Force};
 
@@ -102,6 +102,24 @@ pub(crate) fn contact_torques(
                     out[j.0] += PlanarTree::joint_torque(planar, j.0, &p, &f);
                 }
             }
+        }
+    }
+}
+
+/// Adds the end stops' torques ([`super::EndStops`]) at (q, q̇) to `out`.
+pub(crate) fn add_end_stop_torques(
+    world: &World,
+    q: &DVector<f64>,
+    v: &DVector<f64>,
+    out: &mut DVector<f64>,
+) {
+    let EndStops { stiffness, damping } = world.end_stops;
+    for (j, joint) in world.model.joints.iter().enumerate() {
+        let (lo, hi) = (joint.limits.lower, joint.limits.upper);
+        if q[j] < lo {
+            out[j] += (stiffness * (lo - q[j]) - damping * v[j]).max(0.0);
+        } else if q[j] > hi {
+            out[j] += (stiffness * (hi - q[j]) - damping * v[j]).min(0.0);
         }
     }
 }

@@ -1,7 +1,9 @@
 //! Faults in closed loop: the case study re-run with the simulated world, or the sensors the
 //! controller reads, differing from the model the planner and the controller use.
 
-use super::closed_loop::{run_with, ClosedLoopOptions, LoopParts, SensorFault};
+use super::closed_loop::{
+    run_with, ClosedLoopOptions, EncoderFault, LoopParts, SensorFault, TimingFault,
+};
 use crate::scenario::Scenario;
 
 /// One injected fault and its size.
@@ -19,6 +21,13 @@ pub enum Fault {
     StiffnessScale(f64),
     /// The true friction coefficient.
     Friction(f64),
+    /// White Gaussian noise on every joint encoder: position (rad) and velocity (rad/s)
+    /// standard deviations.
+    EncoderNoise(f64, f64),
+    /// Every torque applied this many control periods late.
+    ControlDelay(usize),
+    /// Each control sample lost with this probability (the actuators hold the last torque).
+    DroppedSamples(f64),
 }
 
 impl Fault {
@@ -31,6 +40,9 @@ impl Fault {
             Fault::MassScale(_) => "link mass mismatch",
             Fault::StiffnessScale(_) => "pad stiffness mismatch",
             Fault::Friction(_) => "friction coefficient",
+            Fault::EncoderNoise(..) => "joint-encoder noise",
+            Fault::ControlDelay(_) => "late control samples",
+            Fault::DroppedSamples(_) => "dropped control samples",
         }
     }
 
@@ -44,12 +56,16 @@ impl Fault {
                 format!("{:+.0} %", 100.0 * (k - 1.0))
             }
             Fault::Friction(mu) => format!("μ = {mu}"),
+            Fault::EncoderNoise(q, v) => format!("σ_q = {q} rad, σ_v = {v} rad/s"),
+            Fault::ControlDelay(d) => format!("{d} period(s) late"),
+            Fault::DroppedSamples(p) => format!("{:.0} % lost", 100.0 * p),
         }
     }
 }
 
-/// The faults of the robustness table: sensor noise and bias, mass (±20 %), stiffness (±30 %)
-/// and friction mismatch.
+/// The faults of the robustness table: force-sensor noise and bias, mass (±20 %), stiffness
+/// (±30 %) and friction mismatch, joint-encoder noise (from a 14-bit encoder's 0.02° up to an
+/// AX-12's 0.29° resolution), late and dropped control samples.
 pub fn standard_faults() -> Vec<Fault> {
     vec![
         Fault::Nominal,
@@ -63,6 +79,13 @@ pub fn standard_faults() -> Vec<Fault> {
         Fault::StiffnessScale(1.3),
         Fault::Friction(0.4),
         Fault::Friction(1.2),
+        Fault::EncoderNoise(0.0001, 0.01),
+        Fault::EncoderNoise(0.001, 0.05),
+        Fault::EncoderNoise(0.005, 0.2),
+        Fault::ControlDelay(1),
+        Fault::ControlDelay(5),
+        Fault::DroppedSamples(0.05),
+        Fault::DroppedSamples(0.3),
     ]
 }
 
@@ -113,18 +136,29 @@ pub fn run_fault(scenario: &Scenario, fault: Fault, seed: u64) -> FaultOutcome {
     }
     let options = ClosedLoopOptions {
         sensor_fault: match fault {
-            Fault::ForceNoise(noise) => Some(SensorFault {
-                bias: 0.0,
-                noise,
-                seed,
-            }),
-            Fault::ForceBias(bias) => Some(SensorFault {
-                bias,
-                noise: 0.0,
-                seed,
+            Fault::ForceNoise(noise) => Some(SensorFault { bias: 0.0, noise }),
+            Fault::ForceBias(bias) => Some(SensorFault { bias, noise: 0.0 }),
+            _ => None,
+        },
+        encoder_fault: match fault {
+            Fault::EncoderNoise(position_noise, velocity_noise) => Some(EncoderFault {
+                position_noise,
+                velocity_noise,
             }),
             _ => None,
         },
+        timing_fault: match fault {
+            Fault::ControlDelay(delay) => Some(TimingFault {
+                delay,
+                drop_probability: 0.0,
+            }),
+            Fault::DroppedSamples(drop_probability) => Some(TimingFault {
+                delay: 0,
+                drop_probability,
+            }),
+            _ => None,
+        },
+        fault_seed: seed,
         ..ClosedLoopOptions::default()
     };
     let parts = match (

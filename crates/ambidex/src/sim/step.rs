@@ -9,17 +9,19 @@ use super::integrator::{
 };
 use super::robot::Engine;
 use super::state::SimState;
-use super::{ContactEvent, SimData, SimError, World};
+use super::{SimData, SimError, SimEvent, World};
 
 /// What one step did besides integrating.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct StepReport {
     /// Contacts made during the step.
     pub contacts_made: usize,
-    /// Contacts lost during the step (each also a [`ContactEvent::Lost`] in `data.events`).
+    /// Contacts lost during the step (each also a [`SimEvent::Lost`] in `data.events`).
     pub contacts_lost: usize,
     /// Pads sliding at the step's end.
     pub sliding: usize,
+    /// Joints that entered their end stops during the step (each also a [`SimEvent::AtLimit`]).
+    pub joints_at_limit: usize,
 }
 
 /// Advances `state` by one Runge-Kutta 4 step of `world.step` under the joint torques `tau`
@@ -31,7 +33,7 @@ pub struct StepReport {
 ///    its last valid value);
 /// 4. accept it (t += h) and evaluate it: positions, contacts, the friction return map, the
 ///    sensors (`data.sensors`), and the passive dynamics the next step starts from;
-/// 5. record contacts made and lost (`data.events`).
+/// 5. record contacts made and lost and joints entering their end stops (`data.events`).
 pub fn step(
     world: &World,
     data: &mut SimData,
@@ -47,7 +49,9 @@ pub fn step(
     state.unpack(&data.y_stage);
     state.t += world.step;
     sense(world, data, state)?;
-    Ok(record_events(world, data, state.t))
+    let mut report = record_contact_events(world, data, state.t);
+    report.joints_at_limit = record_limit_events(world, data, state);
+    Ok(report)
 }
 
 /// Evaluates `state` without advancing it: positions, contact forces, the friction return map
@@ -61,6 +65,9 @@ pub fn forward(world: &World, data: &mut SimData, state: &mut SimState) -> Resul
     sense(world, data, state)?;
     for (flag, c) in data.in_contact.iter_mut().zip(&data.contacts) {
         *flag = c.in_contact;
+    }
+    for (j, joint) in world.model.joints.iter().enumerate() {
+        data.at_limit[j] = joint.limits.passed(state.q[j]).is_some();
     }
     Ok(())
 }
@@ -124,18 +131,37 @@ fn sense(world: &World, data: &mut SimData, state: &mut SimState) -> Result<(), 
     Ok(())
 }
 
+/// Stage 5: joints that entered an end stop since the last step.
+fn record_limit_events(world: &World, data: &mut SimData, state: &SimState) -> usize {
+    let mut entered = 0;
+    for (j, joint) in world.model.joints.iter().enumerate() {
+        let passed = joint.limits.passed(state.q[j]);
+        if let (Some(limit), false) = (passed, data.at_limit[j]) {
+            entered += 1;
+            data.push_event(SimEvent::AtLimit {
+                joint: j,
+                t: state.t,
+                q: state.q[j],
+                limit,
+            });
+        }
+        data.at_limit[j] = passed.is_some();
+    }
+    entered
+}
+
 /// Stage 5: contacts made and lost since the last step.
-fn record_events(world: &World, data: &mut SimData, t: f64) -> StepReport {
+fn record_contact_events(world: &World, data: &mut SimData, t: f64) -> StepReport {
     let mut report = StepReport::default();
     for i in 0..world.contacts.len() {
         let now = data.contacts[i].in_contact;
         if now != data.in_contact[i] {
             if now {
                 report.contacts_made += 1;
-                data.push_event(ContactEvent::Made { finger: i, t });
+                data.push_event(SimEvent::Made { finger: i, t });
             } else {
                 report.contacts_lost += 1;
-                data.push_event(ContactEvent::Lost { finger: i, t });
+                data.push_event(SimEvent::Lost { finger: i, t });
             }
             data.in_contact[i] = now;
         }

@@ -29,6 +29,37 @@ pub(crate) enum TipMount {
     Base(Vector3<f64>),
 }
 
+/// The joints' end stops: where a joint passes its mechanical limit (the model's
+/// [`crate::model::JointLimits`]) a unilateral spring-damper pushes it back,
+/// `τ = max(0, k (q_lo − q) − d q̇)` below the lower limit and `min(0, k (q_hi − q) − d q̇)` above
+/// the upper one: zero at the limit, so the torque is continuous in the state (what RK4 needs),
+/// and never pulling the joint into the stop.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EndStops {
+    /// k (N m/rad or N/m).
+    pub stiffness: f64,
+    /// d (N m s/rad or N s/m).
+    pub damping: f64,
+}
+
+impl EndStops {
+    /// A servo's hard stop, soft enough for the 0.2 ms step: k = 50 N m/rad holds the case
+    /// study's 1.5 N m torque limit 0.03 rad past the limit; on the case study's lightest
+    /// distal link (M_jj ≈ 6e-6 kg m²) it rings at ≈2900 rad/s (ω h = 0.58 at h = 0.2 ms) and
+    /// d = 0.02 N m s/rad damps it at ζ ≈ 0.6 with d h / M_jj = 0.67, both well inside RK4's
+    /// stability region (|λ h| < 2.8).
+    pub const SERVO: Self = Self {
+        stiffness: 50.0,
+        damping: 0.02,
+    };
+
+    /// No end stops: joints pass their limits freely (a conservative world).
+    pub const NONE: Self = Self {
+        stiffness: 0.0,
+        damping: 0.0,
+    };
+}
+
 /// The simulated world: the true robot, object and pads, gravity, the motion space and the
 /// integration step. Immutable during a run; build it with [`World::new`] (or
 /// [`crate::scenario::Scenario::world`]).
@@ -47,6 +78,8 @@ pub struct World {
     pub motion_space: MotionSpace,
     /// The Runge-Kutta 4 step (s).
     pub step: f64,
+    /// The joints' end stops at the model's position limits.
+    pub end_stops: EndStops,
     /// Per contact, where its finger point is mounted.
     pub(crate) mounts: Vec<TipMount>,
     /// The implementation of the robot's dynamics.
@@ -109,10 +142,29 @@ impl World {
             gravity,
             motion_space,
             step,
+            end_stops: EndStops::SERVO,
             mounts,
             engine,
             parents,
         })
+    }
+
+    /// The same world with other end stops (each value finite and ≥ 0).
+    pub fn with_end_stops(mut self, end_stops: EndStops) -> Result<Self, SimError> {
+        for (field, value) in [
+            ("end_stop_stiffness", end_stops.stiffness),
+            ("end_stop_damping", end_stops.damping),
+        ] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(SimError::BadWorld {
+                    field: field.into(),
+                    value: value.to_string(),
+                    expected: "a finite value >= 0".into(),
+                });
+            }
+        }
+        self.end_stops = end_stops;
+        Ok(self)
     }
 
     /// Whether the robot's dynamics use the planar fast path ([`super::planar_tree`]): chosen by

@@ -1,0 +1,253 @@
+//! The numerical hazards of the method and what a run does on each.
+//!
+//! Every hazard is detected where it arises and reported with its time and cause:
+//! - a (near) singular J̃W⁻¹J̃ᵀ of the main task (26), e.g. a stretched finger — the planner;
+//! - a secondary task whose Jacobian has lost all rank at the step — the planner;
+//! - a planned joint outside its mechanical limits — the planner;
+//! - a simulated joint pressed into its end stop — the simulator;
+//! - a contact lost in the simulator.
+//!
+//! For each the scenario's `[hazards]` section says whether the run stops (a
+//! [`HazardStop`] error naming the hazard, its time and the setting that stopped it) or continues
+//! in the documented degraded mode, the occurrence logged ([`HazardLog`]):
+//! - `singular_step = "continue"`: the rank-robust step (dependent rows dropped, or damped
+//!   with `planner.damping`); the main task is met in the directions that remain;
+//! - `task_rank = "continue"`: the task contributes nothing at that step (its rows are dropped)
+//!   and stays in the stack;
+//! - `joint_limit = "continue"`: the planned reference goes on (the controller tracks it as far
+//!   as the simulator's end stops let the joint go; see [`crate::sim::EndStops`]);
+//! - `contact_lost = "continue"`: the pad's force is zero until geometry makes the contact again;
+//!   the controller keeps its force loop.
+//!
+//! Two hazards always stop, with a clear error, because no degraded mode means anything: a
+//! sliding contact leaving its chart (the surface patch ends: there are no contact kinematics
+//! beyond it) and a non-finite value anywhere (the step before it was the last valid state).
+
+use thiserror::Error;
+
+/// What a run does on a hazard.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum OnHazard {
+    /// Stop with a [`HazardStop`].
+    Stop,
+    /// Log it and go on in the hazard's degraded mode.
+    #[default]
+    Continue,
+}
+
+/// The scenario's `[hazards]` section: one [`OnHazard`] per hazard that has a degraded mode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct HazardPolicy {
+    /// A (near) singular main-task Jacobian.
+    pub singular_step: OnHazard,
+    /// A secondary task's Jacobian of zero rank.
+    pub task_rank: OnHazard,
+    /// A planned or simulated joint at its mechanical limit.
+    pub joint_limit: OnHazard,
+    /// A contact lost in the simulator.
+    pub contact_lost: OnHazard,
+}
+
+/// One hazard, with its time and cause.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Hazard {
+    /// The main task's J̃ W⁻¹ J̃ᵀ was (near) singular: `ratio` is the smallest ratio of a row's
+    /// part independent of the rows before it to its norm.
+    SingularStep {
+        /// When (s).
+        t: f64,
+        /// The conditioning indicator.
+        ratio: f64,
+    },
+    /// A secondary task's Jacobian had rank zero (or every row depended on the tasks above).
+    TaskRank {
+        /// When (s).
+        t: f64,
+        /// The task's priority number (2 = the first secondary task).
+        task: usize,
+    },
+    /// A planned joint outside its mechanical limits.
+    PlannedJointLimit {
+        /// When (s).
+        t: f64,
+        /// The joint's name.
+        joint: String,
+        /// Its planned value (rad or m).
+        q: f64,
+        /// The limit it passed (rad or m).
+        limit: f64,
+    },
+    /// A simulated joint entered its end stop.
+    SimulatedJointLimit {
+        /// When (s).
+        t: f64,
+        /// The joint's name.
+        joint: String,
+        /// Its value (rad or m).
+        q: f64,
+        /// The limit it passed (rad or m).
+        limit: f64,
+    },
+    /// A simulated contact was lost.
+    ContactLost {
+        /// When (s).
+        t: f64,
+        /// The finger's name.
+        finger: String,
+    },
+}
+
+impl Hazard {
+    /// The `[hazards]` field that decides what happens.
+    pub fn setting(&self) -> &'static str {
+        match self {
+            Hazard::SingularStep { .. } => "singular_step",
+            Hazard::TaskRank { .. } => "task_rank",
+            Hazard::PlannedJointLimit { .. } | Hazard::SimulatedJointLimit { .. } => "joint_limit",
+            Hazard::ContactLost { .. } => "contact_lost",
+        }
+    }
+
+    /// When it happened (s).
+    pub fn time(&self) -> f64 {
+        match self {
+            Hazard::SingularStep { t, .. }
+            | Hazard::TaskRank { t, .. }
+            | Hazard::PlannedJointLimit { t, .. }
+            | Hazard::SimulatedJointLimit { t, .. }
+            | Hazard::ContactLost { t, .. } => *t,
+        }
+    }
+
+    /// What the policy says for this hazard.
+    pub fn action(&self, policy: &HazardPolicy) -> OnHazard {
+        match self {
+            Hazard::SingularStep { .. } => policy.singular_step,
+            Hazard::TaskRank { .. } => policy.task_rank,
+            Hazard::PlannedJointLimit { .. } | Hazard::SimulatedJointLimit { .. } => {
+                policy.joint_limit
+            }
+            Hazard::ContactLost { .. } => policy.contact_lost,
+        }
+    }
+}
+
+impl std::fmt::Display for Hazard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Hazard::SingularStep { t, ratio } => write!(
+                f,
+                "t = {t:.4} s: the main task's J̃W⁻¹J̃ᵀ is (near) singular (smallest independent-row ratio {ratio:.3e}): a finger is stretched or the grasp lost a direction"
+            ),
+            Hazard::TaskRank { t, task } => write!(
+                f,
+                "t = {t:.4} s: task {task}'s Jacobian has rank zero in the null space of the tasks above it"
+            ),
+            Hazard::PlannedJointLimit { t, joint, q, limit } => write!(
+                f,
+                "t = {t:.4} s: the planned joint '{joint}' is at {q:.4}, past its mechanical limit {limit}"
+            ),
+            Hazard::SimulatedJointLimit { t, joint, q, limit } => write!(
+                f,
+                "t = {t:.4} s: the simulated joint '{joint}' reached its end stop ({q:.4} past the limit {limit})"
+            ),
+            Hazard::ContactLost { t, finger } => {
+                write!(f, "t = {t:.4} s: finger '{finger}' lost its contact")
+            }
+        }
+    }
+}
+
+/// A run stopped by a hazard its policy says to stop on.
+#[derive(Debug, Error, Clone, PartialEq)]
+#[error("{hazard}; the scenario's hazards.{} = \"stop\" stopped the run (\"continue\" goes on in its degraded mode)", hazard.setting())]
+pub struct HazardStop {
+    /// The hazard.
+    pub hazard: Hazard,
+}
+
+/// Room for hazards kept in [`HazardLog::hazards`]; later ones are only counted.
+pub const HAZARD_CAPACITY: usize = 256;
+
+/// The hazards of a run: the first [`HAZARD_CAPACITY`] in time order, and counts by setting.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HazardLog {
+    /// The policy the log applies.
+    pub policy: HazardPolicy,
+    /// The first hazards, in time order.
+    pub hazards: Vec<Hazard>,
+    /// Singular main-task steps in all.
+    pub singular_steps: usize,
+    /// Zero-rank task steps in all.
+    pub task_rank_losses: usize,
+    /// Joint-limit hazards in all (planned and simulated).
+    pub joint_limits: usize,
+    /// Contacts lost in all.
+    pub contacts_lost: usize,
+}
+
+impl HazardLog {
+    /// An empty log applying `policy`; allocates its room once.
+    pub fn new(policy: HazardPolicy) -> Self {
+        Self {
+            policy,
+            hazards: Vec::with_capacity(HAZARD_CAPACITY),
+            singular_steps: 0,
+            task_rank_losses: 0,
+            joint_limits: 0,
+            contacts_lost: 0,
+        }
+    }
+
+    /// Logs `hazard`, or stops if the policy says so. Allocates nothing (beyond what the
+    /// hazard itself carries).
+    pub fn report(&mut self, hazard: Hazard) -> Result<(), HazardStop> {
+        if hazard.action(&self.policy) == OnHazard::Stop {
+            return Err(HazardStop { hazard });
+        }
+        let count = match hazard {
+            Hazard::SingularStep { .. } => &mut self.singular_steps,
+            Hazard::TaskRank { .. } => &mut self.task_rank_losses,
+            Hazard::PlannedJointLimit { .. } | Hazard::SimulatedJointLimit { .. } => {
+                &mut self.joint_limits
+            }
+            Hazard::ContactLost { .. } => &mut self.contacts_lost,
+        };
+        *count += 1;
+        if self.hazards.len() < HAZARD_CAPACITY {
+            self.hazards.push(hazard);
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_policy_decides_stop_or_log() {
+        let mut log = HazardLog::new(HazardPolicy {
+            contact_lost: OnHazard::Stop,
+            ..HazardPolicy::default()
+        });
+        log.report(Hazard::SingularStep {
+            t: 0.1,
+            ratio: 1e-9,
+        })
+        .unwrap();
+        assert_eq!(log.singular_steps, 1);
+        let stop = log
+            .report(Hazard::ContactLost {
+                t: 0.2,
+                finger: "tip3".into(),
+            })
+            .unwrap_err();
+        let message = stop.to_string();
+        assert!(message.contains("t = 0.2000 s"), "{message}");
+        assert!(message.contains("'tip3'"), "{message}");
+        assert!(message.contains("hazards.contact_lost"), "{message}");
+        assert_eq!(log.contacts_lost, 0);
+        assert_eq!(log.hazards.len(), 1);
+    }
+}
