@@ -77,7 +77,11 @@ pub fn euler_xyz_from_rotation(r: &Matrix3<f64>) -> Vector3<f64> {
 /// `R = c I + s S(a) + (1 − c) a aᵀ`, entry by entry.
 #[inline]
 pub fn axis_angle(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
-    let (s, c) = angle.sin_cos();
+    axis_angle_sin_cos(axis, angle.sin_cos())
+}
+
+/// [`axis_angle`] from the angle's (sin, cos).
+fn axis_angle_sin_cos(axis: &Vector3<f64>, (s, c): (f64, f64)) -> Matrix3<f64> {
     let t = 1.0 - c;
     let (x, y, z) = (axis.x, axis.y, axis.z);
     Matrix3::new(
@@ -91,6 +95,28 @@ pub fn axis_angle(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
         t * y * z + s * x,
         c + t * z * z,
     )
+}
+
+/// `r · axis_angle(axis, angle)` for a unit `axis`. About a coordinate axis (±x̂, ±ŷ, ±ẑ, the
+/// common joint axes) only two columns of `r` turn, by the angle, which costs a quarter of the
+/// general product.
+pub fn rotate_about(r: &Matrix3<f64>, axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
+    let (s, c) = angle.sin_cos();
+    // (a, b) the columns turned: r·R(θ) about ê_k maps column a to c·a + s·b, b to c·b − s·a.
+    let turned = |a: usize, b: usize, s: f64| {
+        let mut out = *r;
+        let (ca, cb) = (r.column(a).into_owned(), r.column(b).into_owned());
+        out.set_column(a, &(ca * c + cb * s));
+        out.set_column(b, &(cb * c - ca * s));
+        out
+    };
+    let unit = |x: f64| x == 1.0 || x == -1.0;
+    match (axis.x, axis.y, axis.z) {
+        (x, 0.0, 0.0) if unit(x) => turned(1, 2, x * s),
+        (0.0, y, 0.0) if unit(y) => turned(2, 0, y * s),
+        (0.0, 0.0, z) if unit(z) => turned(0, 1, z * s),
+        _ => r * axis_angle_sin_cos(axis, (s, c)),
+    }
 }
 
 /// Wraps an angle to (-π, π].
@@ -158,6 +184,29 @@ mod tests {
         let axis = Vector3::new(1.0, -2.0, 0.5).normalize();
         let expected = Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(axis), 0.77);
         assert_relative_eq!(axis_angle(&axis, 0.77), *expected.matrix(), epsilon = 1e-14);
+    }
+
+    #[test]
+    fn rotate_about_is_the_product_with_axis_angle_for_every_axis() {
+        let r = euler_xyz(&Vector3::new(0.4, -0.9, 2.1));
+        let general = Vector3::new(1.0, -2.0, 0.5).normalize();
+        for axis in [
+            Vector3::x(),
+            -Vector3::x(),
+            Vector3::y(),
+            -Vector3::y(),
+            Vector3::z(),
+            -Vector3::z(),
+            general,
+        ] {
+            for angle in [0.0, 0.77, -2.5] {
+                assert_relative_eq!(
+                    rotate_about(&r, &axis, angle),
+                    r * axis_angle(&axis, angle),
+                    epsilon = 1e-15
+                );
+            }
+        }
     }
 
     #[test]

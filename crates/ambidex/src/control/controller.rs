@@ -9,7 +9,7 @@ use super::joint_pd::JointPd;
 use super::parallel_force_position::{FingerInputs, FingerTerms, ParallelForcePosition};
 use super::ControlError;
 use crate::kinematics::{forward_kinematics, KinematicsData, MotionSpace};
-use crate::model::{FrameId, JointId, JointKind, Model};
+use crate::model::{FrameId, JointKind, Model};
 
 /// A fingertip force measurement, what (40) needs of the contact.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -98,6 +98,8 @@ pub struct ControllerWorkspace {
     pub reference_kinematics: KinematicsData,
     /// g(q) at the measured q (n).
     pub gravity: DVector<f64>,
+    /// Scratch of [`gravity_torques`]: each joint's subtree weight and its moment (n).
+    subtree_weights: Vec<[Vector3<f64>; 2]>,
     /// Per finger, the terms of (40) at the last step.
     pub fingers: Vec<FingerTerms>,
     /// The torques before the limit (n).
@@ -131,6 +133,7 @@ impl Controller {
             kinematics: KinematicsData::new(model),
             reference_kinematics: KinematicsData::new(model),
             gravity: DVector::zeros(model.nq()),
+            subtree_weights: vec![[Vector3::zeros(); 2]; model.nq()],
             fingers: vec![FingerTerms::default(); self.fingers.len()],
             command: DVector::zeros(model.nq()),
             jacobian: Matrix6xX::zeros(model.nq()),
@@ -175,7 +178,13 @@ impl Controller {
         }
         forward_kinematics(model, &mut ws.kinematics, measured.q)?;
         forward_kinematics(model, &mut ws.reference_kinematics, reference.q)?;
-        gravity_torques(model, &ws.kinematics, &self.gravity, &mut ws.gravity);
+        gravity_torques(
+            model,
+            &ws.kinematics,
+            &self.gravity,
+            &mut ws.subtree_weights,
+            &mut ws.gravity,
+        );
 
         // Gravity on every joint, then each finger's J_iᵀ u_i on its joints (the wrist, shared by
         // both branches, gets the sum).
@@ -254,30 +263,36 @@ impl Controller {
 /// kinematics the controller has computed anyway: `g_j = −Σ_{k ⊒ j} m_k gᵀ ∂c_k/∂q_j` with
 /// `∂c_k/∂q_j = z_j × (c_k − o_j)` (revolute) or `z_j` (prismatic) — the same vector as
 /// [`crate::dynamics::gravity`] (checked in the tests) without a second position stage.
-/// Allocates nothing.
+///
+/// One backward pass over the tree: each joint's subtree weight `F_j = Σ_{k ⊒ j} m_k g` and its
+/// moment about Σ_b's origin `N_j = Σ_{k ⊒ j} c_k × m_k g` (children before parents, into
+/// `subtree`, one entry per joint), then `g_j = −z_j · (N_j − o_j × F_j)` (revolute) or
+/// `−z_j · F_j` (prismatic). Allocates nothing.
 pub fn gravity_torques(
     model: &Model,
     kin: &KinematicsData,
     gravity: &Vector3<f64>,
+    subtree: &mut [[Vector3<f64>; 2]],
     out: &mut DVector<f64>,
 ) {
-    out.fill(0.0);
     for (k, body) in model.joints.iter().enumerate() {
-        let m = body.inertia.mass;
-        if m == 0.0 {
-            continue;
-        }
+        let weight = gravity * body.inertia.mass;
         let c = kin.joint_placements[k] * nalgebra::Point3::from(body.inertia.com);
-        let weight = gravity * m;
-        for &j in model.joint_support(JointId(k)) {
-            let z = kin.joint_axes[j.0];
-            let dc = match model.joint(j).kind {
-                JointKind::Revolute => {
-                    z.cross(&(c.coords - kin.joint_placements[j.0].translation.vector))
-                }
-                JointKind::Prismatic => z,
-            };
-            out[j.0] -= dc.dot(&weight);
+        subtree[k] = [weight, c.coords.cross(&weight)];
+    }
+    for (j, joint) in model.joints.iter().enumerate().rev() {
+        let [force, moment] = subtree[j];
+        let z = kin.joint_axes[j];
+        out[j] = match joint.kind {
+            JointKind::Revolute => {
+                let o = kin.joint_placements[j].translation.vector;
+                -z.dot(&(moment - o.cross(&force)))
+            }
+            JointKind::Prismatic => -z.dot(&force),
+        };
+        if let Some(p) = joint.parent {
+            subtree[p.0][0] += force;
+            subtree[p.0][1] += moment;
         }
     }
 }
@@ -297,11 +312,12 @@ mod tests {
             let mut kin = KinematicsData::new(&model);
             let mut data = DynamicsData::new(&model);
             let mut out = DVector::zeros(model.nq());
+            let mut subtree = vec![[Vector3::zeros(); 2]; model.nq()];
             if let (Ok(()), Ok(())) = (
                 forward_kinematics(&model, &mut kin, &q),
                 gravity(&model, &mut data, &q, &g),
             ) {
-                gravity_torques(&model, &kin, &g, &mut out);
+                gravity_torques(&model, &kin, &g, &mut subtree, &mut out);
                 let scale = data.gravity.amax().max(1e-9);
                 assert!(
                     (&out - &data.gravity).amax() < 1e-12 * scale,

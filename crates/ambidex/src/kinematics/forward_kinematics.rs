@@ -1,8 +1,8 @@
-use nalgebra::{DVector, Translation3};
+use nalgebra::{DVector, Rotation3, Translation3};
 
 use super::KinematicsData;
 use crate::model::{JointKind, Model, ModelError};
-use crate::spatial::{axis_angle, placement, Placement};
+use crate::spatial::{rotate_about, Placement};
 
 /// Forward kinematics (1)-(2): the placement in Σ_b of every joint frame and named frame at
 /// configuration `q`, written into `data`. Allocates nothing.
@@ -16,20 +16,23 @@ pub fn forward_kinematics(
     model.check_len("q", q.len())?;
     for (i, joint) in model.joints.iter().enumerate() {
         let axis = joint.axis.into_inner();
-        let motion = match joint.kind {
-            JointKind::Revolute => placement(axis_angle(&axis, q[i]), nalgebra::Vector3::zeros()),
+        // T_parent · T_placement, then the joint's motion, which leaves its axis fixed.
+        let fixed = match joint.parent {
+            Some(p) => data.joint_placements[p.0] * joint.placement,
+            None => joint.placement,
+        };
+        let r = fixed.rotation.matrix();
+        data.joint_axes[i] = r * axis;
+        data.joint_placements[i] = match joint.kind {
+            JointKind::Revolute => Placement::from_parts(
+                fixed.translation,
+                Rotation3::from_matrix_unchecked(rotate_about(r, &axis, q[i])),
+            ),
             JointKind::Prismatic => Placement::from_parts(
-                Translation3::from(axis * q[i]),
-                nalgebra::Rotation3::identity(),
+                Translation3::from(fixed.translation.vector + data.joint_axes[i] * q[i]),
+                fixed.rotation,
             ),
         };
-        let local = joint.placement * motion;
-        let world = match joint.parent {
-            Some(p) => data.joint_placements[p.0] * local,
-            None => local,
-        };
-        data.joint_axes[i] = world.rotation * axis;
-        data.joint_placements[i] = world;
     }
     for (f, frame) in model.frames.iter().enumerate() {
         data.frame_placements[f] = match frame.parent {
