@@ -211,8 +211,8 @@ fn closest_point(shape: &Shape, p: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>
 }
 
 /// The contact's geometry and pad force for the finger point `o_f` moving at `v_f`, with the
-/// friction anchor `anchor` (a point in Σ_o; `None` before the contact has one). Allocates
-/// nothing.
+/// friction anchor `anchor` (a point in Σ_o; `None` before the contact has one), into `out`.
+/// Allocates nothing.
 pub(crate) fn evaluate(
     contact: &PadContact,
     shape: &Shape,
@@ -220,13 +220,14 @@ pub(crate) fn evaluate(
     o_f: &Vector3<f64>,
     v_f: &Vector3<f64>,
     anchor: Option<&Vector3<f64>>,
-) -> ContactState {
+    out: &mut ContactState,
+) {
     // Closest point and normal, in Σ_o, then in Σ_b.
     let p_local = object.rotation.transpose() * (o_f - object.position);
     let (c_local, n_local, d) = closest_point(shape, &p_local);
     let normal = object.rotation * n_local;
     let contact_point = object.position + object.rotation * c_local;
-    let mut out = ContactState {
+    *out = ContactState {
         finger_point: *o_f,
         contact_point,
         normal,
@@ -235,7 +236,7 @@ pub(crate) fn evaluate(
     };
     let l = contact.pad.rest_length;
     if d.is_nan() || d >= l {
-        return out;
+        return;
     }
     // (8): compression from the distance; its rate from the relative velocity along n̂.
     let v_rel = v_f - object.velocity_at(o_f);
@@ -274,7 +275,6 @@ pub(crate) fn evaluate(
         out.sliding = sliding;
     }
     out.force = -normal * f_n + out.friction_force;
-    out
 }
 
 /// The return map of the friction spring, between steps: a new contact anchors where o_f is, a

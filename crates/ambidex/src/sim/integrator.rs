@@ -72,8 +72,15 @@ pub(crate) fn evaluate_contacts(
             continue;
         }
         let (p, v) = finger_point(world, data, i);
-        data.contacts[i] =
-            contact::evaluate(c, &world.object.shape, object, &p, &v, anchors[i].as_ref());
+        contact::evaluate(
+            c,
+            &world.object.shape,
+            object,
+            &p,
+            &v,
+            anchors[i].as_ref(),
+            &mut data.contacts[i],
+        );
     }
 }
 
@@ -226,6 +233,10 @@ fn stage(
 
 /// Every entry of a packed state finite, else the first offending part, named, at time `t`.
 pub(crate) fn check_finite(world: &World, y: &DVector<f64>, t: f64) -> Result<(), SimError> {
+    // One pass in the common case; the part is named only when something is wrong.
+    if y.iter().all(|x| x.is_finite()) {
+        return Ok(());
+    }
     let n = world.nq();
     let parts: [(&'static str, usize, usize); 6] = [
         ("the joint positions q", 0, n),
