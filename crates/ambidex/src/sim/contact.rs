@@ -320,6 +320,20 @@ pub(crate) fn update_anchor(
 mod tests {
     use super::*;
 
+    /// [`evaluate`] into a fresh state.
+    fn eval(
+        c: &PadContact,
+        shape: &Shape,
+        object: &ObjectKinematics,
+        o_f: &Vector3<f64>,
+        v_f: &Vector3<f64>,
+        anchor: Option<&Vector3<f64>>,
+    ) -> ContactState {
+        let mut s = ContactState::default();
+        evaluate(c, shape, object, o_f, v_f, anchor, &mut s);
+        s
+    }
+
     fn pad_contact(mu: f64) -> PadContact {
         PadContact {
             name: "f".into(),
@@ -359,7 +373,7 @@ mod tests {
         let obj = still_object();
         let shape = unit_box();
         // 15 mm above the +y face: Δl = 5 mm, f_n = 5 N, along -n on the object.
-        let s = evaluate(
+        let s = eval(
             &c,
             &shape,
             &obj,
@@ -372,7 +386,7 @@ mod tests {
         assert!((s.normal_force - 5.0).abs() < 1e-12);
         assert!((s.force - Vector3::new(0.0, -5.0, 0.0)).norm() < 1e-12);
         // 25 mm above: no contact.
-        let s = evaluate(
+        let s = eval(
             &c,
             &shape,
             &obj,
@@ -384,7 +398,7 @@ mod tests {
         // Leaving fast with damping: the force clamps at zero instead of pulling.
         let mut damped = c.clone();
         damped.pad.damping = 20.0;
-        let s = evaluate(
+        let s = eval(
             &damped,
             &shape,
             &obj,
@@ -398,7 +412,7 @@ mod tests {
     #[test]
     fn past_an_edge_the_normal_rounds_the_corner() {
         let c = pad_contact(0.0);
-        let s = evaluate(
+        let s = eval(
             &c,
             &unit_box(),
             &still_object(),
@@ -419,12 +433,12 @@ mod tests {
         // f_n = 5 N; μ f_n = 2.5 N; the anchor 1 mm behind o_f along x: 1 N, sticking.
         let p = Vector3::new(0.01, 0.025, 0.0);
         let anchor = Vector3::new(0.009, 0.025, 0.0);
-        let s = evaluate(&c, &shape, &obj, &p, &Vector3::zeros(), Some(&anchor));
+        let s = eval(&c, &shape, &obj, &p, &Vector3::zeros(), Some(&anchor));
         assert!(!s.sliding);
         assert!((s.friction_force - Vector3::new(1.0, 0.0, 0.0)).norm() < 1e-12);
         // 4 mm: 4 N > 2.5 N, sliding, the force on the cone along the stretch.
         let anchor = Vector3::new(0.006, 0.025, 0.0);
-        let s = evaluate(&c, &shape, &obj, &p, &Vector3::zeros(), Some(&anchor));
+        let s = eval(&c, &shape, &obj, &p, &Vector3::zeros(), Some(&anchor));
         assert!(s.sliding);
         assert!((s.friction_force - Vector3::new(2.5, 0.0, 0.0)).norm() < 1e-12);
         // The return map drags the anchor onto the cone: 2.5 mm behind o_f.
