@@ -130,7 +130,7 @@ fn every_contact_holds() {
 }
 
 #[test]
-#[ignore = "the plan's start, not the controller: the planner accelerates gripper 2's wrist j9 from -0.4 to -5.7 rad/s in the first 8 ms (~700 rad/s^2; j13, j14 to 2-3.6 rad/s), and finger 4's pad, compressed by only 0.2 mm (f_d = 0.2 N), is unloaded by the fingers' ~85 um lag: f_n4 = 0 from t = 4.0 to 11.6 ms (27 control periods) while the pad still touches (no ContactLost). After 20 ms every f_n stays above 0.075 N (next test)."]
+#[ignore = "the plan's start, not the controller: the sliding task (71) and the manipulability task (73) enter with rho(t) = 1 - exp(-mu t) of (38), whose slope at t = 0 is mu = 20/s, so the planned tip acceleration steps at once to mu times the tasks' full-gain rate (for tip 4: 73.5/s x 18 mm x 20/s = 26 m/s^2); finger 4's pad, compressed by only 0.2 mm (f_d = 0.2 N), is unloaded by the fingers' lag: f_n4 = 0 from t = 4 to 12 ms while the pad still touches (no ContactLost). Either task alone does it, the frictionless-equilibrium task and the constraint term alone do not (checked). After 20 ms every f_n stays above 0.075 N (next test)."]
 fn no_normal_force_ever_vanishes() {
     let r = runs();
     for (name, rec) in [
