@@ -5,6 +5,7 @@ use nalgebra::{DVector, Matrix3, Vector3};
 
 use super::{DynamicsData, DynamicsError, Motion, SpatialInertia};
 use crate::model::{JointKind, Model};
+use crate::spatial::sin_cos;
 
 /// Writes `rotations`, `origins`, `motion_subspaces` and `body_inertias` of `data` for
 /// configuration `q`. Checks the sizes; allocates nothing.
@@ -42,7 +43,7 @@ pub(crate) fn update_placements(
         let (r, s) = match c.kind {
             JointKind::Revolute => {
                 // R = B R_z(q): the first two columns turn in their plane.
-                let (sn, cs) = q[i].sin_cos();
+                let (sn, cs) = sin_cos(q[i]);
                 let b0 = b.column(0);
                 let b1 = b.column(1);
                 let r = Matrix3::from_columns(&[b0 * cs + b1 * sn, b1 * cs - b0 * sn, z]);

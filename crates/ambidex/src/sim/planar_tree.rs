@@ -111,7 +111,7 @@ fn rotation_of(base: &mut (f64, f64, f64), phi: f64) -> (f64, f64) {
         let cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0));
         (base.2 * cd - base.1 * sd, base.1 * cd + base.2 * sd)
     } else {
-        let (sin, cos) = phi.sin_cos();
+        let (sin, cos) = crate::spatial::sin_cos(phi);
         *base = (phi, sin, cos);
         (cos, sin)
     }
