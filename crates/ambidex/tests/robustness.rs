@@ -50,6 +50,10 @@ fn faults_are_injected_seeded_and_survived() {
     let bad = run_fault(&s, Fault::DroppedSamples(1.5), 1);
     let message = bad.failure.expect("a probability of 1.5 was accepted");
     assert!(message.contains("drop_probability"), "{message}");
+    let message = run_fault(&s, Fault::ControlDelay(usize::MAX), 1)
+        .failure
+        .expect("an endless delay was accepted");
+    assert!(message.contains("timing_fault.delay"), "{message}");
 
     // The noise is seeded: the same seed gives the same run, another seed another.
     let a = run_fault(&s, Fault::ForceNoise(0.05), 3);

@@ -552,7 +552,11 @@ fn log_sim_hazards(
     Ok(())
 }
 
-/// Every fault size finite and non-negative, a probability in [0, 1], a gain positive.
+/// The longest control delay a run takes, in control periods (its delay line is allocated).
+const MAX_DELAY: usize = 10_000;
+
+/// Every fault size finite and non-negative, a delay at most [`MAX_DELAY`], a probability in
+/// [0, 1], a gain positive.
 fn check_options(options: &ClosedLoopOptions) -> Result<(), ClosedLoopError> {
     let bad = |field, value, expected| {
         Err(ClosedLoopError::BadOption {
@@ -578,6 +582,13 @@ fn check_options(options: &ClosedLoopOptions) -> Result<(), ClosedLoopError> {
         }
     }
     if let Some(f) = options.timing_fault {
+        if f.delay > MAX_DELAY {
+            return bad(
+                "timing_fault.delay",
+                f.delay as f64,
+                "at most 10 000 control periods",
+            );
+        }
         if !(0.0..=1.0).contains(&f.drop_probability) {
             return bad(
                 "timing_fault.drop_probability",
