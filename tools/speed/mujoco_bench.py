@@ -1,0 +1,58 @@
+"""MuJoCo timing for tools/speed/run.sh: 20 000 RK4 steps of the shared MJCF, the loop in C.
+
+    python mujoco_bench.py MJCF [RUNS]
+
+Each run resets the data to the model's first keyframe (`grip`: the two grippers holding the box,
+controls at their targets), then times one `mujoco.mj_step(m, d, nstep=20000)` (4 s of model time
+at 0.2 ms) with time.perf_counter. One untimed run first. Prints `bench mujoco/rk4_20000 MEDIAN_NS
+MIN_NS MAX_NS` over the runs and a `check` line (model time, contacts, box pose at the end).
+"""
+
+import math
+import statistics
+import sys
+import time
+
+import mujoco
+
+STEPS = 20_000
+
+
+def main() -> int:
+    if len(sys.argv) not in (2, 3):
+        print(__doc__, file=sys.stderr)
+        return 2
+    path = sys.argv[1]
+    runs = int(sys.argv[2]) if len(sys.argv) == 3 else 7
+    m = mujoco.MjModel.from_xml_path(path)
+    d = mujoco.MjData(m)
+    if m.opt.integrator != mujoco.mjtIntegrator.mjINT_RK4:
+        print(f"mujoco_bench: {path}: integrator is not RK4", file=sys.stderr)
+        return 1
+    if m.nkey < 1:
+        print(f"mujoco_bench: {path}: no keyframe to start from", file=sys.stderr)
+        return 1
+
+    def one() -> float:
+        mujoco.mj_resetDataKeyframe(m, d, 0)
+        t0 = time.perf_counter()
+        mujoco.mj_step(m, d, nstep=STEPS)
+        return time.perf_counter() - t0
+
+    one()
+    times = sorted(one() for _ in range(runs))
+    if not all(math.isfinite(x) for x in d.qpos):
+        print("mujoco_bench: the state is not finite after the run", file=sys.stderr)
+        return 1
+    print(f"version mujoco {mujoco.__version__} timestep {m.opt.timestep} nq {m.nq}")
+    print(
+        f"check model_time {d.time:.4f} ncon {d.ncon} box "
+        + " ".join(f"{x:.6f}" for x in d.qpos[-3:])
+    )
+    ns = [t * 1e9 for t in times]
+    print(f"bench mujoco/rk4_{STEPS} {statistics.median(ns):.0f} {ns[0]:.0f} {ns[-1]:.0f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
