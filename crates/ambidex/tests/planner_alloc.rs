@@ -8,7 +8,7 @@
 use ambidex::grasp::GraspKinematics;
 use ambidex::planner::tasks::TaskContext;
 use ambidex::planner::{
-    Planner, PlannerState, PlannerWorkspace, PriorityScheme, RowSpace, RANK_TOLERANCE,
+    MainTaskQr, Planner, PlannerState, PlannerWorkspace, PriorityScheme, RowSpace, RANK_TOLERANCE,
 };
 use ambidex::scenario::Scenario;
 use nalgebra::{DMatrix, DVector};
@@ -67,15 +67,25 @@ fn phases(s: &Scenario, p: &Planner, st: &PlannerState) -> String {
     let b = DVector::from_element(j.nrows(), 0.1);
     let mut y = DVector::zeros(n);
     let (a, _) = allocations(|| {
-        rs.clear();
+        rs.clear(n);
         rs.add_rows(&j, j.nrows(), true, 0.0, 1.0);
         rs.add_rows(&j, 3, false, 1e-3, 0.5);
         rs.solve_first_block(&b, &mut y);
-        rs.project_out(&mut y);
+        rs.project_out(y.as_mut_slice());
     });
     out.push(format!(
         "RowSpace clear/add_rows/solve_first_block/project_out: {a}"
     ));
+    let mut qr = MainTaskQr::new(model, grasp, RANK_TOLERANCE);
+    let w = DVector::from_element(n, 1.0);
+    let mut z = DVector::zeros(n);
+    let (a, _) = allocations(|| {
+        qr.factorize(&j, &w);
+        qr.solve(&b, &mut y);
+        qr.reduce(y.as_slice(), z.as_mut_slice());
+        qr.expand_add(z.as_slice(), y.as_mut_slice());
+    });
+    out.push(format!("MainTaskQr factorize/solve/reduce/expand_add: {a}"));
     let mut q = DVector::zeros(n);
     let mut gs = st.grasp.clone();
     let (a, _) = allocations(|| {
@@ -160,8 +170,8 @@ fn the_counter_sees_allocations() {
     assert_eq!(a, 0);
 }
 
-/// `Planner::damping > 0` (the damped main-task inverse) goes through clik.rs `damped_solve`,
-/// which forms `j * j.transpose()`, a Cholesky factor and two products on the heap.
+/// `Planner::damping > 0` (the damped main-task inverse) goes through clik.rs
+/// `damped_rows_solve`, a Cholesky factor of the Gram matrix in the workspace.
 #[test]
 fn planner_step_allocates_nothing_with_a_damped_main_task() {
     let s = Scenario::paper().unwrap();

@@ -912,7 +912,32 @@ fn constraint_costs_need_only_the_finger_frames() {
             kinematics: &full,
         });
         assert_eq!(cp, cf, "{}", c.name());
+        // A constraint that does not read the finger frames (the prediction then skips them)
+        // gives the same cost from kinematics of another state altogether.
+        if !c.reads_finger_frames() {
+            let stale = kinematics(&s.model, &s.grasp, &a);
+            let cs = c.cost(&TaskContext {
+                model: &s.model,
+                grasp: &s.grasp,
+                state: &b,
+                kinematics: &stale,
+            });
+            assert_eq!(cs, cf, "{}", c.name());
+        }
+        // The gradient's pass returns the same cost.
+        let mut g = DVector::zeros(s.grasp.n_tilde());
+        let ctx = TaskContext {
+            model: &s.model,
+            grasp: &s.grasp,
+            state: &b,
+            kinematics: &full,
+        };
+        assert_eq!(c.add_gradient(&ctx, 1.0, &mut g), cf, "{}", c.name());
     }
+    assert!(
+        p.constraints.iter().any(|c| !c.reads_finger_frames()),
+        "the case study's costs (joint limits, on-object collision) read no finger frames"
+    );
     let ca = p.constraints[1].cost(&TaskContext {
         model: &s.model,
         grasp: &s.grasp,
@@ -1158,11 +1183,11 @@ proptest! {
         let jnorm = ja.norm();
         let y = DVector::from_vec(y);
         let mut py = y.clone();
-        rs.project_out(&mut py);
+        rs.project_out(py.as_mut_slice());
         // J_A N(J_A) y = 0 and N² = N, N symmetric (orthogonal projector).
         prop_assert!((&ja * &py).norm() <= 1e-9 * jnorm * y.norm() + 1e-14, "J_A P y = {:e}", (&ja * &py).norm());
         let mut ppy = py.clone();
-        rs.project_out(&mut ppy);
+        rs.project_out(ppy.as_mut_slice());
         prop_assert!((&ppy - &py).norm() <= 1e-12 * y.norm() + 1e-15);
         prop_assert!((py.dot(&(&y - &py))).abs() <= 1e-12 * y.norm_squared() + 1e-15);
         // A vector of the row space is removed entirely.
@@ -1170,7 +1195,7 @@ proptest! {
         let x = ja.transpose() * &z;
         prop_assume!(x.norm() > 1e-6);
         let mut px = x.clone();
-        rs.project_out(&mut px);
+        rs.project_out(px.as_mut_slice());
         prop_assert!(px.norm() <= 1e-9 * x.norm(), "P Jᵀz = {:e}", px.norm());
         // The rank is the true one.
         let sv = ja.clone().svd(false, false).singular_values;
@@ -1188,17 +1213,17 @@ proptest! {
         // P² x = ¼ x ≠ P x.
         let (half, _) = build_space(n, &blocks, 0.0, 0.5);
         let mut px = x.clone();
-        half.project_out(&mut px);
+        half.project_out(px.as_mut_slice());
         prop_assert!((&px - &x * 0.5).norm() <= 1e-9 * x.norm());
         prop_assert!((&ja * &px).norm() >= 0.49 * (&ja * &x).norm());
         let mut ppx = px.clone();
-        half.project_out(&mut ppx);
+        half.project_out(ppx.as_mut_slice());
         prop_assert!((&ppx - &px).norm() >= 0.2 * x.norm());
         // Damping λ = 1 (rows of norm ≤ √n ≤ 2.7 here): each direction keeps λ²/(s² + λ²) ≥ 0.1
         // of itself, so xᵀ P x ≥ 0.1 ‖x‖² instead of 0.
         let (damped, _) = build_space(n, &blocks, 1.0, 1.0);
         let mut dx = x.clone();
-        damped.project_out(&mut dx);
+        damped.project_out(dx.as_mut_slice());
         prop_assert!(x.dot(&dx) >= 0.1 * x.norm_squared() * (1.0 - 1e-9), "xᵀPx = {:e}, ‖x‖² = {:e}", x.dot(&dx), x.norm_squared());
         prop_assert!((&ja * &dx).norm() > 1e-6 * ja.norm() * x.norm());
     }
@@ -1322,7 +1347,7 @@ fn projected_singular_values(
     let mut projected = jh.clone();
     for r in 0..jh.nrows() {
         let mut row = jh.row(r).transpose();
-        rs.project_out(&mut row);
+        rs.project_out(row.as_mut_slice());
         projected.set_row(r, &row.transpose());
     }
     projected.singular_values()
@@ -1634,8 +1659,12 @@ impl Constraint for Wall {
     fn cost(&self, ctx: &TaskContext) -> f64 {
         self.k * self.excess(&ctx.state.q).powi(2)
     }
-    fn add_gradient(&self, ctx: &TaskContext, scale: f64, gradient: &mut DVector<f64>) {
+    fn reads_finger_frames(&self) -> bool {
+        false
+    }
+    fn add_gradient(&self, ctx: &TaskContext, scale: f64, gradient: &mut DVector<f64>) -> f64 {
         gradient[self.joint] += scale * 2.0 * self.k * self.excess(&ctx.state.q);
+        self.cost(ctx)
     }
 }
 

@@ -5,6 +5,8 @@ use nalgebra::{DMatrix, DVector};
 use thiserror::Error;
 
 use super::constraints::Constraint;
+use super::kernels::{axpy, dot};
+use super::main_task_qr::MainTaskQr;
 use super::row_space::RowSpace;
 use super::tasks::{SecondaryTask, TaskContext};
 use super::trajectory::ObjectTrajectory;
@@ -13,7 +15,7 @@ use crate::grasp::{Grasp, GraspKinematics, GraspState};
 use crate::model::{Model, ModelError};
 
 /// Relative size below which a row of an augmented Jacobian counts as dependent on the rows
-/// before it (the truncation of [`RowSpace`]).
+/// before it (the truncation of [`MainTaskQr`] and [`RowSpace`]).
 pub const RANK_TOLERANCE: f64 = 1e-9;
 
 /// Supervisor settings, (33), (37), (38).
@@ -141,7 +143,8 @@ pub enum PlannerError {
     },
 }
 
-/// Every buffer a step needs, allocated once (n = n_tilde, m = main-task rows).
+/// Every buffer a step needs, allocated once (n = n_tilde, m = main-task rows, p = the
+/// dimension of the main task's null space, at most n).
 #[derive(Debug, Clone)]
 pub struct PlannerWorkspace {
     /// Grasp kinematics at q̃_d.
@@ -150,15 +153,18 @@ pub struct PlannerWorkspace {
     prediction: GraspKinematics,
     /// The predicted state.
     predicted: GraspState,
-    /// Row space of the augmented Jacobian (29) in W-scaled coordinates.
+    /// The main task's factorization (26) and the basis Z of its null space, W-scaled.
+    main: MainTaskQr,
+    /// Row space of the secondary tasks of the augmented Jacobian (29), in the coordinates
+    /// of Z (the main task's rows are Z's complement).
     rows: RowSpace,
     /// Row space of one task's own Jacobian, for J_h†.
     task_rows: RowSpace,
     /// W^{-1/2} and W^{1/2} (n).
     w_inv_sqrt: DVector<f64>,
     w_sqrt: DVector<f64>,
-    /// J̃ W^{-1/2} (m × n).
-    j_scaled: DMatrix<f64>,
+    /// Ĵᵀ = W^{-1/2} J̃ᵀ (n × m), for the damped main task.
+    j_scaled_t: DMatrix<f64>,
     /// The main task's right-hand side Gᵀ Γ̃ (ẋ_od + K_o ẽ_o) (m).
     b: DVector<f64>,
     /// ẽ_o of (27) (m).
@@ -171,14 +177,25 @@ pub struct PlannerWorkspace {
     jac: Vec<DMatrix<f64>>,
     jac_scaled: Vec<DMatrix<f64>>,
     err: Vec<DVector<f64>>,
-    /// Scratch (n): the composed ŷ, one term, the gradient.
+    /// ŷ: the main task's term, then all of (39) (n).
     y: DVector<f64>,
+    /// The terms of (39) below the main task, summed in the coordinates of Z (n, first p
+    /// entries).
+    null_sum: DVector<f64>,
+    /// Scratch: one such term (n, first p entries).
+    null_term: DVector<f64>,
+    /// Scratch (n): one vector of q̃'s W-scaled coordinates, the gradient.
     u: DVector<f64>,
     grad: DVector<f64>,
     /// Scratch (dim_max) for K e.
     ke: DVector<f64>,
-    /// Scratch: a task's rows projected into N(J^A_h) (dim_max × n) and their Gram matrix
-    /// (dim_max × dim_max), for the successive scheme.
+    /// One task's W-scaled rows x_k in the coordinates of Z, as columns (n × dim_max, first
+    /// p entries), their norms ‖x_k‖ and the products x_k · ŷ with the main task's term.
+    reduced: DMatrix<f64>,
+    reduced_norms: DVector<f64>,
+    main_products: DVector<f64>,
+    /// Scratch: those rows projected into N(J^A_h), as columns (n × dim_max), and their Gram
+    /// matrix (dim_max × dim_max), for the successive scheme.
     projected: DMatrix<f64>,
     gram: DMatrix<f64>,
     /// Scratch: the Gram matrix of the damped main task (m × m) and a solve vector (max(m, dim)).
@@ -193,16 +210,16 @@ impl PlannerWorkspace {
         let m = grasp.task_rows();
         let dims: Vec<usize> = planner.tasks.iter().map(|t| t.dim()).collect();
         let dim_max = dims.iter().copied().max().unwrap_or(1).max(1);
-        let total = m + dims.iter().sum::<usize>();
         Self {
             kinematics: GraspKinematics::new(model, grasp),
             prediction: GraspKinematics::new(model, grasp),
             predicted: grasp.zero_state(),
-            rows: RowSpace::new(n, total, RANK_TOLERANCE),
+            main: MainTaskQr::new(model, grasp, RANK_TOLERANCE),
+            rows: RowSpace::new(n, dims.iter().sum(), RANK_TOLERANCE),
             task_rows: RowSpace::new(n, dim_max, RANK_TOLERANCE),
             w_inv_sqrt: planner.weights.map(|w| 1.0 / w.sqrt()),
             w_sqrt: planner.weights.map(f64::sqrt),
-            j_scaled: DMatrix::zeros(m, n),
+            j_scaled_t: DMatrix::zeros(n, m),
             b: DVector::zeros(m),
             e_o: DVector::zeros(m),
             x_od: vec![0.0; grasp.motion_space.dim()],
@@ -212,10 +229,15 @@ impl PlannerWorkspace {
             jac_scaled: dims.iter().map(|d| DMatrix::zeros(*d, n)).collect(),
             err: dims.iter().map(|d| DVector::zeros(*d)).collect(),
             y: DVector::zeros(n),
+            null_sum: DVector::zeros(n),
+            null_term: DVector::zeros(n),
             u: DVector::zeros(n),
             grad: DVector::zeros(n),
             ke: DVector::zeros(dim_max),
-            projected: DMatrix::zeros(dim_max, n),
+            reduced: DMatrix::zeros(n, dim_max),
+            reduced_norms: DVector::zeros(dim_max),
+            main_products: DVector::zeros(dim_max),
+            projected: DMatrix::zeros(n, dim_max),
             gram: DMatrix::zeros(dim_max, dim_max),
             main_gram: DMatrix::zeros(m, m),
             solve: DVector::zeros(m.max(dim_max)),
@@ -370,6 +392,9 @@ impl Planner {
     }
 
     /// Composes q̃̇_d of (39) in W-scaled coordinates from the current stack; returns C_Σ.
+    /// The main task's term is found in q̃'s coordinates; every term below it lies in the main
+    /// task's null space, `N(J̃) = W^{-1/2} Z Zᵀ W^{1/2}`, and is composed in the p coordinates
+    /// of Z, then mapped back once.
     fn compose(
         &self,
         model: &Model,
@@ -378,29 +403,21 @@ impl Planner {
         st: &mut PlannerState,
         report: &mut StepReport,
     ) -> f64 {
-        let m = grasp.task_rows();
-        // Main task: ŷ = Ĵ⁺ b, Ĵ = J̃ W^{-1/2}.
-        scale_columns(&ws.kinematics.j_tilde, &ws.w_inv_sqrt, &mut ws.j_scaled);
-        ws.rows.clear();
-        ws.rows.add_rows(&ws.j_scaled, m, true, 0.0, 1.0);
-        if ws.rows.first_block_min_ratio < RANK_TOLERANCE * 1e3 {
-            report.singular_ratio = Some(ws.rows.first_block_min_ratio);
+        // Main task: ŷ = Ĵ⁺ b, Ĵ = J̃ W^{-1/2}, and the basis Z of N(Ĵ).
+        ws.main.factorize(&ws.kinematics.j_tilde, &ws.w_inv_sqrt);
+        if ws.main.min_ratio < RANK_TOLERANCE * 1e3 {
+            report.singular_ratio = Some(ws.main.min_ratio);
         }
         if self.damping > 0.0 {
-            damped_rows_solve(
-                &ws.j_scaled,
-                m,
-                &ws.b,
-                self.damping,
-                &mut ws.main_gram,
-                &mut ws.solve,
-                &mut ws.y,
-            );
+            self.damped_main_task(grasp, ws);
         } else {
-            ws.rows.solve_first_block(&ws.b, &mut ws.y);
+            ws.main.solve(&ws.b, &mut ws.y);
         }
-        // Secondary tasks (28): ρ_h N(J^A_h) J_h† K_h e_h, J^A_h the main task and the tasks
-        // above h that are in the stack.
+        let p = ws.main.nullity();
+        ws.rows.clear(p);
+        ws.null_sum.fill(0.0);
+        // Secondary tasks (28): ρ_h N(J^A_h) J_h† K_h e_h (or its successive form), J^A_h the
+        // main task and the tasks above h that are in the stack.
         for (h, task) in self.tasks.iter().enumerate() {
             let status = st.tasks[h];
             if !status.active() {
@@ -410,6 +427,7 @@ impl Planner {
             for k in 0..dim {
                 ws.ke[k] = task.gain()[k] * ws.err[h][k];
             }
+            reduce_task_rows(ws, h, dim);
             match self.priority {
                 PriorityScheme::Augmented => {
                     own_pseudo_inverse_times(
@@ -419,51 +437,92 @@ impl Planner {
                         &ws.ke,
                         &mut ws.u,
                     );
-                    ws.rows.project_out(&mut ws.u);
+                    ws.main.reduce(ws.u.as_slice(), ws.null_term.as_mut_slice());
+                    ws.rows.project_out(ws.null_term.as_mut_slice());
                 }
-                PriorityScheme::Successive => {
-                    // r = K e − Ĵ_h ŷ (what the tasks above leave to do), rows A = Ĵ_h P.
-                    for k in 0..dim {
-                        ws.ke[k] -= (0..ws.y.len())
-                            .map(|c| ws.jac_scaled[h][(k, c)] * ws.y[c])
-                            .sum::<f64>();
-                        for c in 0..ws.u.len() {
-                            ws.u[c] = ws.jac_scaled[h][(k, c)];
-                        }
-                        ws.rows.project_out(&mut ws.u);
-                        for c in 0..ws.u.len() {
-                            ws.projected[(k, c)] = ws.u[c];
-                        }
-                    }
-                    damped_rows_solve(
-                        &ws.projected,
-                        dim,
-                        &ws.ke,
-                        self.task_damping,
-                        &mut ws.gram,
-                        &mut ws.solve,
-                        &mut ws.u,
-                    );
-                }
+                PriorityScheme::Successive => self.successive_term(ws, dim, p),
             }
-            ws.y.axpy(status.rho, &ws.u, 1.0);
+            axpy(
+                status.rho,
+                &ws.null_term.as_slice()[..p],
+                ws.null_sum.as_mut_slice(),
+            );
             // The task's rows enter the projectors below it with its gain ρ_h, so the tasks
             // below and the constraint term see it fade in and out as smoothly as (38) makes
             // its own term (a task in the stack at full gain projects exactly).
-            ws.rows
-                .add_rows(&ws.jac_scaled[h], dim, false, self.task_damping, status.rho);
+            for k in 0..dim {
+                ws.rows.add_row(
+                    &ws.reduced.as_slice()[k * ws.reduced.nrows()..],
+                    ws.reduced_norms[k],
+                    self.task_damping,
+                    status.rho,
+                );
+            }
         }
         // Constraints (31): −k_∇ N(J^A_{m+1}) ∇C_Σᵀ, i.e. −k_∇ P W^{1/2} ∇C_Σ when scaled.
         let cost = self.constraint_gradient(model, grasp, &ws.kinematics, &st.grasp, &mut ws.grad);
         for c in 0..ws.u.len() {
             ws.u[c] = ws.w_sqrt[c] * ws.grad[c];
         }
-        ws.rows.project_out(&mut ws.u);
-        ws.y.axpy(-self.constraint_gain, &ws.u, 1.0);
+        ws.main.reduce(ws.u.as_slice(), ws.null_term.as_mut_slice());
+        ws.rows.project_out(ws.null_term.as_mut_slice());
+        axpy(
+            -self.constraint_gain,
+            &ws.null_term.as_slice()[..p],
+            ws.null_sum.as_mut_slice(),
+        );
+        ws.main
+            .expand_add(&ws.null_sum.as_slice()[..p], ws.y.as_mut_slice());
         for c in 0..ws.y.len() {
             st.q_tilde_dot[c] = ws.w_inv_sqrt[c] * ws.y[c];
         }
         cost
+    }
+
+    /// The main task's damped term `ŷ = Ĵᵀ(ĴĴᵀ + λ²I)⁻¹ b`, into `ws.y`.
+    fn damped_main_task(&self, grasp: &Grasp, ws: &mut PlannerWorkspace) {
+        let m = grasp.task_rows();
+        let j = &ws.kinematics.j_tilde;
+        for r in 0..m {
+            for c in 0..j.ncols() {
+                ws.j_scaled_t[(c, r)] = j[(r, c)] * ws.w_inv_sqrt[c];
+            }
+        }
+        damped_rows_solve(
+            &ws.j_scaled_t,
+            m,
+            j.ncols(),
+            &ws.b,
+            self.damping,
+            &mut ws.main_gram,
+            &mut ws.solve,
+            ws.y.as_mut_slice(),
+        );
+    }
+
+    /// The successive scheme's term of one task, into `ws.null_term`:
+    /// `(Ĵ_h P)ᵀ (Ĵ_h P (Ĵ_h P)ᵀ + λ_t² I)⁻¹ (K e − Ĵ_h ŷ)`, P the projector of everything
+    /// above (in the coordinates of Z), ŷ the sum of the terms above.
+    fn successive_term(&self, ws: &mut PlannerWorkspace, dim: usize, p: usize) {
+        let stride = ws.reduced.nrows();
+        for k in 0..dim {
+            let x = &ws.reduced.as_slice()[k * stride..k * stride + p];
+            // Ĵ_h ŷ = x · ŷ_main + (Zᵀx) · (the terms in Z's coordinates).
+            ws.ke[k] -= ws.main_products[k] + dot(x, ws.null_sum.as_slice());
+            let a = &mut ws.projected.as_mut_slice()[k * stride..k * stride + p];
+            a.copy_from_slice(x);
+            ws.rows.project_out(a);
+        }
+        damped_rows_solve(
+            &ws.projected,
+            dim,
+            p,
+            &ws.ke,
+            self.task_damping,
+            &mut ws.gram,
+            &mut ws.solve,
+            ws.null_term.as_mut_slice(),
+        );
     }
 
     /// C_Σ and ∇C_Σ (30) at a state.
@@ -484,8 +543,7 @@ impl Planner {
         grad.as_mut_slice().fill(0.0);
         let mut cost = 0.0;
         for c in &self.constraints {
-            cost += c.weight() * c.cost(&ctx);
-            c.add_gradient(&ctx, c.weight(), grad);
+            cost += c.weight() * c.add_gradient(&ctx, c.weight(), grad);
         }
         cost
     }
@@ -522,8 +580,10 @@ impl Planner {
         ws.y.copy_from(&st.q_tilde);
         ws.y.axpy(step, &ws.u, 1.0);
         grasp.unpack(&ws.y, &mut ws.predicted);
-        ws.prediction
-            .update_finger_frames(model, grasp, &ws.predicted)?;
+        if self.constraints.iter().any(|c| c.reads_finger_frames()) {
+            ws.prediction
+                .update_finger_frames(model, grasp, &ws.predicted)?;
+        }
         let ctx = TaskContext {
             model,
             grasp,
@@ -587,6 +647,23 @@ fn scale_columns(j: &DMatrix<f64>, s: &DVector<f64>, out: &mut DMatrix<f64>) {
     }
 }
 
+/// Task h's W-scaled rows x_k in the coordinates of Z (`ws.reduced`), with ‖x_k‖ and
+/// x_k · ŷ, ŷ the main task's term (`ws.y` as [`Planner::compose`] leaves it then).
+fn reduce_task_rows(ws: &mut PlannerWorkspace, h: usize, dim: usize) {
+    let stride = ws.reduced.nrows();
+    for k in 0..dim {
+        for c in 0..ws.u.len() {
+            ws.u[c] = ws.jac_scaled[h][(k, c)];
+        }
+        ws.reduced_norms[k] = ws.u.norm();
+        ws.main_products[k] = dot(ws.u.as_slice(), ws.y.as_slice());
+        ws.main.reduce(
+            ws.u.as_slice(),
+            &mut ws.reduced.as_mut_slice()[k * stride..(k + 1) * stride],
+        );
+    }
+}
+
 /// u = Ĵ⁺ v for a task's own W-scaled Jacobian (its first `dim` rows), rank-robust.
 fn own_pseudo_inverse_times(
     rows: &mut RowSpace,
@@ -595,30 +672,32 @@ fn own_pseudo_inverse_times(
     v: &DVector<f64>,
     u: &mut DVector<f64>,
 ) {
-    rows.clear();
+    rows.clear(j.ncols());
     rows.add_rows(j, dim, true, 0.0, 1.0);
     rows.solve_first_block(v, u);
 }
 
-/// u = Aᵀ(AAᵀ + λ²I)⁻¹ r over the first `dim` rows of `a`, the damped least-squares solution
-/// (the main task's damped option, and the successive scheme's task step), by an in-place
-/// Cholesky of the Gram matrix (allocation-free; `x` is scratch of at least `dim`). A row whose
-/// pivot vanishes is dropped; no row left gives u = 0.
+/// u = Aᵀ(AAᵀ + λ²I)⁻¹ r for the `dim` rows of A held as the columns of `at` (their first
+/// `len` entries; u has `len`), the damped least-squares solution (the main task's damped
+/// option, and the successive scheme's task step), by an in-place Cholesky of the Gram
+/// matrix (allocation-free; `x` is scratch of at least `dim`). A row whose pivot vanishes is
+/// dropped; no row left gives u = 0.
 #[allow(clippy::too_many_arguments)]
 fn damped_rows_solve(
-    a: &DMatrix<f64>,
+    at: &DMatrix<f64>,
     dim: usize,
+    len: usize,
     r: &DVector<f64>,
     lambda: f64,
     gram: &mut DMatrix<f64>,
     x: &mut DVector<f64>,
-    u: &mut DVector<f64>,
+    u: &mut [f64],
 ) {
-    let n = a.ncols();
+    let stride = at.nrows();
+    let row = |i: usize| &at.as_slice()[i * stride..i * stride + len];
     for i in 0..dim {
         for k in 0..=i {
-            let g: f64 = (0..n).map(|c| a[(i, c)] * a[(k, c)]).sum();
-            gram[(i, k)] = g + if i == k { lambda * lambda } else { 0.0 };
+            gram[(i, k)] = dot(row(i), row(k)) + if i == k { lambda * lambda } else { 0.0 };
         }
     }
     // Cholesky G = L Lᵀ in the lower triangle; a zero pivot marks a dropped row.
@@ -665,10 +744,9 @@ fn damped_rows_solve(
             0.0
         };
     }
+    let u = &mut u[..len];
     u.fill(0.0);
     for (i, xi) in x.iter().enumerate().take(m) {
-        for c in 0..n {
-            u[c] += a[(i, c)] * xi;
-        }
+        axpy(*xi, row(i), u);
     }
 }

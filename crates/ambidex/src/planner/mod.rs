@@ -5,6 +5,8 @@
 
 mod clik;
 pub mod constraints;
+mod kernels;
+mod main_task_qr;
 mod plan;
 mod row_space;
 pub mod tasks;
@@ -15,6 +17,7 @@ pub use clik::{
     Planner, PlannerError, PlannerState, PlannerWorkspace, PriorityScheme, StackEvent, StepReport,
     SupervisorSettings, RANK_TOLERANCE,
 };
+pub use main_task_qr::MainTaskQr;
 pub use plan::{joint_columns, plan, plan_columns, state_columns, PlanRecord, SingularStep};
 pub use row_space::RowSpace;
 pub use trajectory::ObjectTrajectory;

@@ -9,6 +9,11 @@
 //! than q̃ has columns, or dependent rows, and N(J^A) stays a projector. Projectors are never
 //! formed: `N y = y − Q (Qᵀ y)` costs two products with the n × r basis Q.
 //!
+//! The planner keeps here the rows of its secondary tasks, given in the coordinates of the
+//! null space of the main task ([`MainTaskQr`](super::MainTaskQr)), where they are a fraction
+//! of their length in q̃; a row's dependence is still judged relative to its norm in q̃
+//! ([`RowSpace::add_row`]).
+//!
 //! A row may be added with a damping λ: its basis direction q then projects with the weight
 //! s²/(s² + λ²), s the norm of its independent part, the damped least-squares projector
 //! I − Jᵀ(JJᵀ + λ²)⁻¹J along that direction. A task whose Jacobian fades (ε_m at its minimum,
@@ -17,12 +22,17 @@
 
 use nalgebra::{DMatrix, DVector};
 
-/// The basis Q (n × r, orthonormal columns) of the rows added so far, with the triangular
-/// factor of the first block (the main task), so its minimum-norm solution is available.
+use super::kernels::{axpy, dot};
+
+/// The basis Q (len × r, orthonormal columns) of the rows added so far, with the triangular
+/// factor of the first block (a task's own Jacobian), so its minimum-norm solution is available.
 #[derive(Debug, Clone)]
 pub struct RowSpace {
-    /// Orthonormal basis, column k valid for k < rank (n × capacity).
+    /// Orthonormal basis, column k valid for k < rank in its first `len` entries
+    /// (n × capacity).
     q: DMatrix<f64>,
+    /// Length of the rows, at most n.
+    len: usize,
     /// R of the first block: row i of that block = Σ_k R[(k, i)] Q_k (capacity × capacity).
     r: DMatrix<f64>,
     /// Number of basis columns in use.
@@ -40,16 +50,18 @@ pub struct RowSpace {
     /// Scratch: the triangular solve of the first block (capacity).
     z: DVector<f64>,
     /// Smallest kept remainder norm over the rows' own norms, of the first block (a
-    /// conditioning indicator of the main task).
+    /// conditioning indicator).
     pub first_block_min_ratio: f64,
 }
 
 impl RowSpace {
-    /// Space for up to `capacity` rows of length `n`.
+    /// Space for up to `capacity` rows of length up to `n` (`n` until [`Self::clear`] says
+    /// otherwise).
     pub fn new(n: usize, capacity: usize, tolerance: f64) -> Self {
         let capacity = capacity.max(1);
         Self {
             q: DMatrix::zeros(n, capacity.min(n)),
+            len: n,
             r: DMatrix::zeros(capacity, capacity),
             rank: 0,
             alpha: DVector::zeros(capacity),
@@ -62,8 +74,9 @@ impl RowSpace {
         }
     }
 
-    /// Forgets every row.
-    pub fn clear(&mut self) {
+    /// Forgets every row; the rows added from now on have `len` entries (at most `n`).
+    pub fn clear(&mut self, len: usize) {
+        self.len = len.min(self.q.nrows());
         self.rank = 0;
         self.first_block.clear();
         self.first_block_min_ratio = 1.0;
@@ -74,10 +87,11 @@ impl RowSpace {
         self.rank
     }
 
-    /// Adds the rows of `rows` (already W-scaled) with damping `lambda` (0: exact) and a
-    /// projection `weight` in [0, 1] (1: a full row; a task fading in or out by (38) enters
-    /// with its gain ρ, so the projectors below it change continuously); returns how many rows
-    /// were independent. `first` marks the main task's block, whose R factor is kept.
+    /// Adds the rows of `rows` (already W-scaled; their first `len` entries) with damping
+    /// `lambda` (0: exact) and a projection `weight` in [0, 1] (1: a full row; a task fading in
+    /// or out by (38) enters with its gain ρ, so the projectors below it change continuously);
+    /// returns how many rows were independent. `first` marks the block whose R factor is kept
+    /// for [`Self::solve_first_block`].
     pub fn add_rows(
         &mut self,
         rows: &DMatrix<f64>,
@@ -87,78 +101,100 @@ impl RowSpace {
         weight: f64,
     ) -> usize {
         let mut kept = 0;
-        let n = self.scratch.len();
         for i in 0..nrows {
-            for c in 0..n {
+            for c in 0..self.len {
                 self.scratch[c] = rows[(i, c)];
             }
-            let norm0 = self.scratch.norm();
-            // Modified Gram-Schmidt, repeated once when the first pass cancelled most of the
-            // row ("twice is enough", Kahan-Parlett): the second pass restores orthogonality.
-            self.coeffs.fill(0.0);
-            let mut before = norm0;
-            for _ in 0..2 {
-                let q = self.q.as_slice();
-                let x = self.scratch.as_mut_slice();
-                for k in 0..self.rank {
-                    let col = &q[k * n..(k + 1) * n];
-                    let dot: f64 = col.iter().zip(x.iter()).map(|(a, b)| a * b).sum();
-                    for (xc, qc) in x.iter_mut().zip(col) {
-                        *xc -= dot * qc;
-                    }
-                    self.coeffs[k] += dot;
-                }
-                let after = self.scratch.norm();
-                if after > 0.5 * before {
-                    break;
-                }
-                before = after;
-            }
-            let norm = self.scratch.norm();
-            let keep = norm0 > 0.0 && norm > self.tolerance * norm0 && self.rank < self.q.ncols();
+            let norm0 = self.scratch.as_slice()[..self.len]
+                .iter()
+                .map(|x| x * x)
+                .sum::<f64>()
+                .sqrt();
+            let (keep, norm) = self.add_scratch(norm0, lambda, weight);
             if first && self.first_block.len() < self.r.ncols() {
                 let ratio = if norm0 > 0.0 { norm / norm0 } else { 0.0 };
                 self.first_block_min_ratio = self.first_block_min_ratio.min(ratio);
                 let row = self.first_block.len();
-                for k in 0..self.rank {
+                let below = self.rank - usize::from(keep);
+                for k in 0..below {
                     self.r[(k, row)] = self.coeffs[k];
                 }
                 if keep {
-                    self.r[(self.rank, row)] = norm;
+                    self.r[(below, row)] = norm;
                 }
                 self.first_block.push(keep);
             }
-            if keep {
-                self.scratch /= norm;
-                self.q.set_column(self.rank, &self.scratch);
-                self.alpha[self.rank] = weight * norm * norm / (norm * norm + lambda * lambda);
-                self.rank += 1;
-                kept += 1;
-            }
+            kept += usize::from(keep);
         }
         kept
     }
 
-    /// `y ← y − Q diag(α) Qᵀ y`: the projection onto the null space of every row added
-    /// (exact for undamped rows).
-    pub fn project_out(&self, y: &mut DVector<f64>) {
-        let n = y.len();
-        let q = self.q.as_slice();
-        let y = y.as_mut_slice();
-        for k in 0..self.rank {
-            let col = &q[k * n..(k + 1) * n];
-            let dot: f64 = col.iter().zip(y.iter()).map(|(a, b)| a * b).sum();
-            let s = dot * self.alpha[k];
-            for (yc, qc) in y.iter_mut().zip(col) {
-                *yc -= s * qc;
+    /// Adds one row (`len` entries) as [`Self::add_rows`] does, its dependence judged
+    /// relative to `reference_norm` instead of its own norm (a row given in the coordinates
+    /// of a subspace, whose norm in the full space is the reference). Returns whether it was
+    /// independent.
+    pub fn add_row(&mut self, row: &[f64], reference_norm: f64, lambda: f64, weight: f64) -> bool {
+        let len = self.len;
+        self.scratch.as_mut_slice()[..len].copy_from_slice(&row[..len]);
+        self.add_scratch(reference_norm, lambda, weight).0
+    }
+
+    /// Orthogonalizes the row in `scratch` against the basis and, if its remainder is above
+    /// the tolerance times `reference_norm`, appends it; returns (kept, remainder norm), the
+    /// Gram-Schmidt coefficients left in `coeffs`.
+    fn add_scratch(&mut self, reference_norm: f64, lambda: f64, weight: f64) -> (bool, f64) {
+        let (n, len) = (self.q.nrows(), self.len);
+        // Modified Gram-Schmidt, repeated once when the first pass cancelled most of the
+        // row ("twice is enough", Kahan-Parlett): the second pass restores orthogonality.
+        self.coeffs.fill(0.0);
+        let x = &mut self.scratch.as_mut_slice()[..len];
+        let mut before = x.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let mut norm = before;
+        for _ in 0..2 {
+            let q = self.q.as_slice();
+            for k in 0..self.rank {
+                let col = &q[k * n..k * n + len];
+                let d = dot(col, x);
+                axpy(-d, col, x);
+                self.coeffs[k] += d;
             }
+            norm = x.iter().map(|v| v * v).sum::<f64>().sqrt();
+            if norm > 0.5 * before {
+                break;
+            }
+            before = norm;
+        }
+        let keep = reference_norm > 0.0
+            && norm > self.tolerance * reference_norm
+            && self.rank < self.q.ncols().min(len);
+        if keep {
+            let col = &mut self.q.as_mut_slice()[self.rank * n..self.rank * n + len];
+            for (c, v) in col.iter_mut().zip(x.iter()) {
+                *c = v / norm;
+            }
+            self.alpha[self.rank] = weight * norm * norm / (norm * norm + lambda * lambda);
+            self.rank += 1;
+        }
+        (keep, norm)
+    }
+
+    /// `y ← y − Q diag(α) Qᵀ y` (`len` entries): the projection onto the null space of every
+    /// row added (exact for undamped rows).
+    pub fn project_out(&self, y: &mut [f64]) {
+        let (n, len) = (self.q.nrows(), self.len);
+        let q = self.q.as_slice();
+        let y = &mut y[..len];
+        for k in 0..self.rank {
+            let col = &q[k * n..k * n + len];
+            let s = dot(col, y) * self.alpha[k];
+            axpy(-s, col, y);
         }
     }
 
-    /// The minimum-norm solution ŷ of `Ĵ ŷ = b` for the first block (the main task), `Ĵᵀ = Q R`:
+    /// The minimum-norm solution ŷ of `Ĵ ŷ = b` for the first block, `Ĵᵀ = Q R`:
     /// `ŷ = Q R⁻ᵀ b` over the kept rows; a dropped (dependent) row is ignored, so it is met
     /// exactly when `b` is consistent and otherwise left over (the truncated solution).
-    /// Writes into `out`.
+    /// Writes into `out` (its first `len` entries).
     pub fn solve_first_block(&mut self, b: &DVector<f64>, out: &mut DVector<f64>) {
         // Forward substitution on the kept rows: Rᵀ z = b, R upper triangular in (basis, row).
         let z = &mut self.z;
@@ -174,9 +210,11 @@ impl RowSpace {
             z[k] = s / self.r[(k, row)];
             k += 1;
         }
+        let (n, len) = (self.q.nrows(), self.len);
+        let out = &mut out.as_mut_slice()[..len];
         out.fill(0.0);
         for j in 0..k {
-            out.axpy(z[j], &self.q.column(j), 1.0);
+            axpy(z[j], &self.q.as_slice()[j * n..j * n + len], out);
         }
     }
 }
@@ -200,7 +238,7 @@ mod tests {
         assert_relative_eq!(y, &pinv * &b, epsilon = 1e-12);
         let mut v = DVector::from_fn(6, |i, _| (i as f64).cos());
         let expected = &v - &pinv * (&j * &v);
-        rs.project_out(&mut v);
+        rs.project_out(v.as_mut_slice());
         assert_relative_eq!(v, expected, epsilon = 1e-12);
     }
 

@@ -102,25 +102,32 @@ impl Constraint for FingerCollision {
         let n = ctx.grasp.fingers.len();
         let mut c = 0.0;
         for i in 0..n {
+            let p_i = self.point(ctx, i).0;
             for k in i + 1..n {
-                c += self
-                    .term((self.point(ctx, i).0 - self.point(ctx, k).0).norm())
-                    .0;
+                c += self.term((p_i - self.point(ctx, k).0).norm()).0;
             }
         }
         c
     }
 
-    fn add_gradient(&self, ctx: &TaskContext, scale: f64, gradient: &mut DVector<f64>) {
+    fn reads_finger_frames(&self) -> bool {
+        // The on-object points come from the state alone (a chart the grasp lacks, their one
+        // use of the frames, is rejected by GraspKinematics::update before any cost).
+        self.points == FingerPoints::TipFrames
+    }
+
+    fn add_gradient(&self, ctx: &TaskContext, scale: f64, gradient: &mut DVector<f64>) -> f64 {
         let n = ctx.grasp.fingers.len();
         let jf = &ctx.kinematics.finger_jacobians;
+        let mut cost = 0.0;
         for i in 0..n {
             let (p_i, d_i) = self.point(ctx, i);
             for k in i + 1..n {
                 let (p_k, d_k) = self.point(ctx, k);
                 let diff = p_i - p_k;
                 let d = diff.norm();
-                let (_, dc_dd) = self.term(d);
+                let (c, dc_dd) = self.term(d);
+                cost += c;
                 if dc_dd == 0.0 {
                     continue;
                 }
@@ -146,5 +153,6 @@ impl Constraint for FingerCollision {
                 }
             }
         }
+        cost
     }
 }

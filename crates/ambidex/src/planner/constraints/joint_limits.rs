@@ -56,9 +56,17 @@ impl Constraint for JointLimitCost {
             .sum()
     }
 
-    fn add_gradient(&self, ctx: &TaskContext, scale: f64, gradient: &mut DVector<f64>) {
+    fn reads_finger_frames(&self) -> bool {
+        false
+    }
+
+    fn add_gradient(&self, ctx: &TaskContext, scale: f64, gradient: &mut DVector<f64>) -> f64 {
+        let mut cost = 0.0;
         for (j, q) in ctx.state.q.iter().enumerate() {
-            gradient[j] += scale * self.term(j, *q).1;
+            let (c, dc) = self.term(j, *q);
+            cost += c;
+            gradient[j] += scale * dc;
         }
+        cost
     }
 }

@@ -1,0 +1,377 @@
+//! The main task of (26) factorized hand by hand, in the W-scaled coordinates of
+//! [`RowSpace`](super::RowSpace) (ŷ = W^{1/2} q̃̇, Ĵ = J̃ W^{-1/2}).
+//!
+//! The rows of one extended finger in (25) touch only the joints that move its tip and its own
+//! contact variables; fingers that share no joint (the two grippers of the case study) make
+//! independent diagonal blocks of Ĵ, up to an ordering of rows and columns. Each block's
+//! transpose is factorized by Householder reflections, `Ĵ_bᵀ = Q_b [R_b; 0]`, a row whose part
+//! independent of the rows before it is below `tolerance` times its norm being dropped, as in
+//! [`RowSpace`](super::RowSpace). That gives
+//! - the main task's minimum-norm solution `ŷ = Ĵ⁺ b` of (26): `Q_b [R_b⁻ᵀ b_b; 0]` block by
+//!   block, a dropped row ignored (the truncated pseudo-inverse);
+//! - an orthonormal basis Z (n × p) of the null space of Ĵ: the trailing columns of each Q_b
+//!   and the unit vectors of the columns no finger touches. The main task's null projector is
+//!   `N(J̃) = W^{-1/2} Z Zᵀ W^{1/2}`, so the secondary tasks and the constraint gradient of
+//!   (28)-(31), which act inside N(J̃), are composed in the p = n − rank(J̃) coordinates of Z
+//!   (8 of the case study's 20).
+
+use nalgebra::{DMatrix, DVector};
+
+use super::kernels::{axpy, dot};
+use crate::grasp::Grasp;
+use crate::model::Model;
+
+/// One diagonal block of Ĵ: a set of fingers sharing joints, and its factorization.
+#[derive(Debug, Clone)]
+struct Block {
+    /// Its rows of J̃, ascending (m_b).
+    rows: Vec<usize>,
+    /// Its columns of q̃, ascending (n_b).
+    columns: Vec<usize>,
+    /// Room for basis vectors: min(n_b, m_b).
+    capacity: usize,
+    /// The Householder vector v_k of `H_k = I − 2 v_k v_kᵀ` at `[k n_b, (k + 1) n_b)` (unit
+    /// norm, zero above entry k), k < rank.
+    reflectors: Vec<f64>,
+    /// R: row i of the block is `Σ_k R_ki q_k` (q_k the k-th column of Q_b), R_ki at
+    /// `i · capacity + k`.
+    r: Vec<f64>,
+    /// Whether each row was kept (independent of the rows before it).
+    kept: Vec<bool>,
+    /// Number of kept rows.
+    rank: usize,
+    /// Scratch: one column of the block (n_b).
+    work: Vec<f64>,
+}
+
+/// The factorization `Ĵᵀ = Q R` of the main task, block by block, with the basis Z of its null
+/// space. Allocated once per grasp; [`MainTaskQr::factorize`] allocates nothing.
+#[derive(Debug, Clone)]
+pub struct MainTaskQr {
+    blocks: Vec<Block>,
+    /// Columns of q̃ no row touches: free of the main task.
+    free_columns: Vec<usize>,
+    /// n, the number of columns of q̃.
+    n: usize,
+    /// Z by rows: row c of Z at `[c n, c n + p)` (n × n), so that Zᵀx costs one short axpy
+    /// per non-zero entry of x (a secondary task's row has a few).
+    null_rows: Vec<f64>,
+    /// p, the number of columns of Z.
+    nullity: usize,
+    /// Relative tolerance for dropping a dependent row.
+    tolerance: f64,
+    /// Smallest ratio of a row's part independent of the rows before it to its norm (a
+    /// conditioning indicator of the main task, 0 for a zero row).
+    pub min_ratio: f64,
+}
+
+impl MainTaskQr {
+    /// The factorization for the main task of `grasp`: finger i's rows `dim·i..dim·(i+1)` of J̃
+    /// touch the joints that move its tip and its free contact variables.
+    pub fn new(model: &Model, grasp: &Grasp, tolerance: f64) -> Self {
+        let d = grasp.motion_space.dim();
+        let groups: Vec<(Vec<usize>, Vec<usize>)> = grasp
+            .fingers
+            .iter()
+            .enumerate()
+            .map(|(i, f)| {
+                let mut columns: Vec<usize> = model
+                    .frame_support(f.tip_frame)
+                    .iter()
+                    .map(|j| j.0)
+                    .collect();
+                columns.extend(grasp.free_columns(i).map(|(_, c)| c));
+                ((d * i..d * (i + 1)).collect(), columns)
+            })
+            .collect();
+        Self::from_row_groups(grasp.n_tilde(), &groups, tolerance)
+    }
+
+    /// The factorization for a matrix with `n` columns whose rows come in groups, each
+    /// `(rows, columns)`: those rows are zero outside those columns. Groups sharing a column
+    /// are merged into one block.
+    pub fn from_row_groups(n: usize, groups: &[(Vec<usize>, Vec<usize>)], tolerance: f64) -> Self {
+        let mut members: Vec<(Vec<usize>, Vec<usize>)> = Vec::new();
+        for (rows, columns) in groups {
+            let mut merged = (rows.clone(), columns.clone());
+            // Absorb every block that shares a column with this group.
+            let mut b = 0;
+            while b < members.len() {
+                if members[b].1.iter().any(|c| columns.contains(c)) {
+                    let (r, c) = members.remove(b);
+                    merged.0.extend(r);
+                    merged.1.extend(c);
+                } else {
+                    b += 1;
+                }
+            }
+            members.push(merged);
+        }
+        let blocks: Vec<Block> = members
+            .into_iter()
+            .map(|(mut rows, mut columns)| {
+                rows.sort_unstable();
+                rows.dedup();
+                columns.sort_unstable();
+                columns.dedup();
+                let (m, nc) = (rows.len(), columns.len());
+                let capacity = nc.min(m);
+                Block {
+                    capacity,
+                    reflectors: vec![0.0; nc * capacity],
+                    r: vec![0.0; capacity * m],
+                    kept: vec![false; m],
+                    rank: 0,
+                    work: vec![0.0; nc],
+                    rows,
+                    columns,
+                }
+            })
+            .collect();
+        let free_columns = (0..n)
+            .filter(|c| !blocks.iter().any(|b| b.columns.contains(c)))
+            .collect();
+        Self {
+            blocks,
+            free_columns,
+            n,
+            null_rows: vec![0.0; n * n],
+            nullity: n,
+            tolerance,
+            min_ratio: 1.0,
+        }
+    }
+
+    /// Factorizes `Ĵᵀ`, Ĵ = J̃ diag(w_inv_sqrt) (J̃ zero outside the blocks' pattern), and
+    /// forms Z. Allocates nothing.
+    pub fn factorize(&mut self, j: &DMatrix<f64>, w_inv_sqrt: &DVector<f64>) {
+        self.min_ratio = 1.0;
+        for b in &mut self.blocks {
+            self.min_ratio = self
+                .min_ratio
+                .min(b.factorize(j, w_inv_sqrt, self.tolerance));
+        }
+        self.form_null_basis();
+    }
+
+    /// Number of independent rows kept.
+    pub fn rank(&self) -> usize {
+        self.blocks.iter().map(|b| b.rank).sum()
+    }
+
+    /// p, the dimension of the null space (the number of columns of Z).
+    pub fn nullity(&self) -> usize {
+        self.nullity
+    }
+
+    /// The minimum-norm solution ŷ of `Ĵ ŷ = b` (b over the rows of J̃), into `out` (n); a
+    /// dropped row is ignored, so it is met exactly when `b` is consistent (the truncated
+    /// solution).
+    pub fn solve(&mut self, b: &DVector<f64>, out: &mut DVector<f64>) {
+        out.fill(0.0);
+        for block in &mut self.blocks {
+            block.solve(b.as_slice(), out.as_mut_slice());
+        }
+    }
+
+    /// `out = Zᵀ x`: a vector of q̃'s W-scaled coordinates (n) in the coordinates of Z (the
+    /// first p entries of `out`).
+    pub fn reduce(&self, x: &[f64], out: &mut [f64]) {
+        let (n, p) = (self.n, self.nullity);
+        let out = &mut out[..p];
+        out.fill(0.0);
+        for (c, xc) in x.iter().enumerate().take(n) {
+            if *xc != 0.0 {
+                axpy(*xc, &self.null_rows[c * n..c * n + p], out);
+            }
+        }
+    }
+
+    /// `y ← y + Z v`, v in the coordinates of Z (its first p entries).
+    pub fn expand_add(&self, v: &[f64], y: &mut [f64]) {
+        let (n, p) = (self.n, self.nullity);
+        for (c, yc) in y.iter_mut().enumerate().take(n) {
+            *yc += dot(&self.null_rows[c * n..c * n + p], v);
+        }
+    }
+
+    /// Z: each block's `Q_b e_k` for k ≥ rank_b, then the unit vectors of the free columns.
+    fn form_null_basis(&mut self) {
+        let n = self.n;
+        self.nullity = self.free_columns.len()
+            + self
+                .blocks
+                .iter()
+                .map(|b| b.columns.len() - b.rank)
+                .sum::<usize>();
+        for row in self.null_rows.chunks_exact_mut(n.max(1)) {
+            row[..self.nullity].fill(0.0);
+        }
+        let mut t = 0;
+        for b in &mut self.blocks {
+            for k in b.rank..b.columns.len() {
+                b.work.fill(0.0);
+                b.work[k] = 1.0;
+                b.apply_q();
+                for (&c, x) in b.columns.iter().zip(&b.work) {
+                    self.null_rows[c * n + t] = *x;
+                }
+                t += 1;
+            }
+        }
+        for &c in &self.free_columns {
+            self.null_rows[c * n + t] = 1.0;
+            t += 1;
+        }
+    }
+}
+
+impl Block {
+    /// Householder QR of this block of Ĵᵀ, row by row of Ĵ; returns the smallest
+    /// independent-part ratio of its rows.
+    fn factorize(&mut self, j: &DMatrix<f64>, w_inv_sqrt: &DVector<f64>, tolerance: f64) -> f64 {
+        let (nc, cap, m) = (self.columns.len(), self.capacity, j.nrows());
+        let (j, w) = (j.as_slice(), w_inv_sqrt.as_slice());
+        self.rank = 0;
+        let mut min_ratio = 1.0f64;
+        for (i, &row) in self.rows.iter().enumerate() {
+            for (x, &c) in self.work.iter_mut().zip(&self.columns) {
+                *x = j[c * m + row] * w[c];
+            }
+            let norm0 = norm(&self.work);
+            // Q_bᵀ row = H_{r−1} ⋯ H_0 row: the first `rank` entries are the row's coordinates
+            // on the kept basis, the rest its part independent of the rows before it.
+            for k in 0..self.rank {
+                reflect(&self.reflectors[k * nc..(k + 1) * nc], k, &mut self.work);
+            }
+            let k = self.rank;
+            let rest = norm(&self.work[k..]);
+            min_ratio = min_ratio.min(if norm0 > 0.0 { rest / norm0 } else { 0.0 });
+            self.r[i * cap..i * cap + k].copy_from_slice(&self.work[..k]);
+            self.kept[i] = norm0 > 0.0 && rest > tolerance * norm0;
+            if self.kept[i] {
+                // H_k maps the independent part onto α e_k; the sign of α avoids cancellation.
+                let alpha = if self.work[k] >= 0.0 { -rest } else { rest };
+                let v = &mut self.reflectors[k * nc..(k + 1) * nc];
+                v[..k].fill(0.0);
+                v[k..].copy_from_slice(&self.work[k..]);
+                v[k] -= alpha;
+                let norm_v = norm(v);
+                for x in v.iter_mut() {
+                    *x /= norm_v;
+                }
+                self.r[i * cap + k] = alpha;
+                self.rank += 1;
+            }
+        }
+        min_ratio
+    }
+
+    /// Writes this block's part of the minimum-norm solution into `out`: `Rᵀ z = b` over the
+    /// kept rows by forward substitution, then `Q_b [z; 0]`.
+    fn solve(&mut self, b: &[f64], out: &mut [f64]) {
+        let cap = self.capacity;
+        let mut k = 0;
+        for (i, &row) in self.rows.iter().enumerate() {
+            if !self.kept[i] {
+                continue;
+            }
+            let r = &self.r[i * cap..i * cap + k + 1];
+            self.work[k] = (b[row] - dot(&r[..k], &self.work)) / r[k];
+            k += 1;
+        }
+        self.work[k..].fill(0.0);
+        self.apply_q();
+        for (&c, x) in self.columns.iter().zip(&self.work) {
+            out[c] = *x;
+        }
+    }
+
+    /// `work ← Q_b work = H_0 ⋯ H_{rank−1} work`.
+    fn apply_q(&mut self) {
+        let nc = self.columns.len();
+        for k in (0..self.rank).rev() {
+            reflect(&self.reflectors[k * nc..(k + 1) * nc], k, &mut self.work);
+        }
+    }
+}
+
+/// The Euclidean norm of `x`.
+fn norm(x: &[f64]) -> f64 {
+    dot(x, x).sqrt()
+}
+
+/// `x ← (I − 2 v vᵀ) x` for a unit v zero above entry `from`.
+fn reflect(v: &[f64], from: usize, x: &mut [f64]) {
+    let (x, v) = (&mut x[from..], &v[from..]);
+    let s = 2.0 * dot(v, x);
+    axpy(-s, v, x);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    /// Two blocks (rows 0-1 on columns 0, 1, 4; rows 2-4 on columns 2, 3, 5, row 4 dependent)
+    /// and a free column 6.
+    fn sparse() -> (DMatrix<f64>, MainTaskQr) {
+        let mut j = DMatrix::zeros(5, 7);
+        for (r, c, x) in [
+            (0, 0, 1.0),
+            (0, 1, 0.5),
+            (0, 4, -0.3),
+            (1, 0, 0.2),
+            (1, 4, 0.9),
+            (2, 2, 0.7),
+            (2, 5, 0.1),
+            (3, 3, -0.4),
+            (3, 5, 0.8),
+        ] {
+            j[(r, c)] = x;
+        }
+        let r4 = j.row(2) * 2.0 - j.row(3);
+        j.set_row(4, &r4);
+        let groups = vec![
+            (vec![0, 1], vec![0, 1, 4]),
+            (vec![2], vec![2, 5]),
+            (vec![3, 4], vec![3, 5, 2]),
+        ];
+        (j, MainTaskQr::from_row_groups(7, &groups, 1e-10))
+    }
+
+    #[test]
+    fn solves_like_the_pseudo_inverse_and_spans_the_null_space() {
+        let (j, mut qr) = sparse();
+        let w = DVector::from_fn(7, |i, _| 1.0 / (1.0 + i as f64).sqrt());
+        qr.factorize(&j, &w);
+        assert_eq!(qr.blocks.len(), 2);
+        assert_eq!(qr.rank(), 4);
+        assert_eq!(qr.nullity(), 3);
+        assert!(qr.min_ratio < 1e-10);
+        let jh = DMatrix::from_fn(5, 7, |r, c| j[(r, c)] * w[c]);
+        // A consistent right-hand side is met, with the minimum norm (no part in null(Ĵ)).
+        let b = &jh * DVector::from_fn(7, |i, _| (i as f64).cos());
+        let mut y = DVector::zeros(7);
+        qr.solve(&b, &mut y);
+        assert_relative_eq!(&jh * &y, b, epsilon = 1e-12);
+        let mut zy = vec![0.0; 7];
+        qr.reduce(y.as_slice(), &mut zy);
+        assert!(zy[..3].iter().all(|x| x.abs() < 1e-12), "{zy:?}");
+        // Z is orthonormal, Ĵ Z = 0, and Z Zᵀ is the null projector I − Ĵ⁺Ĵ.
+        let z = DMatrix::from_fn(7, 3, |c, t| qr.null_rows[c * 7 + t]);
+        assert_relative_eq!(z.transpose() * &z, DMatrix::identity(3, 3), epsilon = 1e-12);
+        assert!((&jh * &z).norm() < 1e-12);
+        let x = DVector::from_fn(7, |i, _| (1.0 + i as f64).ln());
+        let mut reduced = vec![0.0; 7];
+        qr.reduce(x.as_slice(), &mut reduced);
+        let mut px = DVector::zeros(7);
+        qr.expand_add(&reduced, px.as_mut_slice());
+        let jh4 = jh.rows(0, 4).into_owned();
+        let pinv = jh4
+            .clone()
+            .pseudo_inverse(1e-14)
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert_relative_eq!(px, &x - &pinv * (&jh4 * &x), epsilon = 1e-12);
+    }
+}
