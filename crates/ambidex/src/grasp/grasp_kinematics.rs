@@ -88,8 +88,9 @@ impl GraspKinematics {
             let col0 = grasp.eta_offset(i);
             for (r, &row) in rows.iter().enumerate() {
                 let out = d * i + r;
-                for c in 0..grasp.nq {
-                    self.j_tilde[(out, c)] = self.finger_jacobians[i][(row, c)];
+                // J_{F_i} is zero outside the joints that move the tip (J̃ was zeroed).
+                for &j in model.frame_support(finger.tip_frame) {
+                    self.j_tilde[(out, j.0)] = self.finger_jacobians[i][(row, j.0)];
                 }
                 for (k, idx) in finger.mask.free_indices().enumerate() {
                     self.j_tilde[(out, col0 + k)] = fk.j_eta[(row, idx)];

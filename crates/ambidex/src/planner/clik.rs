@@ -444,8 +444,8 @@ impl Planner {
             }
             axpy(
                 status.rho,
-                &ws.null_term.as_slice()[..p],
-                ws.null_sum.as_mut_slice(),
+                ws.null_term.as_slice(),
+                &mut ws.null_sum.as_mut_slice()[..p],
             );
             // The task's rows enter the projectors below it with its gain ρ_h, so the tasks
             // below and the constraint term see it fade in and out as smoothly as (38) makes
@@ -468,8 +468,8 @@ impl Planner {
         ws.rows.project_out(ws.null_term.as_mut_slice());
         axpy(
             -self.constraint_gain,
-            &ws.null_term.as_slice()[..p],
-            ws.null_sum.as_mut_slice(),
+            ws.null_term.as_slice(),
+            &mut ws.null_sum.as_mut_slice()[..p],
         );
         ws.main
             .expand_add(&ws.null_sum.as_slice()[..p], ws.y.as_mut_slice());

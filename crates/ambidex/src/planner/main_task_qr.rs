@@ -13,7 +13,9 @@
 //!   and the unit vectors of the columns no finger touches. The main task's null projector is
 //!   `N(J̃) = W^{-1/2} Z Zᵀ W^{1/2}`, so the secondary tasks and the constraint gradient of
 //!   (28)-(31), which act inside N(J̃), are composed in the p = n − rank(J̃) coordinates of Z
-//!   (8 of the case study's 20).
+//!   (8 of the case study's 20). Z is never formed: `Zᵀx` is the tail of `Q_bᵀ x_b` block by
+//!   block (skipped where x is zero, as a secondary task's row mostly is), and `Z v` is
+//!   `Q_b [0; v_b]`.
 
 use nalgebra::{DMatrix, DVector};
 
@@ -26,13 +28,15 @@ use crate::model::Model;
 struct Block {
     /// Its rows of J̃, ascending (m_b).
     rows: Vec<usize>,
-    /// Its columns of q̃, ascending (n_b).
+    /// Its columns of q̃ in the order the rows first touch them (n_b), so each Householder
+    /// vector is zero past the columns of the rows it was made from.
     columns: Vec<usize>,
     /// Room for basis vectors: min(n_b, m_b).
     capacity: usize,
     /// The Householder vector v_k of `H_k = I − 2 v_k v_kᵀ` at `[k n_b, (k + 1) n_b)` (unit
-    /// norm, zero above entry k), k < rank.
+    /// norm, zero outside entries `k..ends[k]`), k < rank.
     reflectors: Vec<f64>,
+    ends: Vec<usize>,
     /// R: row i of the block is `Σ_k R_ki q_k` (q_k the k-th column of Q_b), R_ki at
     /// `i · capacity + k`.
     r: Vec<f64>,
@@ -45,18 +49,13 @@ struct Block {
 }
 
 /// The factorization `Ĵᵀ = Q R` of the main task, block by block, with the basis Z of its null
-/// space. Allocated once per grasp; [`MainTaskQr::factorize`] allocates nothing.
+/// space. Allocated once per grasp; nothing allocates after that.
 #[derive(Debug, Clone)]
 pub struct MainTaskQr {
     blocks: Vec<Block>,
     /// Columns of q̃ no row touches: free of the main task.
     free_columns: Vec<usize>,
-    /// n, the number of columns of q̃.
-    n: usize,
-    /// Z by rows: row c of Z at `[c n, c n + p)` (n × n), so that Zᵀx costs one short axpy
-    /// per non-zero entry of x (a secondary task's row has a few).
-    null_rows: Vec<f64>,
-    /// p, the number of columns of Z.
+    /// p, the number of columns of Z: each block's n_b − rank_b, then the free columns.
     nullity: usize,
     /// Relative tolerance for dropping a dependent row.
     tolerance: f64,
@@ -93,8 +92,8 @@ impl MainTaskQr {
     pub fn from_row_groups(n: usize, groups: &[(Vec<usize>, Vec<usize>)], tolerance: f64) -> Self {
         let mut members: Vec<(Vec<usize>, Vec<usize>)> = Vec::new();
         for (rows, columns) in groups {
-            let mut merged = (rows.clone(), columns.clone());
-            // Absorb every block that shares a column with this group.
+            // Absorb every block that shares a column with this group, in their order.
+            let mut merged = (Vec::new(), Vec::new());
             let mut b = 0;
             while b < members.len() {
                 if members[b].1.iter().any(|c| columns.contains(c)) {
@@ -105,6 +104,8 @@ impl MainTaskQr {
                     b += 1;
                 }
             }
+            merged.0.extend(rows);
+            merged.1.extend(columns);
             members.push(merged);
         }
         let blocks: Vec<Block> = members
@@ -112,13 +113,14 @@ impl MainTaskQr {
             .map(|(mut rows, mut columns)| {
                 rows.sort_unstable();
                 rows.dedup();
-                columns.sort_unstable();
-                columns.dedup();
+                let mut seen = vec![false; n];
+                columns.retain(|&c| !std::mem::replace(&mut seen[c], true));
                 let (m, nc) = (rows.len(), columns.len());
                 let capacity = nc.min(m);
                 Block {
                     capacity,
                     reflectors: vec![0.0; nc * capacity],
+                    ends: vec![0; capacity],
                     r: vec![0.0; capacity * m],
                     kept: vec![false; m],
                     rank: 0,
@@ -134,16 +136,13 @@ impl MainTaskQr {
         Self {
             blocks,
             free_columns,
-            n,
-            null_rows: vec![0.0; n * n],
             nullity: n,
             tolerance,
             min_ratio: 1.0,
         }
     }
 
-    /// Factorizes `Ĵᵀ`, Ĵ = J̃ diag(w_inv_sqrt) (J̃ zero outside the blocks' pattern), and
-    /// forms Z. Allocates nothing.
+    /// Factorizes `Ĵᵀ`, Ĵ = J̃ diag(w_inv_sqrt) (J̃ zero outside the blocks' pattern).
     pub fn factorize(&mut self, j: &DMatrix<f64>, w_inv_sqrt: &DVector<f64>) {
         self.min_ratio = 1.0;
         for b in &mut self.blocks {
@@ -151,7 +150,12 @@ impl MainTaskQr {
                 .min_ratio
                 .min(b.factorize(j, w_inv_sqrt, self.tolerance));
         }
-        self.form_null_basis();
+        self.nullity = self.free_columns.len()
+            + self
+                .blocks
+                .iter()
+                .map(|b| b.columns.len() - b.rank)
+                .sum::<usize>();
     }
 
     /// Number of independent rows kept.
@@ -176,51 +180,45 @@ impl MainTaskQr {
 
     /// `out = Zᵀ x`: a vector of q̃'s W-scaled coordinates (n) in the coordinates of Z (the
     /// first p entries of `out`).
-    pub fn reduce(&self, x: &[f64], out: &mut [f64]) {
-        let (n, p) = (self.n, self.nullity);
-        let out = &mut out[..p];
-        out.fill(0.0);
-        for (c, xc) in x.iter().enumerate().take(n) {
-            if *xc != 0.0 {
-                axpy(*xc, &self.null_rows[c * n..c * n + p], out);
+    pub fn reduce(&mut self, x: &[f64], out: &mut [f64]) {
+        let mut t = 0;
+        for b in &mut self.blocks {
+            let (rank, nc) = (b.rank, b.columns.len());
+            let tail = &mut out[t..t + nc - rank];
+            for (w, &c) in b.work.iter_mut().zip(&b.columns) {
+                *w = x[c];
             }
+            if b.work.iter().all(|w| *w == 0.0) {
+                tail.fill(0.0);
+            } else {
+                for k in 0..rank {
+                    b.reflect(k);
+                }
+                tail.copy_from_slice(&b.work[rank..]);
+            }
+            t += nc - rank;
+        }
+        for &c in &self.free_columns {
+            out[t] = x[c];
+            t += 1;
         }
     }
 
     /// `y ← y + Z v`, v in the coordinates of Z (its first p entries).
-    pub fn expand_add(&self, v: &[f64], y: &mut [f64]) {
-        let (n, p) = (self.n, self.nullity);
-        for (c, yc) in y.iter_mut().enumerate().take(n) {
-            *yc += dot(&self.null_rows[c * n..c * n + p], v);
-        }
-    }
-
-    /// Z: each block's `Q_b e_k` for k ≥ rank_b, then the unit vectors of the free columns.
-    fn form_null_basis(&mut self) {
-        let n = self.n;
-        self.nullity = self.free_columns.len()
-            + self
-                .blocks
-                .iter()
-                .map(|b| b.columns.len() - b.rank)
-                .sum::<usize>();
-        for row in self.null_rows.chunks_exact_mut(n.max(1)) {
-            row[..self.nullity].fill(0.0);
-        }
+    pub fn expand_add(&mut self, v: &[f64], y: &mut [f64]) {
         let mut t = 0;
         for b in &mut self.blocks {
-            for k in b.rank..b.columns.len() {
-                b.work.fill(0.0);
-                b.work[k] = 1.0;
-                b.apply_q();
-                for (&c, x) in b.columns.iter().zip(&b.work) {
-                    self.null_rows[c * n + t] = *x;
-                }
-                t += 1;
+            let (rank, nc) = (b.rank, b.columns.len());
+            b.work[..rank].fill(0.0);
+            b.work[rank..].copy_from_slice(&v[t..t + nc - rank]);
+            b.apply_q();
+            for (w, &c) in b.work.iter().zip(&b.columns) {
+                y[c] += w;
             }
+            t += nc - rank;
         }
         for &c in &self.free_columns {
-            self.null_rows[c * n + t] = 1.0;
+            y[c] += v[t];
             t += 1;
         }
     }
@@ -234,7 +232,8 @@ impl Block {
         let (j, w) = (j.as_slice(), w_inv_sqrt.as_slice());
         self.rank = 0;
         let mut min_ratio = 1.0f64;
-        for (i, &row) in self.rows.iter().enumerate() {
+        for i in 0..self.rows.len() {
+            let row = self.rows[i];
             for (x, &c) in self.work.iter_mut().zip(&self.columns) {
                 *x = j[c * m + row] * w[c];
             }
@@ -242,7 +241,7 @@ impl Block {
             // Q_bᵀ row = H_{r−1} ⋯ H_0 row: the first `rank` entries are the row's coordinates
             // on the kept basis, the rest its part independent of the rows before it.
             for k in 0..self.rank {
-                reflect(&self.reflectors[k * nc..(k + 1) * nc], k, &mut self.work);
+                self.reflect(k);
             }
             let k = self.rank;
             let rest = norm(&self.work[k..]);
@@ -250,16 +249,25 @@ impl Block {
             self.r[i * cap..i * cap + k].copy_from_slice(&self.work[..k]);
             self.kept[i] = norm0 > 0.0 && rest > tolerance * norm0;
             if self.kept[i] {
-                // H_k maps the independent part onto α e_k; the sign of α avoids cancellation.
-                let alpha = if self.work[k] >= 0.0 { -rest } else { rest };
+                // H_k maps the independent part x onto α e_k, v ∝ x − α e_k; the sign of α
+                // avoids cancellation, and ‖x − α e_k‖² = 2 ‖x‖ (‖x‖ + |x_k|).
+                let x_k = self.work[k];
+                let alpha = if x_k >= 0.0 { -rest } else { rest };
+                let norm_v = (2.0 * rest * (rest + x_k.abs())).sqrt();
+                let end = k
+                    + 1
+                    + self.work[k + 1..]
+                        .iter()
+                        .rposition(|x| *x != 0.0)
+                        .map_or(0, |e| e + 1);
                 let v = &mut self.reflectors[k * nc..(k + 1) * nc];
-                v[..k].fill(0.0);
-                v[k..].copy_from_slice(&self.work[k..]);
+                v.fill(0.0);
+                v[k..end].copy_from_slice(&self.work[k..end]);
                 v[k] -= alpha;
-                let norm_v = norm(v);
-                for x in v.iter_mut() {
+                for x in &mut v[k..end] {
                     *x /= norm_v;
                 }
+                self.ends[k] = end;
                 self.r[i * cap + k] = alpha;
                 self.rank += 1;
             }
@@ -289,23 +297,24 @@ impl Block {
 
     /// `work ← Q_b work = H_0 ⋯ H_{rank−1} work`.
     fn apply_q(&mut self) {
-        let nc = self.columns.len();
         for k in (0..self.rank).rev() {
-            reflect(&self.reflectors[k * nc..(k + 1) * nc], k, &mut self.work);
+            self.reflect(k);
         }
+    }
+
+    /// `work ← H_k work = (I − 2 v_k v_kᵀ) work`, over the entries where v_k is not zero.
+    fn reflect(&mut self, k: usize) {
+        let nc = self.columns.len();
+        let v = &self.reflectors[k * nc + k..k * nc + self.ends[k]];
+        let x = &mut self.work[k..self.ends[k]];
+        let s = 2.0 * dot(v, x);
+        axpy(-s, v, x);
     }
 }
 
 /// The Euclidean norm of `x`.
 fn norm(x: &[f64]) -> f64 {
     dot(x, x).sqrt()
-}
-
-/// `x ← (I − 2 v vᵀ) x` for a unit v zero above entry `from`.
-fn reflect(v: &[f64], from: usize, x: &mut [f64]) {
-    let (x, v) = (&mut x[from..], &v[from..]);
-    let s = 2.0 * dot(v, x);
-    axpy(-s, v, x);
 }
 
 #[cfg(test)]
@@ -359,7 +368,14 @@ mod tests {
         qr.reduce(y.as_slice(), &mut zy);
         assert!(zy[..3].iter().all(|x| x.abs() < 1e-12), "{zy:?}");
         // Z is orthonormal, Ĵ Z = 0, and Z Zᵀ is the null projector I − Ĵ⁺Ĵ.
-        let z = DMatrix::from_fn(7, 3, |c, t| qr.null_rows[c * 7 + t]);
+        let mut z = DMatrix::zeros(7, 3);
+        for t in 0..3 {
+            let mut e = [0.0; 3];
+            e[t] = 1.0;
+            let mut col = vec![0.0; 7];
+            qr.expand_add(&e, &mut col);
+            z.set_column(t, &DVector::from_vec(col));
+        }
         assert_relative_eq!(z.transpose() * &z, DMatrix::identity(3, 3), epsilon = 1e-12);
         assert!((&jh * &z).norm() < 1e-12);
         let x = DVector::from_fn(7, |i, _| (1.0 + i as f64).ln());

@@ -64,11 +64,14 @@ impl Manipulability {
         match &self.index {
             ManipulabilityIndex::Simplified(groups) => {
                 let q = &ctx.state.q;
-                let w = 0.5 * groups[i].iter().map(|j| q[j.0].sin().powi(2)).sum::<f64>();
-                if let Some((jac, row, scale)) = gradient {
-                    for j in &groups[i] {
-                        // ∂(½ sin² q)/∂q = ½ sin 2q.
-                        jac[(row, j.0)] += scale * 0.5 * (2.0 * q[j.0]).sin();
+                let mut w = 0.0;
+                let mut gradient = gradient;
+                for j in &groups[i] {
+                    let (s, c) = q[j.0].sin_cos();
+                    w += 0.5 * s * s;
+                    if let Some((jac, row, scale)) = gradient.as_mut() {
+                        // ∂(½ sin² q)/∂q = sin q cos q.
+                        jac[(*row, j.0)] += *scale * s * c;
                     }
                 }
                 w
@@ -133,11 +136,13 @@ impl SecondaryTask for Manipulability {
 
     fn evaluate(&self, ctx: &TaskContext, sigma: &mut [f64], jacobian: &mut DMatrix<f64>) {
         for (i, s) in sigma.iter_mut().enumerate().take(self.count()) {
-            let w = self.index_value(ctx, i, None);
+            // w_i and ∂w_i/∂q in one pass, the row then scaled by the threshold's slope (0
+            // inside the band).
+            let w = self.index_value(ctx, i, Some((jacobian, i, 1.0)));
             let (value, slope) = thresholded_distance(self.targets[i] - w, self.thresholds[i]);
             *s = value;
-            if slope != 0.0 {
-                self.index_value(ctx, i, Some((jacobian, i, slope)));
+            for x in jacobian.row_mut(i).iter_mut() {
+                *x *= slope;
             }
         }
     }
