@@ -28,6 +28,7 @@ pub fn vee(m: &Matrix3<f64>) -> Vector3<f64> {
 /// Rotation from XYZ Euler angles: `R(θ) = R_x(θ₁) R_y(θ₂) R_z(θ₃)`, the parametrization of the
 /// ball-and-socket contact pair R^{k_i}_{c_i}(θ_i) of Section II-B, also used for object
 /// orientation in the pose vector x_o of (26).
+#[inline]
 pub fn euler_xyz(theta: &Vector3<f64>) -> Matrix3<f64> {
     let (s1, c1) = theta.x.sin_cos();
     let (s2, c2) = theta.y.sin_cos();
@@ -49,6 +50,7 @@ pub fn euler_xyz(theta: &Vector3<f64>) -> Matrix3<f64> {
 /// rotation is relative to (the finger frame Σ_f for the contact pair, (15) and (19)).
 ///
 /// Columns: `e_x`, `R_x(θ₁) e_y`, `R_x(θ₁) R_y(θ₂) e_z`. Singular where `cos θ₂ = 0`.
+#[inline]
 pub fn euler_xyz_rate_map(theta: &Vector3<f64>) -> Matrix3<f64> {
     let (s1, c1) = theta.x.sin_cos();
     let (s2, c2) = theta.y.sin_cos();

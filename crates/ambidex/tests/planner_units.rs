@@ -2,7 +2,8 @@
 //! constraints of Section IV-C, (68)-(77):
 //! 1. every task Jacobian against central differences of its value over q̃;
 //! 2. every constraint gradient against central differences of its cost;
-//! 3. the W-weighted pseudo-inverse and the null projectors of [`RowSpace`];
+//! 3. the W-weighted pseudo-inverse and the null projectors of [`RowSpace`] and of the main
+//!    task's block factorization [`MainTaskQr`];
 //! 4. strict priority: a lower task never disturbs the main task or a higher task;
 //! 5. the two-layer supervisor (32)-(37) on a hand-built grasp with known answers;
 //! 6. the smooth transitions (38) against instant switching on the case study.
@@ -21,8 +22,8 @@ use ambidex::planner::tasks::{
     SymmetricPlacement, TaskContext,
 };
 use ambidex::planner::{
-    plan, ObjectTrajectory, Planner, PlannerState, PlannerWorkspace, PriorityScheme, RowSpace,
-    StepReport, SupervisorSettings,
+    plan, MainTaskQr, ObjectTrajectory, Planner, PlannerState, PlannerWorkspace, PriorityScheme,
+    RowSpace, StepReport, SupervisorSettings, RANK_TOLERANCE,
 };
 use ambidex::scenario::Scenario;
 use ambidex::spatial::{placement, Placement};
@@ -1094,6 +1095,83 @@ fn truncated_pseudo_inverse_of_dependent_rows_is_a_reflexive_minimum_norm_invers
     }
 }
 
+/// The main task's factorization by blocks ([`MainTaskQr`], what the planner uses) against the
+/// dense [`RowSpace`] on random block-sparse matrices: groups of rows on random columns (groups
+/// sharing a column make one block), some rows combinations of earlier rows of their group, or
+/// more rows than columns. Same rank and conditioning indicator, the same truncated solution
+/// and the same null projector `Z Zᵀ = I − Ĵ⁺Ĵ`.
+#[test]
+fn main_task_blocks_factorize_like_the_dense_row_space() {
+    let mut rng = ChaCha8Rng::seed_from_u64(25);
+    let mut dropped = 0;
+    for trial in 0..300 {
+        let n = rng.random_range(3..=16);
+        let mut groups: Vec<(Vec<usize>, Vec<usize>)> = Vec::new();
+        let mut rows: Vec<DVector<f64>> = Vec::new();
+        for _ in 0..rng.random_range(1..=4) {
+            let cols: Vec<usize> = (0..n).filter(|_| rng.random_bool(0.3)).collect();
+            if cols.is_empty() {
+                continue;
+            }
+            let first = rows.len();
+            for r in 0..rng.random_range(1..=4) {
+                let row = if r >= 2 && rng.random_bool(0.4) {
+                    let (a, b) = (rng.random_range(-2.0..2.0), rng.random_range(-2.0..2.0));
+                    &rows[rows.len() - 1] * a + &rows[rows.len() - 2] * b
+                } else {
+                    let mut row = DVector::zeros(n);
+                    for &c in &cols {
+                        row[c] = rng.random_range(-1.0..1.0);
+                    }
+                    row
+                };
+                rows.push(row);
+            }
+            groups.push(((first..rows.len()).collect(), cols));
+        }
+        let m = rows.len();
+        if m == 0 {
+            continue;
+        }
+        let j = DMatrix::from_fn(m, n, |r, c| rows[r][c]);
+        let w_is = DVector::from_fn(n, |_, _| 1.0 / rng.random_range(0.2..5.0f64).sqrt());
+        let jh = DMatrix::from_fn(m, n, |r, c| j[(r, c)] * w_is[c]);
+        let mut qr = MainTaskQr::from_row_groups(n, &groups, RANK_TOLERANCE);
+        qr.factorize(&j, &w_is);
+        let mut rs = RowSpace::new(n, m, RANK_TOLERANCE);
+        let rank = rs.add_rows(&jh, m, true, 0.0, 1.0);
+        dropped += m - rank;
+        assert_eq!(qr.rank(), rank, "trial {trial}");
+        assert_eq!(qr.nullity(), n - rank, "trial {trial}");
+        assert!(
+            (qr.min_ratio - rs.first_block_min_ratio).abs() < 1e-9,
+            "trial {trial}: {} vs {}",
+            qr.min_ratio,
+            rs.first_block_min_ratio
+        );
+        let b = DVector::from_fn(m, |_, _| rng.random_range(-1.0..1.0));
+        let (mut y_qr, mut y_rs) = (DVector::zeros(n), DVector::zeros(n));
+        qr.solve(&b, &mut y_qr);
+        rs.solve_first_block(&b, &mut y_rs);
+        assert!(
+            (&y_qr - &y_rs).norm() <= 1e-9 * y_rs.norm().max(1.0),
+            "trial {trial}: {y_qr} vs {y_rs}"
+        );
+        let x = DVector::from_fn(n, |_, _| rng.random_range(-1.0..1.0));
+        let mut z = vec![0.0; n];
+        qr.reduce(x.as_slice(), &mut z);
+        let mut px = DVector::zeros(n);
+        qr.expand_add(&z, px.as_mut_slice());
+        let mut expected = x.clone();
+        rs.project_out(expected.as_mut_slice());
+        assert!(
+            (&px - &expected).norm() <= 1e-9 * x.norm(),
+            "trial {trial}: Z Zᵀ x = {px} vs {expected}"
+        );
+    }
+    assert!(dropped > 50, "only {dropped} dependent rows in all trials");
+}
+
 /// `solve_first_block` with a dependent row (its documented truncated solution): the kept
 /// rows are met exactly and the dropped row is ignored — J J† is not symmetric, so it is not
 /// the least-squares (Moore-Penrose) solution for an inconsistent right-hand side.
@@ -1713,6 +1791,46 @@ fn pinch_planner(
         })],
         trajectory: ObjectTrajectory::hold(MotionSpace::Planar, &Placement::identity()),
         desired_compressions: state.delta_l.clone(),
+    }
+}
+
+/// A main task with dependent rows (the pinch with finger 0 listed twice, the copy's contact
+/// locked: its x, y rows repeat finger 0's and its ω_z row is zero) is reported singular at
+/// every step and solved on its independent rows: the object pose error of every finger stays
+/// at zero while a secondary task moves a free joint, and every rate stays finite, with the
+/// exact and with the damped inverse.
+#[test]
+fn a_dependent_main_task_is_reported_and_met_on_its_independent_rows() {
+    let (model, mut grasp, mut state) = pinch();
+    let mut copy = grasp.fingers[0].clone();
+    copy.name = "-x copy".into();
+    copy.mask = ContactMask::new(&[]);
+    grasp.fingers.push(copy);
+    state.eta.push(state.eta[0]);
+    state.delta_l.push(state.delta_l[0]);
+    for damping in [0.0, 1e-3] {
+        let mut p = pinch_planner(&grasp, &state, 0.3, false, 20.0, PriorityScheme::Successive);
+        p.damping = damping;
+        let mut ws = PlannerWorkspace::new(&model, &grasp, &p);
+        let mut st = p.initial_state(&grasp, &state);
+        for k in 0..100 {
+            let report = p.step(&model, &grasp, &mut ws, &mut st).unwrap();
+            let ratio = report
+                .singular_ratio
+                .expect("a singular main task is reported");
+            assert!(ratio < 1e-9, "λ = {damping}, step {k}: ratio {ratio:e}");
+            assert!(st.q_tilde_dot.iter().all(|x| x.is_finite()));
+            assert!(
+                ws.e_o.amax() < 1e-9,
+                "λ = {damping}, step {k}: object pose error {}",
+                ws.e_o
+            );
+        }
+        assert!(
+            st.grasp.q[Z0] > 0.1,
+            "λ = {damping}: the task on q[{Z0}] did not move it ({})",
+            st.grasp.q[Z0]
+        );
     }
 }
 

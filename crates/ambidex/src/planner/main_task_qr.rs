@@ -13,9 +13,8 @@
 //!   and the unit vectors of the columns no finger touches. The main task's null projector is
 //!   `N(J̃) = W^{-1/2} Z Zᵀ W^{1/2}`, so the secondary tasks and the constraint gradient of
 //!   (28)-(31), which act inside N(J̃), are composed in the p = n − rank(J̃) coordinates of Z
-//!   (8 of the case study's 20). Z is never formed: `Zᵀx` is the tail of `Q_bᵀ x_b` block by
-//!   block (skipped where x is zero, as a secondary task's row mostly is), and `Z v` is
-//!   `Q_b [0; v_b]`.
+//!   (8 of the case study's 20). Z is kept block by block and by rows, so `Zᵀx` costs one
+//!   short axpy per non-zero entry of x (a secondary task's row has a few).
 
 use nalgebra::{DMatrix, DVector};
 
@@ -44,6 +43,9 @@ struct Block {
     kept: Vec<bool>,
     /// Number of kept rows.
     rank: usize,
+    /// The block's part of Z, `Q_b [0; I]`, by rows: entry (i, t) at `i · n_b + t`,
+    /// t < n_b − rank (n_b × n_b).
+    null_basis: Vec<f64>,
     /// Scratch: one column of the block (n_b).
     work: Vec<f64>,
 }
@@ -124,6 +126,7 @@ impl MainTaskQr {
                     r: vec![0.0; capacity * m],
                     kept: vec![false; m],
                     rank: 0,
+                    null_basis: vec![0.0; nc * nc],
                     work: vec![0.0; nc],
                     rows,
                     columns,
@@ -149,6 +152,7 @@ impl MainTaskQr {
             self.min_ratio = self
                 .min_ratio
                 .min(b.factorize(j, w_inv_sqrt, self.tolerance));
+            b.form_null_basis();
         }
         self.nullity = self.free_columns.len()
             + self
@@ -180,23 +184,18 @@ impl MainTaskQr {
 
     /// `out = Zᵀ x`: a vector of q̃'s W-scaled coordinates (n) in the coordinates of Z (the
     /// first p entries of `out`).
-    pub fn reduce(&mut self, x: &[f64], out: &mut [f64]) {
+    pub fn reduce(&self, x: &[f64], out: &mut [f64]) {
         let mut t = 0;
-        for b in &mut self.blocks {
-            let (rank, nc) = (b.rank, b.columns.len());
-            let tail = &mut out[t..t + nc - rank];
-            for (w, &c) in b.work.iter_mut().zip(&b.columns) {
-                *w = x[c];
-            }
-            if b.work.iter().all(|w| *w == 0.0) {
-                tail.fill(0.0);
-            } else {
-                for k in 0..rank {
-                    b.reflect(k);
+        for b in &self.blocks {
+            let p = b.nullity();
+            let out = &mut out[t..t + p];
+            out.fill(0.0);
+            for (i, &c) in b.columns.iter().enumerate() {
+                if x[c] != 0.0 {
+                    axpy(x[c], b.null_row(i), out);
                 }
-                tail.copy_from_slice(&b.work[rank..]);
             }
-            t += nc - rank;
+            t += p;
         }
         for &c in &self.free_columns {
             out[t] = x[c];
@@ -205,17 +204,14 @@ impl MainTaskQr {
     }
 
     /// `y ← y + Z v`, v in the coordinates of Z (its first p entries).
-    pub fn expand_add(&mut self, v: &[f64], y: &mut [f64]) {
+    pub fn expand_add(&self, v: &[f64], y: &mut [f64]) {
         let mut t = 0;
-        for b in &mut self.blocks {
-            let (rank, nc) = (b.rank, b.columns.len());
-            b.work[..rank].fill(0.0);
-            b.work[rank..].copy_from_slice(&v[t..t + nc - rank]);
-            b.apply_q();
-            for (w, &c) in b.work.iter().zip(&b.columns) {
-                y[c] += w;
+        for b in &self.blocks {
+            let p = b.nullity();
+            for (i, &c) in b.columns.iter().enumerate() {
+                y[c] += dot(b.null_row(i), &v[t..t + p]);
             }
-            t += nc - rank;
+            t += p;
         }
         for &c in &self.free_columns {
             y[c] += v[t];
@@ -264,8 +260,9 @@ impl Block {
                 v.fill(0.0);
                 v[k..end].copy_from_slice(&self.work[k..end]);
                 v[k] -= alpha;
+                let inv = 1.0 / norm_v;
                 for x in &mut v[k..end] {
-                    *x /= norm_v;
+                    *x *= inv;
                 }
                 self.ends[k] = end;
                 self.r[i * cap + k] = alpha;
@@ -292,6 +289,42 @@ impl Block {
         self.apply_q();
         for (&c, x) in self.columns.iter().zip(&self.work) {
             out[c] = *x;
+        }
+    }
+
+    /// n_b − rank, the block's share of the columns of Z.
+    fn nullity(&self) -> usize {
+        self.columns.len() - self.rank
+    }
+
+    /// Row i of the block's part of Z.
+    fn null_row(&self, i: usize) -> &[f64] {
+        let nc = self.columns.len();
+        &self.null_basis[i * nc..i * nc + self.nullity()]
+    }
+
+    /// `Q_b [0; I] = H_0 ⋯ H_{rank−1} [0; I]` by rows, one reflector at a time for all its
+    /// columns: `Z ← Z − 2 v (vᵀ Z)`.
+    fn form_null_basis(&mut self) {
+        let (nc, p, rank) = (self.columns.len(), self.nullity(), self.rank);
+        for (i, row) in self.null_basis.chunks_exact_mut(nc).enumerate() {
+            row[..p].fill(0.0);
+            if i >= rank {
+                row[i - rank] = 1.0;
+            }
+        }
+        let s = &mut self.work[..p];
+        for k in (0..rank).rev() {
+            // v_k and the rows of Z it touches, k..ends[k].
+            let v = &self.reflectors[k * nc + k..k * nc + self.ends[k]];
+            let rows = &mut self.null_basis[k * nc..self.ends[k] * nc];
+            s.fill(0.0);
+            for (vi, row) in v.iter().zip(rows.chunks_exact(nc)) {
+                axpy(*vi, &row[..p], s);
+            }
+            for (vi, row) in v.iter().zip(rows.chunks_exact_mut(nc)) {
+                axpy(-2.0 * vi, s, &mut row[..p]);
+            }
         }
     }
 

@@ -169,8 +169,9 @@ impl RowSpace {
             && self.rank < self.q.ncols().min(len);
         if keep {
             let col = &mut self.q.as_mut_slice()[self.rank * n..self.rank * n + len];
+            let inv = 1.0 / norm;
             for (c, v) in col.iter_mut().zip(x.iter()) {
-                *c = v / norm;
+                *c = v * inv;
             }
             self.alpha[self.rank] = weight * norm * norm / (norm * norm + lambda * lambda);
             self.rank += 1;
