@@ -32,10 +32,8 @@ struct Block {
     columns: Vec<usize>,
     /// Room for basis vectors: min(n_b, m_b).
     capacity: usize,
-    /// The Householder vector v_k of `H_k = I − 2 v_k v_kᵀ` at `[k n_b, (k + 1) n_b)` (unit
-    /// norm, zero outside entries `k..ends[k]`), k < rank.
-    reflectors: Vec<f64>,
-    ends: Vec<usize>,
+    /// The Householder vectors v_k, k < rank.
+    reflectors: Reflectors,
     /// R: row i of the block is `Σ_k R_ki q_k` (q_k the k-th column of Q_b), R_ki at
     /// `i · capacity + k`.
     r: Vec<f64>,
@@ -43,7 +41,7 @@ struct Block {
     kept: Vec<bool>,
     /// Number of kept rows.
     rank: usize,
-    /// The block's part of Z, `Q_b [0; I]`, by rows: entry (i, t) at `i · n_b + t`,
+    /// The block's part of Z, `Q_b [0; I]`: column t at `[t n_b, (t + 1) n_b)`,
     /// t < n_b − rank (n_b × n_b).
     null_basis: Vec<f64>,
     /// Scratch: one column of the block (n_b).
@@ -121,8 +119,11 @@ impl MainTaskQr {
                 let capacity = nc.min(m);
                 Block {
                     capacity,
-                    reflectors: vec![0.0; nc * capacity],
-                    ends: vec![0; capacity],
+                    reflectors: Reflectors {
+                        data: vec![0.0; nc * capacity],
+                        ends: vec![0; capacity],
+                        len: nc,
+                    },
                     r: vec![0.0; capacity * m],
                     kept: vec![false; m],
                     rank: 0,
@@ -190,9 +191,12 @@ impl MainTaskQr {
             let p = b.nullity();
             let out = &mut out[t..t + p];
             out.fill(0.0);
+            let nc = b.columns.len();
             for (i, &c) in b.columns.iter().enumerate() {
                 if x[c] != 0.0 {
-                    axpy(x[c], b.null_row(i), out);
+                    for (o, z) in out.iter_mut().zip(b.null_basis[i..].iter().step_by(nc)) {
+                        *o += x[c] * z;
+                    }
                 }
             }
             t += p;
@@ -208,8 +212,10 @@ impl MainTaskQr {
         let mut t = 0;
         for b in &self.blocks {
             let p = b.nullity();
+            let nc = b.columns.len();
             for (i, &c) in b.columns.iter().enumerate() {
-                y[c] += dot(b.null_row(i), &v[t..t + p]);
+                let row = b.null_basis[i..].iter().step_by(nc);
+                y[c] += row.zip(&v[t..t + p]).map(|(z, vt)| z * vt).sum::<f64>();
             }
             t += p;
         }
@@ -224,7 +230,7 @@ impl Block {
     /// Householder QR of this block of Ĵᵀ, row by row of Ĵ; returns the smallest
     /// independent-part ratio of its rows.
     fn factorize(&mut self, j: &DMatrix<f64>, w_inv_sqrt: &DVector<f64>, tolerance: f64) -> f64 {
-        let (nc, cap, m) = (self.columns.len(), self.capacity, j.nrows());
+        let (cap, m) = (self.capacity, j.nrows());
         let (j, w) = (j.as_slice(), w_inv_sqrt.as_slice());
         self.rank = 0;
         let mut min_ratio = 1.0f64;
@@ -237,7 +243,7 @@ impl Block {
             // Q_bᵀ row = H_{r−1} ⋯ H_0 row: the first `rank` entries are the row's coordinates
             // on the kept basis, the rest its part independent of the rows before it.
             for k in 0..self.rank {
-                self.reflect(k);
+                self.reflectors.apply(k, &mut self.work);
             }
             let k = self.rank;
             let rest = norm(&self.work[k..]);
@@ -250,21 +256,7 @@ impl Block {
                 let x_k = self.work[k];
                 let alpha = if x_k >= 0.0 { -rest } else { rest };
                 let norm_v = (2.0 * rest * (rest + x_k.abs())).sqrt();
-                let end = k
-                    + 1
-                    + self.work[k + 1..]
-                        .iter()
-                        .rposition(|x| *x != 0.0)
-                        .map_or(0, |e| e + 1);
-                let v = &mut self.reflectors[k * nc..(k + 1) * nc];
-                v.fill(0.0);
-                v[k..end].copy_from_slice(&self.work[k..end]);
-                v[k] -= alpha;
-                let inv = 1.0 / norm_v;
-                for x in &mut v[k..end] {
-                    *x *= inv;
-                }
-                self.ends[k] = end;
+                self.reflectors.set(k, &self.work, alpha, norm_v);
                 self.r[i * cap + k] = alpha;
                 self.rank += 1;
             }
@@ -297,33 +289,18 @@ impl Block {
         self.columns.len() - self.rank
     }
 
-    /// Row i of the block's part of Z.
-    fn null_row(&self, i: usize) -> &[f64] {
-        let nc = self.columns.len();
-        &self.null_basis[i * nc..i * nc + self.nullity()]
-    }
-
-    /// `Q_b [0; I] = H_0 ⋯ H_{rank−1} [0; I]` by rows, one reflector at a time for all its
-    /// columns: `Z ← Z − 2 v (vᵀ Z)`.
+    /// `Q_b [0; I] = H_0 ⋯ H_{rank−1} [0; I]`, one reflector at a time for all the columns
+    /// (independent of each other).
     fn form_null_basis(&mut self) {
-        let (nc, p, rank) = (self.columns.len(), self.nullity(), self.rank);
-        for (i, row) in self.null_basis.chunks_exact_mut(nc).enumerate() {
-            row[..p].fill(0.0);
-            if i >= rank {
-                row[i - rank] = 1.0;
-            }
+        let (nc, rank) = (self.columns.len(), self.rank);
+        let columns = &mut self.null_basis[..nc * (nc - rank)];
+        for (t, col) in columns.chunks_exact_mut(nc).enumerate() {
+            col.fill(0.0);
+            col[rank + t] = 1.0;
         }
-        let s = &mut self.work[..p];
         for k in (0..rank).rev() {
-            // v_k and the rows of Z it touches, k..ends[k].
-            let v = &self.reflectors[k * nc + k..k * nc + self.ends[k]];
-            let rows = &mut self.null_basis[k * nc..self.ends[k] * nc];
-            s.fill(0.0);
-            for (vi, row) in v.iter().zip(rows.chunks_exact(nc)) {
-                axpy(*vi, &row[..p], s);
-            }
-            for (vi, row) in v.iter().zip(rows.chunks_exact_mut(nc)) {
-                axpy(-2.0 * vi, s, &mut row[..p]);
+            for col in columns.chunks_exact_mut(nc) {
+                self.reflectors.apply(k, col);
             }
         }
     }
@@ -331,15 +308,49 @@ impl Block {
     /// `work ← Q_b work = H_0 ⋯ H_{rank−1} work`.
     fn apply_q(&mut self) {
         for k in (0..self.rank).rev() {
-            self.reflect(k);
+            self.reflectors.apply(k, &mut self.work);
         }
     }
+}
 
-    /// `work ← H_k work = (I − 2 v_k v_kᵀ) work`, over the entries where v_k is not zero.
-    fn reflect(&mut self, k: usize) {
-        let nc = self.columns.len();
-        let v = &self.reflectors[k * nc + k..k * nc + self.ends[k]];
-        let x = &mut self.work[k..self.ends[k]];
+/// Householder vectors v_k of `H_k = I − 2 v_k v_kᵀ` (unit norm), each kept over the entries
+/// `k..end_k` outside which it is zero.
+#[derive(Debug, Clone)]
+struct Reflectors {
+    /// v_k at `[k len, (k + 1) len)`, entries k..end_k valid.
+    data: Vec<f64>,
+    /// end_k.
+    ends: Vec<usize>,
+    /// The vectors' length n_b.
+    len: usize,
+}
+
+impl Reflectors {
+    /// v_k = (x − α e_k)/‖x − α e_k‖ from the entries k.. of x, ending after its last non-zero.
+    fn set(&mut self, k: usize, x: &[f64], alpha: f64, norm: f64) {
+        let end = k
+            + 1
+            + x[k + 1..]
+                .iter()
+                .rposition(|e| *e != 0.0)
+                .map_or(0, |e| e + 1);
+        let v = &mut self.data[k * self.len + k..k * self.len + end];
+        v.copy_from_slice(&x[k..end]);
+        v[0] -= alpha;
+        let inv = 1.0 / norm;
+        for e in v.iter_mut() {
+            *e *= inv;
+        }
+        self.ends[k] = end;
+    }
+
+    /// `x ← H_k x` (x of length n_b).
+    fn apply(&self, k: usize, x: &mut [f64]) {
+        let end = self.ends[k];
+        let (v, x) = (
+            &self.data[k * self.len + k..k * self.len + end],
+            &mut x[k..end],
+        );
         let s = 2.0 * dot(v, x);
         axpy(-s, v, x);
     }
