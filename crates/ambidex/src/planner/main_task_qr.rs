@@ -13,8 +13,8 @@
 //!   and the unit vectors of the columns no finger touches. The main task's null projector is
 //!   `N(J̃) = W^{-1/2} Z Zᵀ W^{1/2}`, so the secondary tasks and the constraint gradient of
 //!   (28)-(31), which act inside N(J̃), are composed in the p = n − rank(J̃) coordinates of Z
-//!   (8 of the case study's 20). Z is kept block by block and by rows, so `Zᵀx` costs one
-//!   short axpy per non-zero entry of x (a secondary task's row has a few).
+//!   (8 of the case study's 20). Z is formed block by block, and `Zᵀx` reads only the rows of
+//!   Z where x is not zero (a secondary task's row has a few non-zero entries).
 
 use nalgebra::{DMatrix, DVector};
 
@@ -30,13 +30,12 @@ struct Block {
     /// Its columns of q̃ in the order the rows first touch them (n_b), so each Householder
     /// vector is zero past the columns of the rows it was made from.
     columns: Vec<usize>,
-    /// Room for basis vectors: min(n_b, m_b).
-    capacity: usize,
     /// The Householder vectors v_k, k < rank.
     reflectors: Reflectors,
-    /// R: row i of the block is `Σ_k R_ki q_k` (q_k the k-th column of Q_b), R_ki at
-    /// `i · capacity + k`.
-    r: Vec<f64>,
+    /// The block's rows of Ĵ as columns (n_b × m_b), each reflected by the Householder
+    /// vectors made before it: its first entries are then its coordinates on the kept basis,
+    /// `row_i = Σ_k R_ki q_k`, ending at the diagonal R_ii (q_k the k-th column of Q_b).
+    a: Vec<f64>,
     /// Whether each row was kept (independent of the rows before it).
     kept: Vec<bool>,
     /// Number of kept rows.
@@ -116,15 +115,15 @@ impl MainTaskQr {
                 let mut seen = vec![false; n];
                 columns.retain(|&c| !std::mem::replace(&mut seen[c], true));
                 let (m, nc) = (rows.len(), columns.len());
+                // Room for min(n_b, m_b) basis vectors.
                 let capacity = nc.min(m);
                 Block {
-                    capacity,
                     reflectors: Reflectors {
                         data: vec![0.0; nc * capacity],
                         ends: vec![0; capacity],
                         len: nc,
                     },
-                    r: vec![0.0; capacity * m],
+                    a: vec![0.0; nc * m],
                     kept: vec![false; m],
                     rank: 0,
                     null_basis: vec![0.0; nc * nc],
@@ -155,12 +154,8 @@ impl MainTaskQr {
                 .min(b.factorize(j, w_inv_sqrt, self.tolerance));
             b.form_null_basis();
         }
-        self.nullity = self.free_columns.len()
-            + self
-                .blocks
-                .iter()
-                .map(|b| b.columns.len() - b.rank)
-                .sum::<usize>();
+        self.nullity =
+            self.free_columns.len() + self.blocks.iter().map(Block::nullity).sum::<usize>();
     }
 
     /// Number of independent rows kept.
@@ -227,37 +222,40 @@ impl MainTaskQr {
 }
 
 impl Block {
-    /// Householder QR of this block of Ĵᵀ, row by row of Ĵ; returns the smallest
+    /// Householder QR of this block of Ĵᵀ, row by row of Ĵ, each reflector applied to all the
+    /// rows after it at once (they are independent of each other); returns the smallest
     /// independent-part ratio of its rows.
     fn factorize(&mut self, j: &DMatrix<f64>, w_inv_sqrt: &DVector<f64>, tolerance: f64) -> f64 {
-        let (cap, m) = (self.capacity, j.nrows());
+        let (nc, m) = (self.columns.len(), j.nrows());
         let (j, w) = (j.as_slice(), w_inv_sqrt.as_slice());
+        for (col, &row) in self.a.chunks_exact_mut(nc).zip(&self.rows) {
+            for (x, &c) in col.iter_mut().zip(&self.columns) {
+                *x = j[c * m + row] * w[c];
+            }
+        }
         self.rank = 0;
         let mut min_ratio = 1.0f64;
         for i in 0..self.rows.len() {
-            let row = self.rows[i];
-            for (x, &c) in self.work.iter_mut().zip(&self.columns) {
-                *x = j[c * m + row] * w[c];
-            }
-            let norm0 = norm(&self.work);
-            // Q_bᵀ row = H_{r−1} ⋯ H_0 row: the first `rank` entries are the row's coordinates
-            // on the kept basis, the rest its part independent of the rows before it.
-            for k in 0..self.rank {
-                self.reflectors.apply(k, &mut self.work);
-            }
+            // Row i reflected by H_0, …, H_{rank−1}: its first `rank` entries are its
+            // coordinates on the kept basis, the rest its part independent of the rows before
+            // it (reflections keep the norm).
+            let (done, later) = self.a.split_at_mut((i + 1) * nc);
+            let col = &mut done[i * nc..];
             let k = self.rank;
-            let rest = norm(&self.work[k..]);
+            let (norm0, rest) = (norm(col), norm(&col[k..]));
             min_ratio = min_ratio.min(if norm0 > 0.0 { rest / norm0 } else { 0.0 });
-            self.r[i * cap..i * cap + k].copy_from_slice(&self.work[..k]);
             self.kept[i] = norm0 > 0.0 && rest > tolerance * norm0;
             if self.kept[i] {
                 // H_k maps the independent part x onto α e_k, v ∝ x − α e_k; the sign of α
                 // avoids cancellation, and ‖x − α e_k‖² = 2 ‖x‖ (‖x‖ + |x_k|).
-                let x_k = self.work[k];
+                let x_k = col[k];
                 let alpha = if x_k >= 0.0 { -rest } else { rest };
                 let norm_v = (2.0 * rest * (rest + x_k.abs())).sqrt();
-                self.reflectors.set(k, &self.work, alpha, norm_v);
-                self.r[i * cap + k] = alpha;
+                self.reflectors.set(k, col, alpha, norm_v);
+                col[k] = alpha;
+                for next in later.chunks_exact_mut(nc) {
+                    self.reflectors.apply(k, next);
+                }
                 self.rank += 1;
             }
         }
@@ -267,13 +265,13 @@ impl Block {
     /// Writes this block's part of the minimum-norm solution into `out`: `Rᵀ z = b` over the
     /// kept rows by forward substitution, then `Q_b [z; 0]`.
     fn solve(&mut self, b: &[f64], out: &mut [f64]) {
-        let cap = self.capacity;
+        let nc = self.columns.len();
         let mut k = 0;
         for (i, &row) in self.rows.iter().enumerate() {
             if !self.kept[i] {
                 continue;
             }
-            let r = &self.r[i * cap..i * cap + k + 1];
+            let r = &self.a[i * nc..i * nc + k + 1];
             self.work[k] = (b[row] - dot(&r[..k], &self.work)) / r[k];
             k += 1;
         }

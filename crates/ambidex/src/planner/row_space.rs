@@ -3,9 +3,9 @@
 //! ordinary one: with Ĵ = J W^{-1/2}, `J† = W⁻¹Jᵀ(JW⁻¹Jᵀ)⁻¹ = W^{-1/2} Ĵ⁺` and the null
 //! projector `N(J) = I − J†J = W^{-1/2}(I − Ĵ⁺Ĵ)W^{1/2}`.
 //!
-//! Rows are added by modified Gram-Schmidt with one re-orthogonalization pass; a row whose
-//! remainder is below `tolerance` times its own norm is dependent on the rows before it and is
-//! dropped (a truncated pseudo-inverse). So the augmented Jacobians of (29) may have more rows
+//! Rows are added by classical Gram-Schmidt with one re-orthogonalization pass (CGS2); a row
+//! whose remainder is below `tolerance` times its own norm is dependent on the rows before it
+//! and is dropped (a truncated pseudo-inverse). So the augmented Jacobians of (29) may have more rows
 //! than q̃ has columns, or dependent rows, and N(J^A) stays a projector. Projectors are never
 //! formed: `N y = y − Q (Qᵀ y)` costs two products with the n × r basis Q.
 //!
@@ -45,8 +45,9 @@ pub struct RowSpace {
     tolerance: f64,
     /// Scratch for one row (n).
     scratch: DVector<f64>,
-    /// Scratch: Gram-Schmidt coefficients of one row (capacity).
+    /// Scratch: Gram-Schmidt coefficients of one row, and of one pass (capacity).
     coeffs: DVector<f64>,
+    dots: DVector<f64>,
     /// Scratch: the triangular solve of the first block (capacity).
     z: DVector<f64>,
     /// Smallest kept remainder norm over the rows' own norms, of the first block (a
@@ -69,6 +70,7 @@ impl RowSpace {
             tolerance,
             scratch: DVector::zeros(n),
             coeffs: DVector::zeros(capacity),
+            dots: DVector::zeros(capacity),
             z: DVector::zeros(capacity),
             first_block_min_ratio: 1.0,
         }
@@ -144,8 +146,9 @@ impl RowSpace {
     /// Gram-Schmidt coefficients left in `coeffs`.
     fn add_scratch(&mut self, reference_norm: f64, lambda: f64, weight: f64) -> (bool, f64) {
         let (n, len) = (self.q.nrows(), self.len);
-        // Modified Gram-Schmidt, repeated once when the first pass cancelled most of the
-        // row ("twice is enough", Kahan-Parlett): the second pass restores orthogonality.
+        // Classical Gram-Schmidt, repeated once when the first pass cancelled most of the
+        // row ("twice is enough", Kahan-Parlett; CGS2): the second pass restores
+        // orthogonality, and a pass's dot products do not wait on each other.
         self.coeffs.fill(0.0);
         let x = &mut self.scratch.as_mut_slice()[..len];
         let mut before = x.iter().map(|v| v * v).sum::<f64>().sqrt();
@@ -153,10 +156,11 @@ impl RowSpace {
         for _ in 0..2 {
             let q = self.q.as_slice();
             for k in 0..self.rank {
-                let col = &q[k * n..k * n + len];
-                let d = dot(col, x);
-                axpy(-d, col, x);
-                self.coeffs[k] += d;
+                self.dots[k] = dot(&q[k * n..k * n + len], x);
+            }
+            for k in 0..self.rank {
+                axpy(-self.dots[k], &q[k * n..k * n + len], x);
+                self.coeffs[k] += self.dots[k];
             }
             norm = x.iter().map(|v| v * v).sum::<f64>().sqrt();
             if norm > 0.5 * before {
