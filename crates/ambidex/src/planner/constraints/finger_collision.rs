@@ -17,6 +17,39 @@ pub enum FingerPoints {
     OnObject(Placement),
 }
 
+/// A finger's point and, for [`FingerPoints::OnObject`], its derivative with respect to ξ_i.
+type FingerPoint = (Vector3<f64>, Option<Matrix3x2<f64>>);
+
+/// How many fingers' points one pass over the pairs keeps; the points of fingers past these
+/// are recomputed for each pair (the same values, only slower).
+const KEPT_POINTS: usize = 8;
+
+/// The fingers' points of one pass over the pairs, each computed once.
+struct PointCache<'c, 'a> {
+    constraint: &'c FingerCollision,
+    ctx: &'c TaskContext<'a>,
+    kept: [Option<FingerPoint>; KEPT_POINTS],
+}
+
+impl<'c, 'a> PointCache<'c, 'a> {
+    fn new(constraint: &'c FingerCollision, ctx: &'c TaskContext<'a>) -> Self {
+        Self {
+            constraint,
+            ctx,
+            kept: [None; KEPT_POINTS],
+        }
+    }
+
+    /// Finger i's point.
+    fn get(&mut self, i: usize) -> FingerPoint {
+        let (constraint, ctx) = (self.constraint, self.ctx);
+        match self.kept.get_mut(i) {
+            Some(slot) => *slot.get_or_insert_with(|| constraint.point(ctx, i)),
+            None => constraint.point(ctx, i),
+        }
+    }
+}
+
 /// Finger collision avoidance (76)-(77): over every pair of fingers,
 /// `c_{ii'} = k_{ii'} (d_s − d_{ii'}) / d_{ii'}²` when they are closer than d_s, else 0.
 #[derive(Debug, Clone)]
@@ -45,7 +78,7 @@ impl FingerCollision {
     }
 
     /// Finger i's point and, for [`FingerPoints::OnObject`], its derivative with respect to ξ_i.
-    fn point(&self, ctx: &TaskContext, i: usize) -> (Vector3<f64>, Option<Matrix3x2<f64>>) {
+    fn point(&self, ctx: &TaskContext, i: usize) -> FingerPoint {
         match &self.points {
             FingerPoints::TipFrames => (ctx.kinematics.fingers[i].finger_position, None),
             FingerPoints::OnObject(object) => {
@@ -67,10 +100,11 @@ impl FingerCollision {
     /// The smallest distance between two fingers' points (m).
     pub fn min_point_distance(&self, ctx: &TaskContext) -> f64 {
         let n = ctx.grasp.fingers.len();
+        let mut points = PointCache::new(self, ctx);
         let mut min = f64::INFINITY;
         for i in 0..n {
             for k in i + 1..n {
-                min = min.min((self.point(ctx, i).0 - self.point(ctx, k).0).norm());
+                min = min.min((points.get(i).0 - points.get(k).0).norm());
             }
         }
         min
@@ -100,11 +134,12 @@ impl Constraint for FingerCollision {
 
     fn cost(&self, ctx: &TaskContext) -> f64 {
         let n = ctx.grasp.fingers.len();
+        let mut points = PointCache::new(self, ctx);
         let mut c = 0.0;
         for i in 0..n {
-            let p_i = self.point(ctx, i).0;
+            let p_i = points.get(i).0;
             for k in i + 1..n {
-                c += self.term((p_i - self.point(ctx, k).0).norm()).0;
+                c += self.term((p_i - points.get(k).0).norm()).0;
             }
         }
         c
@@ -119,11 +154,12 @@ impl Constraint for FingerCollision {
     fn add_gradient(&self, ctx: &TaskContext, scale: f64, gradient: &mut DVector<f64>) -> f64 {
         let n = ctx.grasp.fingers.len();
         let jf = &ctx.kinematics.finger_jacobians;
+        let mut points = PointCache::new(self, ctx);
         let mut cost = 0.0;
         for i in 0..n {
-            let (p_i, d_i) = self.point(ctx, i);
+            let (p_i, d_i) = points.get(i);
             for k in i + 1..n {
-                let (p_k, d_k) = self.point(ctx, k);
+                let (p_k, d_k) = points.get(k);
                 let diff = p_i - p_k;
                 let d = diff.norm();
                 let (c, dc_dd) = self.term(d);
