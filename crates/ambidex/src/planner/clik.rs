@@ -700,7 +700,8 @@ fn damped_rows_solve(
             gram[(i, k)] = dot(row(i), row(k)) + if i == k { lambda * lambda } else { 0.0 };
         }
     }
-    // Cholesky G = L Lᵀ in the lower triangle; a zero pivot marks a dropped row.
+    // Cholesky G = L Lᵀ in the lower triangle, the diagonal holding 1/L_jj; a zero there
+    // marks a dropped row.
     let max_diag = (0..dim)
         .map(|j| gram[(j, j)])
         .fold(f64::MIN_POSITIVE, f64::max);
@@ -710,43 +711,38 @@ fn damped_rows_solve(
             d -= gram[(j, k)] * gram[(j, k)];
         }
         // A pivot below 1e-12 of the largest diagonal is a dependent row: dropped.
-        let pivot = if d > 1e-12 * max_diag { d.sqrt() } else { 0.0 };
-        gram[(j, j)] = pivot;
+        let inv_pivot = if d > 1e-12 * max_diag {
+            1.0 / d.sqrt()
+        } else {
+            0.0
+        };
+        gram[(j, j)] = inv_pivot;
         for i in j + 1..dim {
             let mut s = gram[(i, j)];
             for k in 0..j {
                 s -= gram[(i, k)] * gram[(j, k)];
             }
-            gram[(i, j)] = if pivot > 0.0 { s / pivot } else { 0.0 };
+            gram[(i, j)] = s * inv_pivot;
         }
     }
-    // Solve L z = r, then Lᵀ x = z, in `x`.
-    let m = dim;
-    for i in 0..m {
+    // Solve L z = r, then Lᵀ x = z, in `x` (a dropped row's entry is 0).
+    for i in 0..dim {
         let mut s = r[i];
         for k in 0..i {
             s -= gram[(i, k)] * x[k];
         }
-        x[i] = if gram[(i, i)] > 0.0 {
-            s / gram[(i, i)]
-        } else {
-            0.0
-        };
+        x[i] = s * gram[(i, i)];
     }
-    for i in (0..m).rev() {
+    for i in (0..dim).rev() {
         let mut s = x[i];
-        for k in i + 1..m {
+        for k in i + 1..dim {
             s -= gram[(k, i)] * x[k];
         }
-        x[i] = if gram[(i, i)] > 0.0 {
-            s / gram[(i, i)]
-        } else {
-            0.0
-        };
+        x[i] = s * gram[(i, i)];
     }
     let u = &mut u[..len];
     u.fill(0.0);
-    for (i, xi) in x.iter().enumerate().take(m) {
+    for (i, xi) in x.iter().enumerate().take(dim) {
         axpy(*xi, row(i), u);
     }
 }
