@@ -80,6 +80,12 @@ pub fn euler_xyz_from_rotation(r: &Matrix3<f64>) -> Vector3<f64> {
 #[inline]
 pub fn axis_angle(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
     let (s, c) = angle.sin_cos();
+    axis_angle_from_sin_cos(axis, s, c)
+}
+
+/// [`axis_angle`] from the angle's sine `s` and cosine `c`.
+#[inline]
+pub fn axis_angle_from_sin_cos(axis: &Vector3<f64>, s: f64, c: f64) -> Matrix3<f64> {
     let t = 1.0 - c;
     let (x, y, z) = (axis.x, axis.y, axis.z);
     Matrix3::new(

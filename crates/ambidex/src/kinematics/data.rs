@@ -14,6 +14,10 @@ pub struct KinematicsData {
     /// Placement of each named frame in Σ_b (nframes). Written by
     /// [`super::forward_kinematics`].
     pub frame_placements: Vec<Placement>,
+    /// (sin q_j, cos q_j) of each joint coordinate (nq), a revolute joint's rotation being made
+    /// of them (the simplified manipulability (73) reads them too). Written by
+    /// [`super::forward_kinematics`].
+    pub joint_sin_cos: Vec<(f64, f64)>,
 }
 
 impl KinematicsData {
@@ -23,6 +27,7 @@ impl KinematicsData {
             joint_placements: vec![Placement::identity(); model.nq()],
             joint_axes: vec![Vector3::zeros(); model.nq()],
             frame_placements: vec![Placement::identity(); model.frames.len()],
+            joint_sin_cos: vec![(0.0, 1.0); model.nq()],
         }
     }
 }

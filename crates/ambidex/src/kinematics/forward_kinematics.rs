@@ -2,7 +2,7 @@ use nalgebra::{DVector, Translation3};
 
 use super::KinematicsData;
 use crate::model::{JointKind, Model, ModelError};
-use crate::spatial::{axis_angle, placement, Placement};
+use crate::spatial::{axis_angle_from_sin_cos, placement, Placement};
 
 /// Forward kinematics (1)-(2): the placement in Σ_b of every joint frame and named frame at
 /// configuration `q`, written into `data`. Allocates nothing.
@@ -16,8 +16,13 @@ pub fn forward_kinematics(
     model.check_len("q", q.len())?;
     for (i, joint) in model.joints.iter().enumerate() {
         let axis = joint.axis.into_inner();
+        let (s, c) = q[i].sin_cos();
+        data.joint_sin_cos[i] = (s, c);
         let motion = match joint.kind {
-            JointKind::Revolute => placement(axis_angle(&axis, q[i]), nalgebra::Vector3::zeros()),
+            JointKind::Revolute => placement(
+                axis_angle_from_sin_cos(&axis, s, c),
+                nalgebra::Vector3::zeros(),
+            ),
             JointKind::Prismatic => Placement::from_parts(
                 Translation3::from(axis * q[i]),
                 nalgebra::Rotation3::identity(),

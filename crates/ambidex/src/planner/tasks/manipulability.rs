@@ -63,16 +63,17 @@ impl Manipulability {
     ) -> f64 {
         match &self.index {
             ManipulabilityIndex::Simplified(groups) => {
-                let q = &ctx.state.q;
-                let Some((jac, row, scale)) = gradient else {
-                    return groups[i].iter().map(|j| 0.5 * q[j.0].sin().powi(2)).sum();
-                };
+                // sin q_j and cos q_j as the forward kinematics found them.
+                let sin_cos = &ctx.kinematics.kinematics.joint_sin_cos;
                 let mut w = 0.0;
+                let mut gradient = gradient;
                 for j in &groups[i] {
-                    // ½ sin² q and its derivative sin q cos q, from one sin_cos.
-                    let (s, c) = q[j.0].sin_cos();
+                    let (s, c) = sin_cos[j.0];
                     w += 0.5 * s * s;
-                    jac[(row, j.0)] += scale * s * c;
+                    if let Some((jac, row, scale)) = gradient.as_mut() {
+                        // ∂(½ sin² q)/∂q = sin q cos q.
+                        jac[(*row, j.0)] += *scale * s * c;
+                    }
                 }
                 w
             }
