@@ -107,11 +107,8 @@ impl RowSpace {
             for c in 0..self.len {
                 self.scratch[c] = rows[(i, c)];
             }
-            let norm0 = self.scratch.as_slice()[..self.len]
-                .iter()
-                .map(|x| x * x)
-                .sum::<f64>()
-                .sqrt();
+            let row = &self.scratch.as_slice()[..self.len];
+            let norm0 = dot(row, row).sqrt();
             let (keep, norm) = self.add_scratch(norm0, lambda, weight);
             if first && self.first_block.len() < self.r.ncols() {
                 let ratio = if norm0 > 0.0 { norm / norm0 } else { 0.0 };
@@ -151,7 +148,7 @@ impl RowSpace {
         // orthogonality, and a pass's dot products do not wait on each other.
         self.coeffs.fill(0.0);
         let x = &mut self.scratch.as_mut_slice()[..len];
-        let mut before = x.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let mut before = dot(x, x).sqrt();
         let mut norm = before;
         for _ in 0..2 {
             let q = self.q.as_slice();
@@ -162,7 +159,7 @@ impl RowSpace {
                 axpy(-self.dots[k], &q[k * n..k * n + len], x);
                 self.coeffs[k] += self.dots[k];
             }
-            norm = x.iter().map(|v| v * v).sum::<f64>().sqrt();
+            norm = dot(x, x).sqrt();
             if norm > 0.5 * before {
                 break;
             }
