@@ -36,8 +36,9 @@ struct Block {
     /// vectors made before it: its first entries are then its coordinates on the kept basis,
     /// `row_i = Σ_k R_ki q_k`, ending at the diagonal R_ii (q_k the k-th column of Q_b).
     a: Vec<f64>,
-    /// Whether each row was kept (independent of the rows before it).
+    /// Whether each row was kept (independent of the rows before it), and 1/R_ii if so.
     kept: Vec<bool>,
+    inv_diagonal: Vec<f64>,
     /// Number of kept rows.
     rank: usize,
     /// The block's part of Z, `Q_b [0; I]`: column t at `[t n_b, (t + 1) n_b)`,
@@ -125,6 +126,7 @@ impl MainTaskQr {
                     },
                     a: vec![0.0; nc * m],
                     kept: vec![false; m],
+                    inv_diagonal: vec![0.0; m],
                     rank: 0,
                     null_basis: vec![0.0; nc * nc],
                     work: vec![0.0; nc],
@@ -253,6 +255,7 @@ impl Block {
                 let norm_v = (2.0 * rest * (rest + x_k.abs())).sqrt();
                 self.reflectors.set(k, col, alpha, norm_v);
                 col[k] = alpha;
+                self.inv_diagonal[i] = 1.0 / alpha;
                 for next in later.chunks_exact_mut(nc) {
                     self.reflectors.apply(k, next);
                 }
@@ -271,8 +274,8 @@ impl Block {
             if !self.kept[i] {
                 continue;
             }
-            let r = &self.a[i * nc..i * nc + k + 1];
-            self.work[k] = (b[row] - dot(&r[..k], &self.work)) / r[k];
+            let r = &self.a[i * nc..i * nc + k];
+            self.work[k] = (b[row] - dot(r, &self.work)) * self.inv_diagonal[i];
             k += 1;
         }
         self.work[k..].fill(0.0);
