@@ -28,6 +28,7 @@ pub fn vee(m: &Matrix3<f64>) -> Vector3<f64> {
 /// Rotation from XYZ Euler angles: `R(θ) = R_x(θ₁) R_y(θ₂) R_z(θ₃)`, the parametrization of the
 /// ball-and-socket contact pair R^{k_i}_{c_i}(θ_i) of Section II-B, also used for object
 /// orientation in the pose vector x_o of (26).
+#[inline]
 pub fn euler_xyz(theta: &Vector3<f64>) -> Matrix3<f64> {
     let (s1, c1) = theta.x.sin_cos();
     let (s2, c2) = theta.y.sin_cos();
@@ -49,6 +50,7 @@ pub fn euler_xyz(theta: &Vector3<f64>) -> Matrix3<f64> {
 /// rotation is relative to (the finger frame Σ_f for the contact pair, (15) and (19)).
 ///
 /// Columns: `e_x`, `R_x(θ₁) e_y`, `R_x(θ₁) R_y(θ₂) e_z`. Singular where `cos θ₂ = 0`.
+#[inline]
 pub fn euler_xyz_rate_map(theta: &Vector3<f64>) -> Matrix3<f64> {
     let (s1, c1) = theta.x.sin_cos();
     let (s2, c2) = theta.y.sin_cos();
@@ -124,11 +126,12 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 /// `R = c I + s S(a) + (1 − c) a aᵀ`, entry by entry.
 #[inline]
 pub fn axis_angle(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
-    axis_angle_sin_cos(axis, sin_cos(angle))
+    axis_angle_from_sin_cos(axis, sin_cos(angle))
 }
 
 /// [`axis_angle`] from the angle's (sin, cos).
-fn axis_angle_sin_cos(axis: &Vector3<f64>, (s, c): (f64, f64)) -> Matrix3<f64> {
+#[inline]
+pub fn axis_angle_from_sin_cos(axis: &Vector3<f64>, (s, c): (f64, f64)) -> Matrix3<f64> {
     let t = 1.0 - c;
     let (x, y, z) = (axis.x, axis.y, axis.z);
     Matrix3::new(
@@ -144,11 +147,10 @@ fn axis_angle_sin_cos(axis: &Vector3<f64>, (s, c): (f64, f64)) -> Matrix3<f64> {
     )
 }
 
-/// `r · axis_angle(axis, angle)` for a unit `axis`. About a coordinate axis (±x̂, ±ŷ, ±ẑ, the
+/// `r · axis_angle(axis, angle)` for a unit `axis`, from the angle's (sin, cos). About a coordinate axis (±x̂, ±ŷ, ±ẑ, the
 /// common joint axes) only two columns of `r` turn, by the angle, which costs a quarter of the
 /// general product.
-pub fn rotate_about(r: &Matrix3<f64>, axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
-    let (s, c) = sin_cos(angle);
+pub fn rotate_about(r: &Matrix3<f64>, axis: &Vector3<f64>, (s, c): (f64, f64)) -> Matrix3<f64> {
     // (a, b) the columns turned: r·R(θ) about ê_k maps column a to c·a + s·b, b to c·b − s·a.
     let turned = |a: usize, b: usize, s: f64| {
         let mut out = *r;
@@ -162,7 +164,7 @@ pub fn rotate_about(r: &Matrix3<f64>, axis: &Vector3<f64>, angle: f64) -> Matrix
         (x, 0.0, 0.0) if unit(x) => turned(1, 2, x * s),
         (0.0, y, 0.0) if unit(y) => turned(2, 0, y * s),
         (0.0, 0.0, z) if unit(z) => turned(0, 1, z * s),
-        _ => r * axis_angle_sin_cos(axis, (s, c)),
+        _ => r * axis_angle_from_sin_cos(axis, (s, c)),
     }
 }
 
@@ -248,7 +250,7 @@ mod tests {
         ] {
             for angle in [0.0, 0.77, -2.5] {
                 assert_relative_eq!(
-                    rotate_about(&r, &axis, angle),
+                    rotate_about(&r, &axis, sin_cos(angle)),
                     r * axis_angle(&axis, angle),
                     epsilon = 1e-15
                 );

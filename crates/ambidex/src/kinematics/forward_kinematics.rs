@@ -2,7 +2,7 @@ use nalgebra::{DVector, Rotation3, Translation3};
 
 use super::KinematicsData;
 use crate::model::{JointKind, Model, ModelError};
-use crate::spatial::{rotate_about, Placement};
+use crate::spatial::{rotate_about, sin_cos, Placement};
 
 /// Forward kinematics (1)-(2): the placement in Σ_b of every joint frame and named frame at
 /// configuration `q`, written into `data`. Allocates nothing.
@@ -23,10 +23,12 @@ pub fn forward_kinematics(
         };
         let r = fixed.rotation.matrix();
         data.joint_axes[i] = r * axis;
+        let sc = sin_cos(q[i]);
+        data.joint_sin_cos[i] = sc;
         data.joint_placements[i] = match joint.kind {
             JointKind::Revolute => Placement::from_parts(
                 fixed.translation,
-                Rotation3::from_matrix_unchecked(rotate_about(r, &axis, q[i])),
+                Rotation3::from_matrix_unchecked(rotate_about(r, &axis, sc)),
             ),
             JointKind::Prismatic => Placement::from_parts(
                 Translation3::from(fixed.translation.vector + data.joint_axes[i] * q[i]),

@@ -1,0 +1,438 @@
+//! The main task of (26) factorized hand by hand, in the W-scaled coordinates of
+//! [`RowSpace`](super::RowSpace) (ŷ = W^{1/2} q̃̇, Ĵ = J̃ W^{-1/2}).
+//!
+//! The rows of one extended finger in (25) touch only the joints that move its tip and its own
+//! contact variables; fingers that share no joint (the two grippers of the case study) make
+//! independent diagonal blocks of Ĵ, up to an ordering of rows and columns. Each block's
+//! transpose is factorized by Householder reflections, `Ĵ_bᵀ = Q_b [R_b; 0]`, a row whose part
+//! independent of the rows before it is below `tolerance` times its norm being dropped, as in
+//! [`RowSpace`](super::RowSpace). That gives
+//! - the main task's minimum-norm solution `ŷ = Ĵ⁺ b` of (26): `Q_b [R_b⁻ᵀ b_b; 0]` block by
+//!   block, a dropped row ignored (the truncated pseudo-inverse);
+//! - an orthonormal basis Z (n × p) of the null space of Ĵ: the trailing columns of each Q_b
+//!   and the unit vectors of the columns no finger touches. The main task's null projector is
+//!   `N(J̃) = W^{-1/2} Z Zᵀ W^{1/2}`, so the secondary tasks and the constraint gradient of
+//!   (28)-(31), which act inside N(J̃), are composed in the p = n − rank(J̃) coordinates of Z
+//!   (8 of the case study's 20). Z is formed block by block, and `Zᵀx` reads only the rows of
+//!   Z where x is not zero (a secondary task's row has a few non-zero entries).
+
+use nalgebra::{DMatrix, DVector};
+
+use super::kernels::{axpy, dot};
+use crate::grasp::Grasp;
+use crate::model::Model;
+
+/// One diagonal block of Ĵ: a set of fingers sharing joints, and its factorization.
+#[derive(Debug, Clone)]
+struct Block {
+    /// Its rows of J̃, ascending (m_b).
+    rows: Vec<usize>,
+    /// Its columns of q̃ in the order the rows first touch them (n_b), so each Householder
+    /// vector is zero past the columns of the rows it was made from.
+    columns: Vec<usize>,
+    /// The Householder vectors v_k, k < rank.
+    reflectors: Reflectors,
+    /// The block's rows of Ĵ as columns (n_b × m_b), each reflected by the Householder
+    /// vectors made before it: its first entries are then its coordinates on the kept basis,
+    /// `row_i = Σ_k R_ki q_k`, ending at the diagonal R_ii (q_k the k-th column of Q_b).
+    a: Vec<f64>,
+    /// Whether each row was kept (independent of the rows before it), and 1/R_ii if so.
+    kept: Vec<bool>,
+    inv_diagonal: Vec<f64>,
+    /// Number of kept rows.
+    rank: usize,
+    /// The block's part of Z, `Q_b [0; I]`: column t at `[t n_b, (t + 1) n_b)`,
+    /// t < n_b − rank (n_b × n_b).
+    null_basis: Vec<f64>,
+    /// Scratch: one column of the block (n_b).
+    work: Vec<f64>,
+}
+
+/// The factorization `Ĵᵀ = Q R` of the main task, block by block, with the basis Z of its null
+/// space. Allocated once per grasp; nothing allocates after that.
+#[derive(Debug, Clone)]
+pub struct MainTaskQr {
+    blocks: Vec<Block>,
+    /// Columns of q̃ no row touches: free of the main task.
+    free_columns: Vec<usize>,
+    /// p, the number of columns of Z: each block's n_b − rank_b, then the free columns.
+    nullity: usize,
+    /// Relative tolerance for dropping a dependent row.
+    tolerance: f64,
+    /// Smallest ratio of a row's part independent of the rows before it to its norm (a
+    /// conditioning indicator of the main task, 0 for a zero row).
+    pub min_ratio: f64,
+}
+
+impl MainTaskQr {
+    /// The factorization for the main task of `grasp`: finger i's rows `dim·i..dim·(i+1)` of J̃
+    /// touch the joints that move its tip and its free contact variables.
+    pub fn new(model: &Model, grasp: &Grasp, tolerance: f64) -> Self {
+        let d = grasp.motion_space.dim();
+        let groups: Vec<(Vec<usize>, Vec<usize>)> = grasp
+            .fingers
+            .iter()
+            .enumerate()
+            .map(|(i, f)| {
+                let mut columns: Vec<usize> = model
+                    .frame_support(f.tip_frame)
+                    .iter()
+                    .map(|j| j.0)
+                    .collect();
+                columns.extend(grasp.free_columns(i).map(|(_, c)| c));
+                ((d * i..d * (i + 1)).collect(), columns)
+            })
+            .collect();
+        Self::from_row_groups(grasp.n_tilde(), &groups, tolerance)
+    }
+
+    /// The factorization for a matrix with `n` columns whose rows come in groups, each
+    /// `(rows, columns)`: those rows are zero outside those columns. Groups sharing a column
+    /// are merged into one block.
+    pub fn from_row_groups(n: usize, groups: &[(Vec<usize>, Vec<usize>)], tolerance: f64) -> Self {
+        let mut members: Vec<(Vec<usize>, Vec<usize>)> = Vec::new();
+        for (rows, columns) in groups {
+            // Absorb every block that shares a column with this group, in their order.
+            let mut merged = (Vec::new(), Vec::new());
+            let mut b = 0;
+            while b < members.len() {
+                if members[b].1.iter().any(|c| columns.contains(c)) {
+                    let (r, c) = members.remove(b);
+                    merged.0.extend(r);
+                    merged.1.extend(c);
+                } else {
+                    b += 1;
+                }
+            }
+            merged.0.extend(rows);
+            merged.1.extend(columns);
+            members.push(merged);
+        }
+        let blocks: Vec<Block> = members
+            .into_iter()
+            .map(|(mut rows, mut columns)| {
+                rows.sort_unstable();
+                rows.dedup();
+                let mut seen = vec![false; n];
+                columns.retain(|&c| !std::mem::replace(&mut seen[c], true));
+                let (m, nc) = (rows.len(), columns.len());
+                // Room for min(n_b, m_b) basis vectors.
+                let capacity = nc.min(m);
+                Block {
+                    reflectors: Reflectors {
+                        data: vec![0.0; nc * capacity],
+                        ends: vec![0; capacity],
+                        len: nc,
+                    },
+                    a: vec![0.0; nc * m],
+                    kept: vec![false; m],
+                    inv_diagonal: vec![0.0; m],
+                    rank: 0,
+                    null_basis: vec![0.0; nc * nc],
+                    work: vec![0.0; nc],
+                    rows,
+                    columns,
+                }
+            })
+            .collect();
+        let free_columns = (0..n)
+            .filter(|c| !blocks.iter().any(|b| b.columns.contains(c)))
+            .collect();
+        Self {
+            blocks,
+            free_columns,
+            nullity: n,
+            tolerance,
+            min_ratio: 1.0,
+        }
+    }
+
+    /// Factorizes `Ĵᵀ`, Ĵ = J̃ diag(w_inv_sqrt) (J̃ zero outside the blocks' pattern).
+    pub fn factorize(&mut self, j: &DMatrix<f64>, w_inv_sqrt: &DVector<f64>) {
+        self.min_ratio = 1.0;
+        for b in &mut self.blocks {
+            self.min_ratio = self
+                .min_ratio
+                .min(b.factorize(j, w_inv_sqrt, self.tolerance));
+            b.form_null_basis();
+        }
+        self.nullity =
+            self.free_columns.len() + self.blocks.iter().map(Block::nullity).sum::<usize>();
+    }
+
+    /// Number of independent rows kept.
+    pub fn rank(&self) -> usize {
+        self.blocks.iter().map(|b| b.rank).sum()
+    }
+
+    /// p, the dimension of the null space (the number of columns of Z).
+    pub fn nullity(&self) -> usize {
+        self.nullity
+    }
+
+    /// The minimum-norm solution ŷ of `Ĵ ŷ = b` (b over the rows of J̃), into `out` (n); a
+    /// dropped row is ignored, so it is met exactly when `b` is consistent (the truncated
+    /// solution).
+    pub fn solve(&mut self, b: &DVector<f64>, out: &mut DVector<f64>) {
+        out.fill(0.0);
+        for block in &mut self.blocks {
+            block.solve(b.as_slice(), out.as_mut_slice());
+        }
+    }
+
+    /// `out = Zᵀ x`: a vector of q̃'s W-scaled coordinates (n) in the coordinates of Z (the
+    /// first p entries of `out`).
+    pub fn reduce(&self, x: &[f64], out: &mut [f64]) {
+        let mut t = 0;
+        for b in &self.blocks {
+            let p = b.nullity();
+            let out = &mut out[t..t + p];
+            out.fill(0.0);
+            let nc = b.columns.len();
+            for (i, &c) in b.columns.iter().enumerate() {
+                if x[c] != 0.0 {
+                    for (o, z) in out.iter_mut().zip(b.null_basis[i..].iter().step_by(nc)) {
+                        *o += x[c] * z;
+                    }
+                }
+            }
+            t += p;
+        }
+        for &c in &self.free_columns {
+            out[t] = x[c];
+            t += 1;
+        }
+    }
+
+    /// `y ← y + Z v`, v in the coordinates of Z (its first p entries).
+    pub fn expand_add(&self, v: &[f64], y: &mut [f64]) {
+        let mut t = 0;
+        for b in &self.blocks {
+            let p = b.nullity();
+            let nc = b.columns.len();
+            for (i, &c) in b.columns.iter().enumerate() {
+                let row = b.null_basis[i..].iter().step_by(nc);
+                y[c] += row.zip(&v[t..t + p]).map(|(z, vt)| z * vt).sum::<f64>();
+            }
+            t += p;
+        }
+        for &c in &self.free_columns {
+            y[c] += v[t];
+            t += 1;
+        }
+    }
+}
+
+impl Block {
+    /// Householder QR of this block of Ĵᵀ, row by row of Ĵ, each reflector applied to all the
+    /// rows after it at once (they are independent of each other); returns the smallest
+    /// independent-part ratio of its rows.
+    fn factorize(&mut self, j: &DMatrix<f64>, w_inv_sqrt: &DVector<f64>, tolerance: f64) -> f64 {
+        let (nc, m) = (self.columns.len(), j.nrows());
+        let (j, w) = (j.as_slice(), w_inv_sqrt.as_slice());
+        for (col, &row) in self.a.chunks_exact_mut(nc).zip(&self.rows) {
+            for (x, &c) in col.iter_mut().zip(&self.columns) {
+                *x = j[c * m + row] * w[c];
+            }
+        }
+        self.rank = 0;
+        let mut min_ratio = 1.0f64;
+        for i in 0..self.rows.len() {
+            // Row i reflected by H_0, …, H_{rank−1}: its first `rank` entries are its
+            // coordinates on the kept basis, the rest its part independent of the rows before
+            // it (reflections keep the norm).
+            let (done, later) = self.a.split_at_mut((i + 1) * nc);
+            let col = &mut done[i * nc..];
+            let k = self.rank;
+            let (norm0, rest) = (norm(col), norm(&col[k..]));
+            min_ratio = min_ratio.min(if norm0 > 0.0 { rest / norm0 } else { 0.0 });
+            self.kept[i] = norm0 > 0.0 && rest > tolerance * norm0;
+            if self.kept[i] {
+                // H_k maps the independent part x onto α e_k, v ∝ x − α e_k; the sign of α
+                // avoids cancellation, and ‖x − α e_k‖² = 2 ‖x‖ (‖x‖ + |x_k|).
+                let x_k = col[k];
+                let alpha = if x_k >= 0.0 { -rest } else { rest };
+                let norm_v = (2.0 * rest * (rest + x_k.abs())).sqrt();
+                self.reflectors.set(k, col, alpha, norm_v);
+                col[k] = alpha;
+                self.inv_diagonal[i] = 1.0 / alpha;
+                for next in later.chunks_exact_mut(nc) {
+                    self.reflectors.apply(k, next);
+                }
+                self.rank += 1;
+            }
+        }
+        min_ratio
+    }
+
+    /// Writes this block's part of the minimum-norm solution into `out`: `Rᵀ z = b` over the
+    /// kept rows by forward substitution, then `Q_b [z; 0]`.
+    fn solve(&mut self, b: &[f64], out: &mut [f64]) {
+        let nc = self.columns.len();
+        let mut k = 0;
+        for (i, &row) in self.rows.iter().enumerate() {
+            if !self.kept[i] {
+                continue;
+            }
+            let r = &self.a[i * nc..i * nc + k];
+            self.work[k] = (b[row] - dot(r, &self.work)) * self.inv_diagonal[i];
+            k += 1;
+        }
+        self.work[k..].fill(0.0);
+        self.apply_q();
+        for (&c, x) in self.columns.iter().zip(&self.work) {
+            out[c] = *x;
+        }
+    }
+
+    /// n_b − rank, the block's share of the columns of Z.
+    fn nullity(&self) -> usize {
+        self.columns.len() - self.rank
+    }
+
+    /// `Q_b [0; I] = H_0 ⋯ H_{rank−1} [0; I]`, one reflector at a time for all the columns
+    /// (independent of each other).
+    fn form_null_basis(&mut self) {
+        let (nc, rank) = (self.columns.len(), self.rank);
+        let columns = &mut self.null_basis[..nc * (nc - rank)];
+        for (t, col) in columns.chunks_exact_mut(nc).enumerate() {
+            col.fill(0.0);
+            col[rank + t] = 1.0;
+        }
+        for k in (0..rank).rev() {
+            for col in columns.chunks_exact_mut(nc) {
+                self.reflectors.apply(k, col);
+            }
+        }
+    }
+
+    /// `work ← Q_b work = H_0 ⋯ H_{rank−1} work`.
+    fn apply_q(&mut self) {
+        for k in (0..self.rank).rev() {
+            self.reflectors.apply(k, &mut self.work);
+        }
+    }
+}
+
+/// Householder vectors v_k of `H_k = I − 2 v_k v_kᵀ` (unit norm), each kept over the entries
+/// `k..end_k` outside which it is zero.
+#[derive(Debug, Clone)]
+struct Reflectors {
+    /// v_k at `[k len, (k + 1) len)`, entries k..end_k valid.
+    data: Vec<f64>,
+    /// end_k.
+    ends: Vec<usize>,
+    /// The vectors' length n_b.
+    len: usize,
+}
+
+impl Reflectors {
+    /// v_k = (x − α e_k)/‖x − α e_k‖ from the entries k.. of x, ending after its last non-zero.
+    fn set(&mut self, k: usize, x: &[f64], alpha: f64, norm: f64) {
+        let end = k
+            + 1
+            + x[k + 1..]
+                .iter()
+                .rposition(|e| *e != 0.0)
+                .map_or(0, |e| e + 1);
+        let v = &mut self.data[k * self.len + k..k * self.len + end];
+        v.copy_from_slice(&x[k..end]);
+        v[0] -= alpha;
+        let inv = 1.0 / norm;
+        for e in v.iter_mut() {
+            *e *= inv;
+        }
+        self.ends[k] = end;
+    }
+
+    /// `x ← H_k x` (x of length n_b).
+    fn apply(&self, k: usize, x: &mut [f64]) {
+        let end = self.ends[k];
+        let (v, x) = (
+            &self.data[k * self.len + k..k * self.len + end],
+            &mut x[k..end],
+        );
+        let s = 2.0 * dot(v, x);
+        axpy(-s, v, x);
+    }
+}
+
+/// The Euclidean norm of `x`.
+fn norm(x: &[f64]) -> f64 {
+    dot(x, x).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    /// Two blocks (rows 0-1 on columns 0, 1, 4; rows 2-4 on columns 2, 3, 5, row 4 dependent)
+    /// and a free column 6.
+    fn sparse() -> (DMatrix<f64>, MainTaskQr) {
+        let mut j = DMatrix::zeros(5, 7);
+        for (r, c, x) in [
+            (0, 0, 1.0),
+            (0, 1, 0.5),
+            (0, 4, -0.3),
+            (1, 0, 0.2),
+            (1, 4, 0.9),
+            (2, 2, 0.7),
+            (2, 5, 0.1),
+            (3, 3, -0.4),
+            (3, 5, 0.8),
+        ] {
+            j[(r, c)] = x;
+        }
+        let r4 = j.row(2) * 2.0 - j.row(3);
+        j.set_row(4, &r4);
+        let groups = vec![
+            (vec![0, 1], vec![0, 1, 4]),
+            (vec![2], vec![2, 5]),
+            (vec![3, 4], vec![3, 5, 2]),
+        ];
+        (j, MainTaskQr::from_row_groups(7, &groups, 1e-10))
+    }
+
+    #[test]
+    fn solves_like_the_pseudo_inverse_and_spans_the_null_space() {
+        let (j, mut qr) = sparse();
+        let w = DVector::from_fn(7, |i, _| 1.0 / (1.0 + i as f64).sqrt());
+        qr.factorize(&j, &w);
+        assert_eq!(qr.blocks.len(), 2);
+        assert_eq!(qr.rank(), 4);
+        assert_eq!(qr.nullity(), 3);
+        assert!(qr.min_ratio < 1e-10);
+        let jh = DMatrix::from_fn(5, 7, |r, c| j[(r, c)] * w[c]);
+        // A consistent right-hand side is met, with the minimum norm (no part in null(Ĵ)).
+        let b = &jh * DVector::from_fn(7, |i, _| (i as f64).cos());
+        let mut y = DVector::zeros(7);
+        qr.solve(&b, &mut y);
+        assert_relative_eq!(&jh * &y, b, epsilon = 1e-12);
+        let mut zy = vec![0.0; 7];
+        qr.reduce(y.as_slice(), &mut zy);
+        assert!(zy[..3].iter().all(|x| x.abs() < 1e-12), "{zy:?}");
+        // Z is orthonormal, Ĵ Z = 0, and Z Zᵀ is the null projector I − Ĵ⁺Ĵ.
+        let mut z = DMatrix::zeros(7, 3);
+        for t in 0..3 {
+            let mut e = [0.0; 3];
+            e[t] = 1.0;
+            let mut col = vec![0.0; 7];
+            qr.expand_add(&e, &mut col);
+            z.set_column(t, &DVector::from_vec(col));
+        }
+        assert_relative_eq!(z.transpose() * &z, DMatrix::identity(3, 3), epsilon = 1e-12);
+        assert!((&jh * &z).norm() < 1e-12);
+        let x = DVector::from_fn(7, |i, _| (1.0 + i as f64).ln());
+        let mut reduced = vec![0.0; 7];
+        qr.reduce(x.as_slice(), &mut reduced);
+        let mut px = DVector::zeros(7);
+        qr.expand_add(&reduced, px.as_mut_slice());
+        let jh4 = jh.rows(0, 4).into_owned();
+        let pinv = jh4
+            .clone()
+            .pseudo_inverse(1e-14)
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert_relative_eq!(px, &x - &pinv * (&jh4 * &x), epsilon = 1e-12);
+    }
+}
