@@ -2,7 +2,8 @@
 //!
 //! Every hazard is detected where it arises and reported with its time and cause:
 //! - a (near) singular J̃W⁻¹J̃ᵀ of the main task (26), e.g. a stretched finger — the planner;
-//! - a secondary task whose Jacobian has lost all rank at the step — the planner;
+//! - a secondary task with an error to correct whose Jacobian has no rank in the main task's
+//!   null space — the planner;
 //! - a planned joint outside its mechanical limits — the planner;
 //! - a simulated joint pressed into its end stop — the simulator;
 //! - a contact lost in the simulator.
@@ -59,7 +60,8 @@ pub enum Hazard {
         /// The conditioning indicator.
         ratio: f64,
     },
-    /// A secondary task's Jacobian had rank zero (or every row depended on the tasks above).
+    /// A secondary task with an error to correct had a Jacobian of rank zero in the main task's
+    /// null space (its rows zero, or in the main task's span).
     TaskRank {
         /// When (s).
         t: f64,
@@ -141,7 +143,7 @@ impl std::fmt::Display for Hazard {
             ),
             Hazard::TaskRank { t, task } => write!(
                 f,
-                "t = {t:.4} s: task {task}'s Jacobian has rank zero in the null space of the tasks above it"
+                "t = {t:.4} s: task {task} has an error to correct but its Jacobian has rank zero in the main task's null space (its rows vanish or lie in the main task's): it contributes nothing"
             ),
             Hazard::PlannedJointLimit { t, joint, q, limit } => write!(
                 f,

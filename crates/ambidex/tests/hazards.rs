@@ -11,6 +11,7 @@ use ambidex::grasp::{Grasp, GraspState};
 use ambidex::hazards::{Hazard, HazardPolicy, HazardStop, OnHazard};
 use ambidex::kinematics::MotionSpace;
 use ambidex::model::{Inertia, JointKind, JointLimits, Model, ModelBuilder};
+use ambidex::planner::tasks::{SecondaryTask, TaskContext};
 use ambidex::planner::{
     plan, ObjectTrajectory, Planner, PlannerError, PriorityScheme, SupervisorSettings,
 };
@@ -18,7 +19,7 @@ use ambidex::scenario::{Scenario, PAPER_SCENARIO};
 use ambidex::sim::closed_loop::{run, run_with, ClosedLoopError, ClosedLoopOptions, LoopParts};
 use ambidex::spatial::{placement, Placement};
 use ambidex::surface::Shape;
-use nalgebra::{DVector, Matrix3, Vector3, Vector5};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3, Vector5};
 
 /// The case study with its `[hazards]` line `old` replaced by `new`, or the error message.
 fn paper_with(old: &str, new: &str) -> Result<Scenario, String> {
@@ -325,6 +326,74 @@ fn a_singular_main_task_is_logged_and_stepped_over_or_stops_the_plan() {
             assert!(message.contains("hazards.singular_step"), "{message}");
         }
         other => panic!("expected a stop at the singular step, got {other:?}"),
+    }
+}
+
+/// A task with an error to correct and a Jacobian of zero rank: σ = 1 everywhere, σ_d = 0.
+#[derive(Debug)]
+struct Stuck;
+
+impl SecondaryTask for Stuck {
+    fn name(&self) -> &str {
+        "stuck"
+    }
+    fn dim(&self) -> usize {
+        1
+    }
+    fn evaluate(&self, _: &TaskContext, sigma: &mut [f64], _: &mut DMatrix<f64>) {
+        sigma[0] = 1.0;
+    }
+    fn desired(&self) -> &[f64] {
+        &[0.0]
+    }
+    fn gain(&self) -> &[f64] {
+        &[10.0]
+    }
+    fn channels(&self) -> Vec<String> {
+        vec!["stuck".into()]
+    }
+    fn record(&self, _: &TaskContext, out: &mut [f64]) {
+        out[0] = 1.0;
+    }
+}
+
+#[test]
+fn a_task_of_zero_rank_is_logged_and_skipped_or_stops_the_plan() {
+    // The case study with a fifth task that cannot move: logged at every step (it stays in the
+    // stack), the plan otherwise the case study's; and the case study's own tasks never are.
+    let s = Scenario::paper().unwrap();
+    let mut planner = s.planner().unwrap();
+    planner.duration = 0.05;
+    let nominal = plan(&s.model, &s.grasp, &planner, &s.initial_state, 1).unwrap();
+    assert_eq!(nominal.hazards.task_rank_losses, 0);
+    planner.tasks.push(Box::new(Stuck));
+    let r = plan(&s.model, &s.grasp, &planner, &s.initial_state, 1).unwrap();
+    assert!(r.hazards.task_rank_losses > 40, "{:?}", r.hazards);
+    let Some(Hazard::TaskRank { t, task }) = r.hazards.hazards.first() else {
+        panic!("no rank-less task logged: {:?}", r.hazards);
+    };
+    assert_eq!((*t, *task), (0.0, 5));
+    let q = |rec: &ambidex::planner::PlanRecord| rec.series.last("q_10").unwrap();
+    assert!(
+        (q(&r) - q(&nominal)).abs() < 1e-12,
+        "the stuck task moved the plan"
+    );
+
+    planner.hazards.task_rank = OnHazard::Stop;
+    match plan(&s.model, &s.grasp, &planner, &s.initial_state, 1) {
+        Err(
+            e @ PlannerError::Stopped(HazardStop {
+                hazard: Hazard::TaskRank { task: 5, .. },
+            }),
+        ) => {
+            let message = e.to_string();
+            assert!(
+                message.contains("task 5") && message.contains("rank zero"),
+                "{message}"
+            );
+            assert!(message.contains("hazards.task_rank"), "{message}");
+        }
+        other => panic!("expected a stop at the rank-less task, got {other:?}"),
     }
 }
 

@@ -123,6 +123,10 @@ pub struct StepReport {
     /// The main task's Jacobian was (near) singular: the smallest ratio of a row's part
     /// independent of the rows before it to its norm, below [`SINGULAR_RATIO`].
     pub singular_ratio: Option<f64>,
+    /// A task in the stack with something to do (K e ≠ 0) but no row left in the main task's
+    /// null space — its Jacobian of zero rank there (the first such, its priority number); it
+    /// contributes nothing at this step.
+    pub rankless_task: Option<usize>,
     /// C_Σ at the step's start.
     pub cost: f64,
 }
@@ -441,6 +445,9 @@ impl Planner {
                 ws.ke[k] = task.gain()[k] * ws.err[h][k];
             }
             reduce_task_rows(ws, h, dim);
+            if status.in_stack && report.rankless_task.is_none() && has_no_rank_left(ws, dim, p) {
+                report.rankless_task = Some(h + 2);
+            }
             match self.priority {
                 PriorityScheme::Augmented => {
                     own_pseudo_inverse_times(
@@ -675,6 +682,19 @@ fn reduce_task_rows(ws: &mut PlannerWorkspace, h: usize, dim: usize) {
             &mut ws.reduced.as_mut_slice()[k * stride..(k + 1) * stride],
         );
     }
+}
+
+/// Whether the task just reduced by [`reduce_task_rows`] has something to do (K e ≠ 0 in
+/// `ws.ke`) and none of its rows keeps a part in N(J̃) above [`RANK_TOLERANCE`] of its norm (a
+/// zero Jacobian, or rows the main task's already span).
+fn has_no_rank_left(ws: &PlannerWorkspace, dim: usize, p: usize) -> bool {
+    let stride = ws.reduced.nrows();
+    let reduced = ws.reduced.as_slice();
+    (0..dim).any(|k| ws.ke[k] != 0.0)
+        && (0..dim).all(|k| {
+            let r = &reduced[k * stride..k * stride + p];
+            dot(r, r).sqrt() <= RANK_TOLERANCE * ws.reduced_norms[k]
+        })
 }
 
 /// u = Ĵ⁺ v for a task's own W-scaled Jacobian (its first `dim` rows), rank-robust.

@@ -145,10 +145,9 @@ pub fn plan(
 }
 
 /// Logs the hazards of the planner step that started at time `t` from q_d = `q` (the joints of
-/// q̃_d, or all of it; under
-/// `log`'s policy): a (near) singular main task, and each joint of q_d that left its limits at
-/// this step (`past` holds, per joint, whether it already was outside). Fails where the policy
-/// says stop.
+/// q̃_d, or all of it), under `log`'s policy: a (near) singular main task, a task with no rank
+/// left, and each joint of q_d that left its limits at this step (`past` holds, per joint,
+/// whether it already was outside). Fails where the policy says stop.
 pub fn log_step_hazards(
     model: &Model,
     report: &StepReport,
@@ -159,6 +158,9 @@ pub fn log_step_hazards(
 ) -> Result<(), HazardStop> {
     if let Some(ratio) = report.singular_ratio {
         log.report(Hazard::SingularStep { t, ratio })?;
+    }
+    if let Some(task) = report.rankless_task {
+        log.report(Hazard::TaskRank { t, task })?;
     }
     for (j, joint) in model.joints.iter().enumerate() {
         let q = q[j];
