@@ -137,13 +137,11 @@ impl SecondaryTask for Manipulability {
 
     fn evaluate(&self, ctx: &TaskContext, sigma: &mut [f64], jacobian: &mut DMatrix<f64>) {
         for (i, s) in sigma.iter_mut().enumerate().take(self.count()) {
-            // w_i and ∂w_i/∂q in one pass, the row then scaled by the threshold's slope (0
-            // inside the band).
-            let w = self.index_value(ctx, i, Some((jacobian, i, 1.0)));
+            let w = self.index_value(ctx, i, None);
             let (value, slope) = thresholded_distance(self.targets[i] - w, self.thresholds[i]);
             *s = value;
-            for x in jacobian.row_mut(i).iter_mut() {
-                *x *= slope;
+            if slope != 0.0 {
+                self.index_value(ctx, i, Some((jacobian, i, slope)));
             }
         }
     }
