@@ -150,6 +150,7 @@ pub fn axis_angle_from_sin_cos(axis: &Vector3<f64>, (s, c): (f64, f64)) -> Matri
 /// `r · axis_angle(axis, angle)` for a unit `axis`, from the angle's (sin, cos). About a coordinate axis (±x̂, ±ŷ, ±ẑ, the
 /// common joint axes) only two columns of `r` turn, by the angle, which costs a quarter of the
 /// general product.
+#[inline]
 pub fn rotate_about(r: &Matrix3<f64>, axis: &Vector3<f64>, (s, c): (f64, f64)) -> Matrix3<f64> {
     // (a, b) the columns turned: r·R(θ) about ê_k maps column a to c·a + s·b, b to c·b − s·a.
     let turned = |a: usize, b: usize, s: f64| {

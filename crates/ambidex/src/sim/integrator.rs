@@ -217,8 +217,12 @@ fn stage(
     s: usize,
 ) -> Result<(), SimError> {
     let n = world.nq();
-    check_finite(world, y, t)?;
-    robot_stage(world, data, y, t)?;
+    // A non-finite stage state either fails the dynamics (named here, not as an indefinite
+    // mass matrix) or reaches the step's end, where `step` checks the new state.
+    if let Err(e) = robot_stage(world, data, y, t) {
+        check_finite(world, y, t)?;
+        return Err(e);
+    }
     contact_stage(world, data, y, anchors);
     joint_accelerations(world, data, Some(tau));
     let SimData {
