@@ -900,30 +900,22 @@ fn constraint_costs_need_only_the_finger_frames() {
         .unwrap();
     let full = kinematics(&s.model, &s.grasp, &b);
     for c in &p.constraints {
-        let cp = c.cost(&TaskContext {
-            model: &s.model,
-            grasp: &s.grasp,
-            state: &b,
-            kinematics: &partial,
-        });
-        let cf = c.cost(&TaskContext {
-            model: &s.model,
-            grasp: &s.grasp,
-            state: &b,
-            kinematics: &full,
-        });
-        assert_eq!(cp, cf, "{}", c.name());
+        // The cost at state b, read through the kinematics `kin`.
+        let cost_with = |kin: &GraspKinematics| {
+            c.cost(&TaskContext {
+                model: &s.model,
+                grasp: &s.grasp,
+                state: &b,
+                kinematics: kin,
+            })
+        };
+        let cf = cost_with(&full);
+        assert_eq!(cost_with(&partial), cf, "{}", c.name());
         // A constraint that does not read the finger frames (the prediction then skips them)
         // gives the same cost from kinematics of another state altogether.
         if !c.reads_finger_frames() {
             let stale = kinematics(&s.model, &s.grasp, &a);
-            let cs = c.cost(&TaskContext {
-                model: &s.model,
-                grasp: &s.grasp,
-                state: &b,
-                kinematics: &stale,
-            });
-            assert_eq!(cs, cf, "{}", c.name());
+            assert_eq!(cost_with(&stale), cf, "{}", c.name());
         }
         // The gradient's pass returns the same cost.
         let mut g = DVector::zeros(s.grasp.n_tilde());
