@@ -6,7 +6,8 @@
 //!   null space — the planner;
 //! - a planned joint outside its mechanical limits — the planner;
 //! - a simulated joint pressed into its end stop — the simulator;
-//! - a contact lost in the simulator.
+//! - a contact lost in the simulator;
+//! - a sliding contact leaving its chart (a tip sliding off a face) — the planner.
 //!
 //! For each the scenario's `[hazards]` section says whether the run stops (a
 //! [`HazardStop`] error naming the hazard, its time and the setting that stopped it) or continues
@@ -18,11 +19,14 @@
 //! - `joint_limit = "continue"`: the planned reference goes on (the controller tracks it as far
 //!   as the simulator's end stops let the joint go; see [`crate::sim::EndStops`]);
 //! - `contact_lost = "continue"`: the pad's force is zero until geometry makes the contact again;
-//!   the controller keeps its force loop.
+//!   the controller keeps its force loop;
+//! - `left_chart = "continue"` (default "stop", which ends the run when a contact is found off
+//!   its chart): a chart coordinate the step would carry past the chart's edge is locked for that
+//!   step — its column weighted out of (39), the step composed again — so the contact stays on
+//!   the face while the main task holds; the tasks that push it out keep their error.
 //!
-//! Two hazards always stop, with a clear error, because no degraded mode means anything: a
-//! sliding contact leaving its chart (the surface patch ends: there are no contact kinematics
-//! beyond it) and a non-finite value anywhere (the step before it was the last valid state).
+//! A non-finite value anywhere always stops, with a clear error: the step before it was the last
+//! valid state, and no degraded mode means anything.
 
 use thiserror::Error;
 
@@ -37,7 +41,7 @@ pub enum OnHazard {
 }
 
 /// The scenario's `[hazards]` section: one [`OnHazard`] per hazard that has a degraded mode.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct HazardPolicy {
     /// A (near) singular main-task Jacobian.
     pub singular_step: OnHazard,
@@ -47,6 +51,22 @@ pub struct HazardPolicy {
     pub joint_limit: OnHazard,
     /// A contact lost in the simulator.
     pub contact_lost: OnHazard,
+    /// A sliding contact about to leave its chart (default: stop).
+    pub left_chart: OnHazard,
+}
+
+impl Default for HazardPolicy {
+    /// Every hazard continues, except a contact leaving its chart, which usually means a target
+    /// off the face: it stops.
+    fn default() -> Self {
+        Self {
+            singular_step: OnHazard::Continue,
+            task_rank: OnHazard::Continue,
+            joint_limit: OnHazard::Continue,
+            contact_lost: OnHazard::Continue,
+            left_chart: OnHazard::Stop,
+        }
+    }
 }
 
 /// One hazard, with its time and cause.
@@ -90,6 +110,13 @@ pub enum Hazard {
         /// The limit it passed (rad or m).
         limit: f64,
     },
+    /// A sliding contact the step would have carried out of its chart, held at its edge.
+    LeftChart {
+        /// When (s).
+        t: f64,
+        /// The finger's name.
+        finger: String,
+    },
     /// A simulated contact was lost.
     ContactLost {
         /// When (s).
@@ -107,6 +134,7 @@ impl Hazard {
             Hazard::TaskRank { .. } => "task_rank",
             Hazard::PlannedJointLimit { .. } | Hazard::SimulatedJointLimit { .. } => "joint_limit",
             Hazard::ContactLost { .. } => "contact_lost",
+            Hazard::LeftChart { .. } => "left_chart",
         }
     }
 
@@ -117,7 +145,8 @@ impl Hazard {
             | Hazard::TaskRank { t, .. }
             | Hazard::PlannedJointLimit { t, .. }
             | Hazard::SimulatedJointLimit { t, .. }
-            | Hazard::ContactLost { t, .. } => *t,
+            | Hazard::ContactLost { t, .. }
+            | Hazard::LeftChart { t, .. } => *t,
         }
     }
 
@@ -130,6 +159,7 @@ impl Hazard {
                 policy.joint_limit
             }
             Hazard::ContactLost { .. } => policy.contact_lost,
+            Hazard::LeftChart { .. } => policy.left_chart,
         }
     }
 }
@@ -156,6 +186,10 @@ impl std::fmt::Display for Hazard {
             Hazard::ContactLost { t, finger } => {
                 write!(f, "t = {t:.4} s: finger '{finger}' lost its contact")
             }
+            Hazard::LeftChart { t, finger } => write!(
+                f,
+                "t = {t:.4} s: finger '{finger}' would slide off its chart: held at the edge"
+            ),
         }
     }
 }
@@ -186,6 +220,8 @@ pub struct HazardLog {
     pub joint_limits: usize,
     /// Contacts lost in all.
     pub contacts_lost: usize,
+    /// Steps that held a contact at its chart's edge, in all.
+    pub chart_holds: usize,
 }
 
 impl HazardLog {
@@ -198,6 +234,7 @@ impl HazardLog {
             task_rank_losses: 0,
             joint_limits: 0,
             contacts_lost: 0,
+            chart_holds: 0,
         }
     }
 
@@ -214,6 +251,7 @@ impl HazardLog {
                 &mut self.joint_limits
             }
             Hazard::ContactLost { .. } => &mut self.contacts_lost,
+            Hazard::LeftChart { .. } => &mut self.chart_holds,
         };
         *count += 1;
         if self.hazards.len() < HAZARD_CAPACITY {

@@ -398,25 +398,52 @@ fn a_task_of_zero_rank_is_logged_and_skipped_or_stops_the_plan() {
 }
 
 #[test]
-fn a_finger_sliding_off_its_face_stops_with_the_finger_named() {
+fn a_finger_sliding_off_its_face_stops_or_is_held_at_the_edge() {
     // Tip 3's symmetric place moved past the box's edge (u = -0.0545): it slides off the face.
-    let s = Scenario::from_toml(
-        &PAPER_SCENARIO.replace("desired = [-0.03, 0.0845]", "desired = [-0.09, 0.0845]"),
-        "off_face.toml",
-        Path::new("."),
-    )
-    .unwrap();
+    let off_face = PAPER_SCENARIO.replace("desired = [-0.03, 0.0845]", "desired = [-0.09, 0.0845]");
+    let s = Scenario::from_toml(&off_face, "off_face.toml", Path::new(".")).unwrap();
     let planner = s.planner().unwrap();
+    assert_eq!(planner.hazards.left_chart, OnHazard::Stop);
     match plan(&s.model, &s.grasp, &planner, &s.initial_state, 1) {
         Err(e @ PlannerError::LeftChart { .. }) => {
             let message = e.to_string();
             assert!(message.contains("finger3"), "{message}");
             assert!(message.contains("left its chart"), "{message}");
+            assert!(message.contains("hazards.left_chart"), "{message}");
         }
         Ok(r) => panic!(
             "tip 3 stayed on its face: final {:?}",
             r.series.last("eta_finger3.u")
         ),
         Err(other) => panic!("expected LeftChart, got {other}"),
+    }
+    // "continue": the coordinate that would leave is locked at each such step, so tip 3 stays
+    // on its face, stops at the edge, and every finger still sees the object where it should.
+    let held = off_face.replace("left_chart = \"stop\"", "left_chart = \"continue\"");
+    let s = Scenario::from_toml(&held, "held.toml", Path::new(".")).unwrap();
+    let mut planner = s.planner().unwrap();
+    planner.duration = 1.0;
+    let r = plan(&s.model, &s.grasp, &planner, &s.initial_state, 1).unwrap();
+    assert!(r.hazards.chart_holds > 100, "{:?}", r.hazards.chart_holds);
+    let Some(Hazard::LeftChart { finger, .. }) = r
+        .hazards
+        .hazards
+        .iter()
+        .find(|h| matches!(h, Hazard::LeftChart { .. }))
+    else {
+        panic!("no chart hold logged: {:?}", r.hazards.hazards.first());
+    };
+    assert_eq!(finger, "finger3");
+    let u = r.series.column("eta_finger3.u").unwrap();
+    let lowest = u.iter().copied().fold(f64::INFINITY, f64::min);
+    assert!(lowest >= -0.0545, "u went to {lowest}, past the edge");
+    let last = r.series.last("eta_finger3.u").unwrap();
+    assert!(
+        last < -0.0535,
+        "tip 3 stopped at u = {last}, short of the edge"
+    );
+    for i in 1..=4 {
+        let e = r.series.last(&format!("obj_err_pos_{i}")).unwrap();
+        assert!(e < 1e-6, "finger {i}'s object position error {e}");
     }
 }

@@ -171,6 +171,7 @@ fn hazards_json(log: &HazardLog) -> Value {
         "task_rank_losses": log.task_rank_losses,
         "joint_limits": log.joint_limits,
         "contacts_lost": log.contacts_lost,
+        "chart_holds": log.chart_holds,
         "first": log.hazards.iter().map(|h| json!({
             "setting": h.setting(),
             "t": h.time(),

@@ -12,7 +12,7 @@ use super::tasks::{SecondaryTask, TaskContext};
 use super::trajectory::ObjectTrajectory;
 use super::transition::TaskStatus;
 use crate::grasp::{Grasp, GraspKinematics, GraspState};
-use crate::hazards::{HazardPolicy, HazardStop};
+use crate::hazards::{HazardPolicy, HazardStop, OnHazard};
 use crate::model::{Model, ModelError};
 
 /// Relative size below which a row of an augmented Jacobian counts as dependent on the rows
@@ -127,6 +127,9 @@ pub struct StepReport {
     /// null space — its Jacobian of zero rank there (the first such, its priority number); it
     /// contributes nothing at this step.
     pub rankless_task: Option<usize>,
+    /// A sliding contact the step would have carried off its chart, held at its edge instead
+    /// (`hazards.left_chart = "continue"`): the first such finger's index.
+    pub held_at_edge: Option<usize>,
     /// C_Σ at the step's start.
     pub cost: f64,
 }
@@ -146,7 +149,7 @@ pub enum PlannerError {
         field: &'static str,
     },
     /// A sliding contact left its chart (e.g. slid off a box face).
-    #[error("t = {t:.4} s: finger '{finger}' left its chart (margin {margin:.3e}): its contact point slid off the surface patch; lower the task gains or move the targets inside the face")]
+    #[error("t = {t:.4} s: finger '{finger}' left its chart (margin {margin:.3e}): its contact point slid off the surface patch; lower the task gains or move the targets inside the face, or set hazards.left_chart = \"continue\" to hold it at the edge")]
     LeftChart {
         /// Time.
         t: f64,
@@ -294,6 +297,14 @@ impl Planner {
         self.main_task_rhs(grasp, ws, st.t);
         self.evaluate_tasks(model, grasp, ws, st);
         report.cost = self.compose(model, grasp, ws, st, &mut report);
+        let mut locked = false;
+        while self.hazards.left_chart == OnHazard::Continue
+            && self.lock_leaving_coordinates(grasp, ws, st, &mut report)
+        {
+            locked = true;
+            self.evaluate_tasks(model, grasp, ws, st);
+            report.cost = self.compose(model, grasp, ws, st, &mut report);
+        }
 
         // Layer 1 (32)-(35): remove the least compatible task if the next step would reach C̄
         // — and the cost is rising: a cost above C̄ that the current stack already brings down
@@ -330,6 +341,11 @@ impl Planner {
         }
         st.q_tilde.axpy(self.period, &st.q_tilde_dot, 1.0);
         grasp.unpack(&st.q_tilde, &mut st.grasp);
+        if locked {
+            for (c, w) in self.weights.iter().enumerate() {
+                ws.w_inv_sqrt[c] = 1.0 / w.sqrt();
+            }
+        }
         for s in &mut st.tasks {
             s.advance(self.supervisor.transition_rate, self.period);
         }
@@ -357,6 +373,44 @@ impl Planner {
             }
         }
         Ok(())
+    }
+
+    /// The degraded mode of `hazards.left_chart = "continue"`, an active set on the charts'
+    /// bounds: every chart coordinate of a sliding contact that the composed step would carry
+    /// past its chart's edge is locked for this step — its column weighted out of (39) (W^{-1/2}
+    /// = 0 there, as an infinite weight), for [`Self::step`] to compose again. Returns whether it
+    /// locked any; the first such finger in `report.held_at_edge`.
+    fn lock_leaving_coordinates(
+        &self,
+        grasp: &Grasp,
+        ws: &mut PlannerWorkspace,
+        st: &PlannerState,
+        report: &mut StepReport,
+    ) -> bool {
+        let mut locked = false;
+        for (i, f) in grasp.fingers.iter().enumerate() {
+            if !f.mask.slides() {
+                continue;
+            }
+            let Some(chart) = grasp.object.chart(f.chart) else {
+                continue;
+            };
+            let d = chart.domain();
+            for (k, c) in grasp.free_columns(i) {
+                let (lo, hi) = match k {
+                    0 if !d.u_periodic => (d.u_min, d.u_max),
+                    1 => (d.v_min, d.v_max),
+                    _ => continue,
+                };
+                let next = st.grasp.eta[i][k] + self.period * st.q_tilde_dot[c];
+                if ws.w_inv_sqrt[c] != 0.0 && !(lo..=hi).contains(&next) {
+                    ws.w_inv_sqrt[c] = 0.0;
+                    locked = true;
+                    report.held_at_edge.get_or_insert(i);
+                }
+            }
+        }
+        locked
     }
 
     /// b = Gᵀ Γ̃(x̃_o) (ẋ̃_od + K_o ẽ_o) of (26), and ẽ_o.

@@ -112,6 +112,7 @@ pub fn plan(
         }
         log_step_hazards(
             model,
+            grasp,
             &report,
             before.t,
             &before.q_tilde,
@@ -146,10 +147,11 @@ pub fn plan(
 
 /// Logs the hazards of the planner step that started at time `t` from q_d = `q` (the joints of
 /// q̃_d, or all of it), under `log`'s policy: a (near) singular main task, a task with no rank
-/// left, and each joint of q_d that left its limits at this step (`past` holds, per joint,
+/// left, a contact held at its chart's edge, and each joint of q_d that left its limits at this step (`past` holds, per joint,
 /// whether it already was outside). Fails where the policy says stop.
 pub fn log_step_hazards(
     model: &Model,
+    grasp: &Grasp,
     report: &StepReport,
     t: f64,
     q: &DVector<f64>,
@@ -161,6 +163,12 @@ pub fn log_step_hazards(
     }
     if let Some(task) = report.rankless_task {
         log.report(Hazard::TaskRank { t, task })?;
+    }
+    if let Some(i) = report.held_at_edge {
+        log.report(Hazard::LeftChart {
+            t,
+            finger: grasp.fingers[i].name.clone(),
+        })?;
     }
     for (j, joint) in model.joints.iter().enumerate() {
         let q = q[j];

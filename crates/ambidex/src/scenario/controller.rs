@@ -41,7 +41,8 @@ impl Scenario {
         })
     }
 
-    /// What a run does on each hazard, from `[hazards]` (every one "continue" by default).
+    /// What a run does on each hazard, from `[hazards]` (every one "continue" by default but
+    /// `left_chart`, "stop").
     pub fn hazard_policy(&self) -> HazardPolicy {
         let h = &self.file.hazards;
         let on = |name: OnHazardName| match name {
@@ -53,6 +54,7 @@ impl Scenario {
             task_rank: on(h.task_rank),
             joint_limit: on(h.joint_limit),
             contact_lost: on(h.contact_lost),
+            left_chart: on(h.left_chart),
         }
     }
 

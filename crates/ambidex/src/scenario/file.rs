@@ -443,8 +443,9 @@ pub struct SimulationSection {
     pub end_stop_damping: Option<f64>,
 }
 
-/// `[hazards]`: `"stop"` or `"continue"` per hazard with a degraded mode (default continue).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+/// `[hazards]`: `"stop"` or `"continue"` per hazard (default continue, but stop for
+/// `left_chart`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HazardsSection {
     /// A (near) singular main-task Jacobian.
@@ -459,6 +460,25 @@ pub struct HazardsSection {
     /// A contact lost in the simulator.
     #[serde(default)]
     pub contact_lost: OnHazardName,
+    /// A sliding contact leaving its chart (default "stop").
+    #[serde(default = "stop")]
+    pub left_chart: OnHazardName,
+}
+
+impl Default for HazardsSection {
+    fn default() -> Self {
+        Self {
+            singular_step: OnHazardName::Continue,
+            task_rank: OnHazardName::Continue,
+            joint_limit: OnHazardName::Continue,
+            contact_lost: OnHazardName::Continue,
+            left_chart: OnHazardName::Stop,
+        }
+    }
+}
+
+fn stop() -> OnHazardName {
+    OnHazardName::Stop
 }
 
 /// What a run does on a hazard, by name.

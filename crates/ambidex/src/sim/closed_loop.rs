@@ -395,6 +395,7 @@ pub fn run_with_progress(
             let report = planner.step(model, grasp, &mut plan_ws, &mut plan_state)?;
             log_step_hazards(
                 model,
+                grasp,
                 &report,
                 plan_t0,
                 &q_plan,
