@@ -114,7 +114,7 @@ pub struct ClosedLoopRecord {
     pub series: TimeSeries,
     /// The planner's stack changes.
     pub stack_events: Vec<StackEvent>,
-    /// Every contact made and lost.
+    /// The simulator's events: every contact made and lost, every joint entering its end stop.
     pub contact_events: Vec<SimEvent>,
     /// The contacts lost, by finger name.
     pub contact_breaks: Vec<ContactBreak>,
@@ -131,8 +131,9 @@ pub struct ClosedLoopRecord {
     pub final_force_errors: Vec<f64>,
     /// The simulated object's position (m) and orientation (rad) error at the end.
     pub final_object_error: (f64, f64),
-    /// The hazards met (singular planner steps, joints at their limits, contacts lost), each
-    /// logged under the scenario's `[hazards]` "continue".
+    /// The hazards met (singular or rank-less planner steps, contacts held at a chart's edge,
+    /// joints at their limits, contacts lost), each logged under the scenario's `[hazards]`
+    /// "continue".
     pub hazards: HazardLog,
     /// Integration steps taken.
     pub steps: usize,
