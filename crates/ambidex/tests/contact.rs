@@ -5,14 +5,17 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod fixtures;
+
 use ambidex::contact::{ContactMask, ContactVariable, ElasticPad, ExtendedFinger};
 use ambidex::grasp::{classify, Grasp, GraspKinematics, GraspState};
 use ambidex::kinematics::{forward_kinematics, frame_jacobian, KinematicsData, MotionSpace};
-use ambidex::model::{random::random_tree, FrameId, Inertia, JointKind, JointLimits, ModelBuilder};
+use ambidex::model::{random::random_tree, FrameId};
 use ambidex::scenario::Scenario;
-use ambidex::spatial::{euler_xyz, placement, vee, Placement};
+use ambidex::spatial::{euler_xyz, vee, Placement};
 use ambidex::surface::{ChartId, Shape};
 use approx::assert_relative_eq;
+use fixtures::{cartesian_fingers, XYZ};
 use nalgebra::{DVector, Matrix3, Matrix6xX, Vector2, Vector3, Vector5, Vector6};
 
 fn shapes() -> Vec<(Shape, Vector2<f64>)> {
@@ -185,38 +188,8 @@ fn two_point_grasp(
     free: &[ContactVariable],
     motion_space: MotionSpace,
 ) -> (ambidex::model::Model, Grasp, GraspState) {
-    let mut b = ModelBuilder::new("two-point");
-    let mut tips = Vec::new();
-    for (k, side) in [-1.0f64, 1.0].iter().enumerate() {
-        let mut parent = None;
-        for (a, axis) in [Vector3::x(), Vector3::y(), Vector3::z()]
-            .iter()
-            .enumerate()
-        {
-            let origin = if a == 0 {
-                Vector3::new(side * 0.0745, 0.0, 0.0)
-            } else {
-                Vector3::zeros()
-            };
-            parent = Some(
-                b.add_joint(
-                    &format!("f{k}_{a}"),
-                    JointKind::Prismatic,
-                    parent,
-                    placement(Matrix3::identity(), origin),
-                    *axis,
-                    JointLimits::NONE,
-                    Inertia::zero(),
-                )
-                .unwrap(),
-            );
-        }
-        tips.push(
-            b.add_frame(&format!("tip{k}"), parent, Placement::identity())
-                .unwrap(),
-        );
-    }
-    let model = b.build();
+    let bases = [-0.0745, 0.0745].map(|x| Vector3::new(x, 0.0, 0.0));
+    let (model, tips) = cartesian_fingers("two-point", &bases, &XYZ);
     let shape = Shape::new_box(Vector3::new(0.05, 0.03, 0.02)).unwrap();
     let fingers = tips
         .iter()

@@ -4,21 +4,24 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod fixtures;
+
 use std::path::Path;
 
 use ambidex::contact::{ContactMask, ContactVariable, ElasticPad, ExtendedFinger};
 use ambidex::grasp::{Grasp, GraspState};
 use ambidex::hazards::{Hazard, HazardPolicy, HazardStop, OnHazard};
 use ambidex::kinematics::MotionSpace;
-use ambidex::model::{Inertia, JointKind, JointLimits, Model, ModelBuilder};
+use ambidex::model::Model;
 use ambidex::planner::tasks::{SecondaryTask, TaskContext};
 use ambidex::planner::{
     plan, ObjectTrajectory, Planner, PlannerError, PriorityScheme, SupervisorSettings,
 };
 use ambidex::scenario::{Scenario, PAPER_SCENARIO};
 use ambidex::sim::closed_loop::{run, run_with, ClosedLoopError, ClosedLoopOptions, LoopParts};
-use ambidex::spatial::{placement, Placement};
+use ambidex::spatial::placement;
 use ambidex::surface::Shape;
+use fixtures::{cartesian_fingers, XYZ};
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3, Vector5};
 
 /// The case study with its `[hazards]` line `old` replaced by `new`, or the error message.
@@ -205,38 +208,9 @@ fn a_lost_contact_is_logged_or_stops_the_run() {
 /// the plane: neither a prismatic joint nor a slide on a flat face turns the object, so each
 /// finger's orientation row of J̃ is zero — the main task is exactly singular (a finger that
 /// has lost a direction, as a stretched one does).
-fn cartesian_fingers() -> (Model, Grasp, GraspState, Planner) {
-    let mut b = ModelBuilder::new("two-cartesian");
-    let mut tips = Vec::new();
-    for (k, x) in [-0.05, 0.05].iter().enumerate() {
-        let slide_x = b
-            .add_joint(
-                &format!("f{k}_x"),
-                JointKind::Prismatic,
-                None,
-                placement(Matrix3::identity(), Vector3::new(*x, 0.0, 0.0)),
-                Vector3::x(),
-                JointLimits::NONE,
-                Inertia::zero(),
-            )
-            .unwrap();
-        let slide_y = b
-            .add_joint(
-                &format!("f{k}_y"),
-                JointKind::Prismatic,
-                Some(slide_x),
-                Placement::identity(),
-                Vector3::y(),
-                JointLimits::NONE,
-                Inertia::zero(),
-            )
-            .unwrap();
-        tips.push(
-            b.add_frame(&format!("tip{k}"), Some(slide_y), Placement::identity())
-                .unwrap(),
-        );
-    }
-    let model = b.build();
+fn cartesian_pair() -> (Model, Grasp, GraspState, Planner) {
+    let bases = [-0.05, 0.05].map(|x| Vector3::new(x, 0.0, 0.0));
+    let (model, tips) = cartesian_fingers("two-cartesian", &bases, &XYZ[..2]);
     let object = Shape::new_box(Vector3::new(0.05, 0.02, 0.02)).unwrap();
     let fingers = tips
         .iter()
@@ -296,7 +270,7 @@ fn cartesian_fingers() -> (Model, Grasp, GraspState, Planner) {
 
 #[test]
 fn a_singular_main_task_is_logged_and_stepped_over_or_stops_the_plan() {
-    let (model, grasp, state, mut planner) = cartesian_fingers();
+    let (model, grasp, state, mut planner) = cartesian_pair();
     let r = plan(&model, &grasp, &planner, &state, 1).unwrap();
     // Every step is singular, every reference finite (the truncated step), and the position
     // rows are still met: the object's pose error through each finger converges in x, y.

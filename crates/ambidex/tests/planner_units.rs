@@ -10,12 +10,14 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod fixtures;
+
 use std::sync::OnceLock;
 
 use ambidex::contact::{ContactMask, ContactVariable, ElasticPad, ExtendedFinger};
 use ambidex::grasp::{Grasp, GraspKinematics, GraspState};
 use ambidex::kinematics::MotionSpace;
-use ambidex::model::{FrameId, Inertia, JointId, JointKind, JointLimits, Model, ModelBuilder};
+use ambidex::model::{FrameId, JointId, Model};
 use ambidex::planner::constraints::{Constraint, FingerCollision, FingerPoints, JointLimitCost};
 use ambidex::planner::tasks::{
     FrictionlessEquilibrium, Manipulability, ManipulabilityIndex, SecondaryTask,
@@ -26,8 +28,9 @@ use ambidex::planner::{
     RowSpace, StepReport, SupervisorSettings, RANK_TOLERANCE,
 };
 use ambidex::scenario::Scenario;
-use ambidex::spatial::{placement, Placement};
+use ambidex::spatial::Placement;
 use ambidex::surface::{ChartId, Shape};
+use fixtures::{cartesian_fingers, XYZ};
 use nalgebra::{DMatrix, DVector, Matrix3, Point3, Vector2, Vector3, Vector5};
 use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
@@ -458,38 +461,8 @@ fn moment_residual_jacobian_matches_differences_on_the_case_study() {
 /// normal varies with ξ, so ∂n̂/∂ξ and the `c × ∂n̂` term of (70) are exercised (they vanish
 /// on the case study's box faces).
 fn ellipsoid_grasp() -> (Model, Grasp, GraspState) {
-    let mut b = ModelBuilder::new("three-cartesian");
-    let mut tips = Vec::new();
-    for k in 0..3 {
-        let mut parent = None;
-        for (a, axis) in [Vector3::x(), Vector3::y(), Vector3::z()]
-            .iter()
-            .enumerate()
-        {
-            let origin = if a == 0 {
-                Vector3::new(0.1 * (k as f64 + 1.0), 0.0, 0.0)
-            } else {
-                Vector3::zeros()
-            };
-            parent = Some(
-                b.add_joint(
-                    &format!("f{k}_{a}"),
-                    JointKind::Prismatic,
-                    parent,
-                    placement(Matrix3::identity(), origin),
-                    *axis,
-                    JointLimits::NONE,
-                    Inertia::zero(),
-                )
-                .unwrap(),
-            );
-        }
-        tips.push(
-            b.add_frame(&format!("tip{k}"), parent, Placement::identity())
-                .unwrap(),
-        );
-    }
-    let model = b.build();
+    let bases = [0.1, 0.2, 0.3].map(|x| Vector3::new(x, 0.0, 0.0));
+    let (model, tips) = cartesian_fingers("three-cartesian", &bases, &XYZ);
     let shape = Shape::ellipsoid(Vector3::new(0.05, 0.03, 0.04)).unwrap();
     let fingers = tips
         .iter()
@@ -1596,38 +1569,8 @@ fn successive_without_damping_keeps_the_main_task_at_an_algorithmic_singularity(
 /// space, the angle θ₂ (about the plane normal) free: the main task locks x, y of both fingers
 /// and θ₂, leaving the z joints (q[2] of finger 0, q[5] of finger 1) entirely free.
 fn pinch() -> (Model, Grasp, GraspState) {
-    let mut b = ModelBuilder::new("pinch");
-    let mut tips = Vec::new();
-    for (k, side) in [-1.0f64, 1.0].iter().enumerate() {
-        let mut parent = None;
-        for (a, axis) in [Vector3::x(), Vector3::y(), Vector3::z()]
-            .iter()
-            .enumerate()
-        {
-            let origin = if a == 0 {
-                Vector3::new(side * 0.0735, 0.0, 0.0)
-            } else {
-                Vector3::zeros()
-            };
-            parent = Some(
-                b.add_joint(
-                    &format!("f{k}_{a}"),
-                    JointKind::Prismatic,
-                    parent,
-                    placement(Matrix3::identity(), origin),
-                    *axis,
-                    JointLimits::NONE,
-                    Inertia::zero(),
-                )
-                .unwrap(),
-            );
-        }
-        tips.push(
-            b.add_frame(&format!("tip{k}"), parent, Placement::identity())
-                .unwrap(),
-        );
-    }
-    let model = b.build();
+    let bases = [-0.0735, 0.0735].map(|x| Vector3::new(x, 0.0, 0.0));
+    let (model, tips) = cartesian_fingers("pinch", &bases, &XYZ);
     let shape = Shape::new_box(Vector3::new(0.05, 0.03, 0.02)).unwrap();
     let mut grasp = Grasp {
         fingers: tips
