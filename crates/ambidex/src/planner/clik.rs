@@ -13,6 +13,7 @@ use super::trajectory::ObjectTrajectory;
 use super::transition::TaskStatus;
 use crate::grasp::{Grasp, GraspKinematics, GraspState};
 use crate::hazards::{HazardPolicy, HazardStop, OnHazard};
+use crate::kinematics::MotionSpace;
 use crate::model::{Model, ModelError};
 
 /// Relative size below which a row of an augmented Jacobian counts as dependent on the rows
@@ -224,6 +225,16 @@ pub struct PlannerWorkspace {
 }
 
 impl PlannerWorkspace {
+    /// The norms of finger i's object position (m) and orientation (rad) error in ẽ_o of (27),
+    /// as the last step left it (Fig. 5).
+    pub fn object_error_norms(&self, space: MotionSpace, i: usize) -> (f64, f64) {
+        let d = space.dim();
+        let e = &self.e_o.as_slice()[d * i..d * (i + 1)];
+        let (lin, ang) = e.split_at(if d == 3 { 2 } else { 3 });
+        let norm = |s: &[f64]| s.iter().map(|x| x * x).sum::<f64>().sqrt();
+        (norm(lin), norm(ang))
+    }
+
     /// A workspace for this planner and grasp.
     pub fn new(model: &Model, grasp: &Grasp, planner: &Planner) -> Self {
         let n = grasp.n_tilde();

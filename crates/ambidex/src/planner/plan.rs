@@ -8,7 +8,6 @@ use super::tasks::TaskContext;
 use super::{Planner, PlannerError, PlannerState, PlannerWorkspace, StackEvent, StepReport};
 use crate::grasp::{Grasp, GraspState};
 use crate::hazards::{Hazard, HazardLog, HazardStop};
-use crate::kinematics::MotionSpace;
 use crate::model::Model;
 use crate::record::TimeSeries;
 
@@ -201,31 +200,17 @@ fn fill_row(
     row: &mut [f64],
 ) {
     let n = grasp.fingers.len();
-    let d = grasp.motion_space.dim();
-    let (lin, ang) = match grasp.motion_space {
-        MotionSpace::Planar => (0..2, 2..3),
-        MotionSpace::Spatial => (0..3, 3..6),
-    };
     let mut c = 0;
     let mut put = |x: f64| {
         row[c] = x;
         c += 1;
     };
     put(at.t);
-    let e = ws.e_o.as_slice();
     for i in 0..n {
-        put(e[d * i..d * (i + 1)][lin.clone()]
-            .iter()
-            .map(|x| x * x)
-            .sum::<f64>()
-            .sqrt());
+        put(ws.object_error_norms(grasp.motion_space, i).0);
     }
     for i in 0..n {
-        put(e[d * i..d * (i + 1)][ang.clone()]
-            .iter()
-            .map(|x| x * x)
-            .sum::<f64>()
-            .sqrt());
+        put(ws.object_error_norms(grasp.motion_space, i).1);
     }
     for s in &after.tasks {
         put(if s.in_stack { 1.0 } else { 0.0 });

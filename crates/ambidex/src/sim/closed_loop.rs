@@ -702,24 +702,17 @@ struct RowContext<'a> {
 fn fill_row(ctx: &RowContext, t: f64, row: &mut [f64]) {
     let grasp = &ctx.scenario.grasp;
     let n = grasp.fingers.len();
-    let d = grasp.motion_space.dim();
-    let (lin, ang) = match grasp.motion_space {
-        MotionSpace::Planar => (0..2, 2..3),
-        MotionSpace::Spatial => (0..3, 3..6),
-    };
     let mut c = 0;
     let mut put = |x: f64| {
         row[c] = x;
         c += 1;
     };
     put(t);
-    let e = ctx.plan_ws.e_o.as_slice();
-    let norm = |s: &[f64]| s.iter().map(|x| x * x).sum::<f64>().sqrt();
     for i in 0..n {
-        put(norm(&e[d * i..d * (i + 1)][lin.clone()]));
+        put(ctx.plan_ws.object_error_norms(grasp.motion_space, i).0);
     }
     for i in 0..n {
-        put(norm(&e[d * i..d * (i + 1)][ang.clone()]));
+        put(ctx.plan_ws.object_error_norms(grasp.motion_space, i).1);
     }
     for s in &ctx.plan_state.tasks {
         put(if s.in_stack { 1.0 } else { 0.0 });
@@ -751,7 +744,11 @@ fn fill_row(ctx: &RowContext, t: f64, row: &mut [f64]) {
         put(f.force_error);
     }
     for f in &ctx.ctrl_ws.fingers {
-        put(norm(&f.pose_error[..f.dim]));
+        put(f.pose_error[..f.dim]
+            .iter()
+            .map(|x| x * x)
+            .sum::<f64>()
+            .sqrt());
     }
     let p = sensors.object_pose.translation.vector;
     put(p.x);
