@@ -30,9 +30,9 @@ pub fn vee(m: &Matrix3<f64>) -> Vector3<f64> {
 /// orientation in the pose vector x_o of (26).
 #[inline]
 pub fn euler_xyz(theta: &Vector3<f64>) -> Matrix3<f64> {
-    let (s1, c1) = theta.x.sin_cos();
-    let (s2, c2) = theta.y.sin_cos();
-    let (s3, c3) = theta.z.sin_cos();
+    let (s1, c1) = sin_cos(theta.x);
+    let (s2, c2) = sin_cos(theta.y);
+    let (s3, c3) = sin_cos(theta.z);
     Matrix3::new(
         c2 * c3,
         -c2 * s3,
@@ -52,8 +52,8 @@ pub fn euler_xyz(theta: &Vector3<f64>) -> Matrix3<f64> {
 /// Columns: `e_x`, `R_x(θ₁) e_y`, `R_x(θ₁) R_y(θ₂) e_z`. Singular where `cos θ₂ = 0`.
 #[inline]
 pub fn euler_xyz_rate_map(theta: &Vector3<f64>) -> Matrix3<f64> {
-    let (s1, c1) = theta.x.sin_cos();
-    let (s2, c2) = theta.y.sin_cos();
+    let (s1, c1) = sin_cos(theta.x);
+    let (s2, c2) = sin_cos(theta.y);
     Matrix3::new(1.0, 0.0, s2, 0.0, c1, -s1 * c2, 0.0, s1, c1 * c2)
 }
 
