@@ -8,14 +8,14 @@
 mod fixtures;
 
 use ambidex::contact::{ContactMask, ContactVariable, ElasticPad, ExtendedFinger};
-use ambidex::grasp::{classify, Grasp, GraspKinematics, GraspState};
+use ambidex::grasp::{classify, GraspKinematics};
 use ambidex::kinematics::{forward_kinematics, frame_jacobian, KinematicsData, MotionSpace};
-use ambidex::model::{random::random_tree, FrameId};
+use ambidex::model::random::random_tree;
 use ambidex::scenario::Scenario;
 use ambidex::spatial::{euler_xyz, vee, Placement};
 use ambidex::surface::{ChartId, Shape};
 use approx::assert_relative_eq;
-use fixtures::{cartesian_fingers, XYZ};
+use fixtures::two_point_grasp;
 use nalgebra::{DVector, Matrix3, Matrix6xX, Vector2, Vector3, Vector5, Vector6};
 
 fn shapes() -> Vec<(Shape, Vector2<f64>)> {
@@ -183,57 +183,11 @@ fn case_study_initial_grasp_is_consistent_and_not_indeterminate() {
     }
 }
 
-/// Two fingers, each a Cartesian (x, y, z) prismatic chain, touching a box on opposite faces.
-fn two_point_grasp(
-    free: &[ContactVariable],
-    motion_space: MotionSpace,
-) -> (ambidex::model::Model, Grasp, GraspState) {
-    let bases = [-0.0745, 0.0745].map(|x| Vector3::new(x, 0.0, 0.0));
-    let (model, tips) = cartesian_fingers("two-point", &bases, &XYZ);
-    let shape = Shape::new_box(Vector3::new(0.05, 0.03, 0.02)).unwrap();
-    let fingers = tips
-        .iter()
-        .zip(["-x", "+x"])
-        .map(|(tip, face)| ExtendedFinger {
-            name: face.into(),
-            tip_frame: *tip,
-            palm_frame: FrameId(0),
-            alignment: Matrix3::identity(),
-            chart: shape.chart_by_name(face).unwrap(),
-            pad: ElasticPad {
-                rest_length: 0.0245,
-                stiffness: 1000.0,
-                damping: 20.0,
-            },
-            mask: ContactMask::new(free),
-        })
-        .collect();
-    let grasp = Grasp {
-        object: shape,
-        fingers,
-        motion_space,
-        nq: model.nq(),
-    };
-    let mut data = KinematicsData::new(&model);
-    let q = DVector::zeros(model.nq());
-    forward_kinematics(&model, &mut data, &q).unwrap();
-    let contacts = ambidex::grasp::initial_contacts(&grasp, &data, &Placement::identity()).unwrap();
-    let mut grasp = grasp;
-    for (f, c) in grasp.fingers.iter_mut().zip(&contacts) {
-        f.alignment = c.alignment;
-    }
-    let state = GraspState {
-        q,
-        eta: contacts.iter().map(|c| c.eta).collect(),
-        delta_l: contacts.iter().map(|c| c.delta_l).collect(),
-    };
-    (model, grasp, state)
-}
-
 #[test]
 fn box_held_by_two_opposite_point_contacts_is_indeterminate_about_their_line() {
     use ContactVariable::*;
-    let (model, grasp, state) = two_point_grasp(&[Theta1, Theta2, Theta3], MotionSpace::Spatial);
+    let (model, grasp, state) =
+        two_point_grasp(0.0745, &[Theta1, Theta2, Theta3], MotionSpace::Spatial);
     let mut gk = GraspKinematics::new(&model, &grasp);
     gk.update(&model, &grasp, &state).unwrap();
     let class = classify(&model, &grasp, &gk);
@@ -244,13 +198,14 @@ fn box_held_by_two_opposite_point_contacts_is_indeterminate_about_their_line() {
     let expected = Vector6::new(0.0, 0.0, 0.0, 1.0, 0.0, 0.0);
     assert!((v.dot(&expected)).abs() > 1.0 - 1e-9, "{v}");
     // Locking the contact angles (no ball-and-socket freedom) removes the indeterminacy.
-    let (model, grasp, state) = two_point_grasp(&[], MotionSpace::Spatial);
+    let (model, grasp, state) = two_point_grasp(0.0745, &[], MotionSpace::Spatial);
     let mut gk = GraspKinematics::new(&model, &grasp);
     gk.update(&model, &grasp, &state).unwrap();
     assert!(!classify(&model, &grasp, &gk).indeterminate());
     // Each Cartesian finger with three free angles is redundant: 6 columns, rank 6 → no;
     // with sliding too (5 free variables + 3 joints = 8 columns) it is.
-    let (model, grasp, state) = two_point_grasp(&ContactVariable::ALL, MotionSpace::Spatial);
+    let (model, grasp, state) =
+        two_point_grasp(0.0745, &ContactVariable::ALL, MotionSpace::Spatial);
     let mut gk = GraspKinematics::new(&model, &grasp);
     gk.update(&model, &grasp, &state).unwrap();
     let class = classify(&model, &grasp, &gk);

@@ -30,7 +30,7 @@ use ambidex::planner::{
 use ambidex::scenario::Scenario;
 use ambidex::spatial::Placement;
 use ambidex::surface::{ChartId, Shape};
-use fixtures::{cartesian_fingers, XYZ};
+use fixtures::{cartesian_fingers, two_point_grasp, XYZ};
 use nalgebra::{DMatrix, DVector, Matrix3, Point3, Vector2, Vector3, Vector5};
 use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
@@ -1569,44 +1569,7 @@ fn successive_without_damping_keeps_the_main_task_at_an_algorithmic_singularity(
 /// space, the angle θ₂ (about the plane normal) free: the main task locks x, y of both fingers
 /// and θ₂, leaving the z joints (q[2] of finger 0, q[5] of finger 1) entirely free.
 fn pinch() -> (Model, Grasp, GraspState) {
-    let bases = [-0.0735, 0.0735].map(|x| Vector3::new(x, 0.0, 0.0));
-    let (model, tips) = cartesian_fingers("pinch", &bases, &XYZ);
-    let shape = Shape::new_box(Vector3::new(0.05, 0.03, 0.02)).unwrap();
-    let mut grasp = Grasp {
-        fingers: tips
-            .iter()
-            .zip(["-x", "+x"])
-            .map(|(tip, face)| ExtendedFinger {
-                name: face.into(),
-                tip_frame: *tip,
-                palm_frame: FrameId(0),
-                alignment: Matrix3::identity(),
-                chart: shape.chart_by_name(face).unwrap(),
-                pad: ElasticPad {
-                    rest_length: 0.0245,
-                    stiffness: 1000.0,
-                    damping: 20.0,
-                },
-                mask: ContactMask::new(&[ContactVariable::Theta2]),
-            })
-            .collect(),
-        object: shape,
-        motion_space: MotionSpace::Planar,
-        nq: model.nq(),
-    };
-    let mut data = ambidex::kinematics::KinematicsData::new(&model);
-    let q = DVector::zeros(model.nq());
-    ambidex::kinematics::forward_kinematics(&model, &mut data, &q).unwrap();
-    let contacts = ambidex::grasp::initial_contacts(&grasp, &data, &Placement::identity()).unwrap();
-    for (f, c) in grasp.fingers.iter_mut().zip(&contacts) {
-        f.alignment = c.alignment;
-    }
-    let state = GraspState {
-        q,
-        eta: contacts.iter().map(|c| c.eta).collect(),
-        delta_l: contacts.iter().map(|c| c.delta_l).collect(),
-    };
-    (model, grasp, state)
+    two_point_grasp(0.0735, &[ContactVariable::Theta2], MotionSpace::Planar)
 }
 
 /// σ = q[joint], driven toward `target` (desired value) with gain `gain`.
