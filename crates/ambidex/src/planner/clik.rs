@@ -23,8 +23,9 @@ pub const RANK_TOLERANCE: f64 = 1e-9;
 /// Relative size of a main-task row's independent part below which a step is reported as
 /// (near) singular ([`StepReport::singular_ratio`]): a ratio r bounds the smallest singular
 /// value of the W-scaled J̃ by about r times a row norm, so below 1e-3 the step's joint rates
-/// grow by three orders of magnitude over a well-conditioned grasp's (the case study stays
-/// above 8e-3), well before the truncation at [`RANK_TOLERANCE`] drops the row.
+/// grow by three orders of magnitude over a well-conditioned grasp's (the case study never
+/// reaches it: no step reported), well before the truncation at [`RANK_TOLERANCE`] drops the
+/// row.
 pub const SINGULAR_RATIO: f64 = 1e-3;
 
 /// Supervisor settings, (33), (37), (38).
@@ -313,7 +314,7 @@ impl Planner {
             && self.lock_leaving_coordinates(grasp, ws, st, &mut report)
         {
             locked = true;
-            self.evaluate_tasks(model, grasp, ws, st);
+            self.scale_task_jacobians(ws);
             report.cost = self.compose(model, grasp, ws, st, &mut report);
         }
 
@@ -469,6 +470,13 @@ impl Planner {
             for k in 0..task.dim() {
                 ws.err[h][k] = task.desired()[k] - ws.sigma[h][k];
             }
+        }
+        self.scale_task_jacobians(ws);
+    }
+
+    /// Each task's W-scaled Jacobian `J_h W^{-1/2}` from its Jacobian.
+    fn scale_task_jacobians(&self, ws: &mut PlannerWorkspace) {
+        for h in 0..self.tasks.len() {
             scale_columns(&ws.jac[h], &ws.w_inv_sqrt, &mut ws.jac_scaled[h]);
         }
     }
