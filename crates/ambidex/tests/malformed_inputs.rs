@@ -450,6 +450,21 @@ fn xi_outside_its_chart_or_missing() {
 }
 
 #[test]
+fn solved_initial_configuration_past_a_joint_limit() {
+    // Tip 4 at x = 45 mm with the paper's guess: the solution puts j14 at 1.87 rad.
+    let text = paper_with("xi = [0.0665, 0.0]", "xi = [0.0995, 0.0]");
+    scenario_message(
+        &text,
+        &[
+            "initial.q[13]",
+            "initial.solve takes to 1.87",
+            "'j14'",
+            "[-1.74, 1.74]",
+        ],
+    );
+}
+
+#[test]
 fn duplicate_joint_name() {
     let text = paper_with("name = \"j2\"", "name = \"j1\"");
     scenario_message(&text, &["robot.joints[1].name = \"j1\"", "its own name"]);

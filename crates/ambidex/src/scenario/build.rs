@@ -256,6 +256,7 @@ pub fn build(file: ScenarioFile, name: &str, base_dir: &Path) -> Result<Scenario
                 source,
             },
         )?;
+        check_solved_within_limits(&c, &model, &q)?;
     }
     let mut data = KinematicsData::new(&model);
     forward_kinematics(&model, &mut data, &q).map_err(|source| ScenarioError::Model {
@@ -287,6 +288,33 @@ pub fn build(file: ScenarioFile, name: &str, base_dir: &Path) -> Result<Scenario
         initial_state,
         file,
     })
+}
+
+/// The solved initial configuration must respect the mechanical limits as the guess does: a
+/// solution past them (a guess nearer another, unreachable, branch of the inverse kinematics)
+/// would start the task with a joint the robot cannot reach.
+fn check_solved_within_limits(
+    c: &Check,
+    model: &Model,
+    q: &DVector<f64>,
+) -> Result<(), ScenarioError> {
+    for (k, (x, j)) in q.iter().zip(&model.joints).enumerate() {
+        let l = &j.limits;
+        if *x < l.lower || *x > l.upper {
+            return Err(c.invalid(
+                format!("initial.q[{k}]"),
+                format!("a guess that initial.solve takes to {}", number(*x)),
+                format!(
+                    "a guess from which the solved joint '{}' stays within its limits [{}, {}]: \
+                     start nearer a reachable configuration, or move the contacts' xi",
+                    j.name,
+                    number(l.lower),
+                    number(l.upper)
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn build_model(c: &Check, robot: &RobotSection, base_dir: &Path) -> Result<Model, ScenarioError> {
