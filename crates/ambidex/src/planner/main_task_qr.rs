@@ -30,7 +30,7 @@ struct Block {
     /// Its columns of q̃ in the order the rows first touch them (n_b), so each Householder
     /// vector is zero past the columns of the rows it was made from.
     columns: Vec<usize>,
-    /// The Householder vectors v_k, k < rank.
+    /// The Householder vectors u_k, k < rank.
     reflectors: Reflectors,
     /// The block's rows of Ĵ as columns (n_b × m_b), each reflected by the Householder
     /// vectors made before it: its first entries are then its coordinates on the kept basis,
@@ -41,9 +41,12 @@ struct Block {
     inv_diagonal: Vec<f64>,
     /// Number of kept rows.
     rank: usize,
-    /// The block's part of Z, `Q_b [0; I]`: column t at `[t n_b, (t + 1) n_b)`,
+    /// The block's part of Z, `Q_b [0; I]`, as it is formed: column t at `[t n_b, (t + 1) n_b)`,
     /// t < n_b − rank (n_b × n_b).
     null_basis: Vec<f64>,
+    /// The same by rows, for the products with Z: row i (the coefficients of column
+    /// `columns[i]` of q̃) at `[i p_b, (i + 1) p_b)`, p_b = n_b − rank (n_b × n_b).
+    null_rows: Vec<f64>,
     /// Scratch: one column of the block (n_b).
     work: Vec<f64>,
 }
@@ -121,6 +124,7 @@ impl MainTaskQr {
                 Block {
                     reflectors: Reflectors {
                         data: vec![0.0; nc * capacity],
+                        tau: vec![0.0; capacity],
                         ends: vec![0; capacity],
                         len: nc,
                     },
@@ -129,6 +133,7 @@ impl MainTaskQr {
                     inv_diagonal: vec![0.0; m],
                     rank: 0,
                     null_basis: vec![0.0; nc * nc],
+                    null_rows: vec![0.0; nc * nc],
                     work: vec![0.0; nc],
                     rows,
                     columns,
@@ -188,12 +193,9 @@ impl MainTaskQr {
             let p = b.nullity();
             let out = &mut out[t..t + p];
             out.fill(0.0);
-            let nc = b.columns.len();
-            for (i, &c) in b.columns.iter().enumerate() {
+            for (&c, z) in b.columns.iter().zip(b.null_rows.chunks_exact(p.max(1))) {
                 if x[c] != 0.0 {
-                    for (o, z) in out.iter_mut().zip(b.null_basis[i..].iter().step_by(nc)) {
-                        *o += x[c] * z;
-                    }
+                    axpy(x[c], z, out);
                 }
             }
             t += p;
@@ -209,10 +211,8 @@ impl MainTaskQr {
         let mut t = 0;
         for b in &self.blocks {
             let p = b.nullity();
-            let nc = b.columns.len();
-            for (i, &c) in b.columns.iter().enumerate() {
-                let row = b.null_basis[i..].iter().step_by(nc);
-                y[c] += row.zip(&v[t..t + p]).map(|(z, vt)| z * vt).sum::<f64>();
+            for (&c, z) in b.columns.iter().zip(b.null_rows.chunks_exact(p.max(1))) {
+                y[c] += dot(&z[..p], &v[t..]);
             }
             t += p;
         }
@@ -248,12 +248,12 @@ impl Block {
             min_ratio = min_ratio.min(if norm0 > 0.0 { rest / norm0 } else { 0.0 });
             self.kept[i] = norm0 > 0.0 && rest > tolerance * norm0;
             if self.kept[i] {
-                // H_k maps the independent part x onto α e_k, v ∝ x − α e_k; the sign of α
+                // H_k maps the independent part x onto α e_k, u = x − α e_k; the sign of α
                 // avoids cancellation, and ‖x − α e_k‖² = 2 ‖x‖ (‖x‖ + |x_k|).
                 let x_k = col[k];
                 let alpha = if x_k >= 0.0 { -rest } else { rest };
-                let norm_v = (2.0 * rest * (rest + x_k.abs())).sqrt();
-                self.reflectors.set(k, col, alpha, norm_v);
+                let tau = 1.0 / (rest * (rest + x_k.abs()));
+                self.reflectors.set(k, col, alpha, tau);
                 col[k] = alpha;
                 self.inv_diagonal[i] = 1.0 / alpha;
                 for next in later.chunks_exact_mut(nc) {
@@ -291,10 +291,11 @@ impl Block {
     }
 
     /// `Q_b [0; I] = H_0 ⋯ H_{rank−1} [0; I]`, one reflector at a time for all the columns
-    /// (independent of each other).
+    /// (independent of each other), then copied by rows.
     fn form_null_basis(&mut self) {
         let (nc, rank) = (self.columns.len(), self.rank);
-        let columns = &mut self.null_basis[..nc * (nc - rank)];
+        let p = nc - rank;
+        let columns = &mut self.null_basis[..nc * p];
         for (t, col) in columns.chunks_exact_mut(nc).enumerate() {
             col.fill(0.0);
             col[rank + t] = 1.0;
@@ -302,6 +303,11 @@ impl Block {
         for k in (0..rank).rev() {
             for col in columns.chunks_exact_mut(nc) {
                 self.reflectors.apply(k, col);
+            }
+        }
+        for (t, col) in columns.chunks_exact(nc).enumerate() {
+            for (i, z) in col.iter().enumerate() {
+                self.null_rows[i * p + t] = *z;
             }
         }
     }
@@ -314,12 +320,15 @@ impl Block {
     }
 }
 
-/// Householder vectors v_k of `H_k = I − 2 v_k v_kᵀ` (unit norm), each kept over the entries
-/// `k..end_k` outside which it is zero.
+/// Householder vectors u_k of `H_k = I − τ_k u_k u_kᵀ`, τ_k = 2/‖u_k‖² (LAPACK's form: u_k is
+/// not normalized, so making it costs no square root and no scaling pass), each kept over the
+/// entries `k..end_k` outside which it is zero.
 #[derive(Debug, Clone)]
 struct Reflectors {
-    /// v_k at `[k len, (k + 1) len)`, entries k..end_k valid.
+    /// u_k at `[k len, (k + 1) len)`, entries k..end_k valid.
     data: Vec<f64>,
+    /// τ_k.
+    tau: Vec<f64>,
     /// end_k.
     ends: Vec<usize>,
     /// The vectors' length n_b.
@@ -327,33 +336,31 @@ struct Reflectors {
 }
 
 impl Reflectors {
-    /// v_k = (x − α e_k)/‖x − α e_k‖ from the entries k.. of x, ending after its last non-zero.
-    fn set(&mut self, k: usize, x: &[f64], alpha: f64, norm: f64) {
+    /// u_k = x − α e_k from the entries k.. of x, ending after its last non-zero, with
+    /// τ_k = 2/‖u_k‖².
+    fn set(&mut self, k: usize, x: &[f64], alpha: f64, tau: f64) {
         let end = k
             + 1
             + x[k + 1..]
                 .iter()
                 .rposition(|e| *e != 0.0)
                 .map_or(0, |e| e + 1);
-        let v = &mut self.data[k * self.len + k..k * self.len + end];
-        v.copy_from_slice(&x[k..end]);
-        v[0] -= alpha;
-        let inv = 1.0 / norm;
-        for e in v.iter_mut() {
-            *e *= inv;
-        }
+        let u = &mut self.data[k * self.len + k..k * self.len + end];
+        u.copy_from_slice(&x[k..end]);
+        u[0] -= alpha;
+        self.tau[k] = tau;
         self.ends[k] = end;
     }
 
     /// `x ← H_k x` (x of length n_b).
     fn apply(&self, k: usize, x: &mut [f64]) {
         let end = self.ends[k];
-        let (v, x) = (
+        let (u, x) = (
             &self.data[k * self.len + k..k * self.len + end],
             &mut x[k..end],
         );
-        let s = 2.0 * dot(v, x);
-        axpy(-s, v, x);
+        let s = self.tau[k] * dot(u, x);
+        axpy(-s, u, x);
     }
 }
 
