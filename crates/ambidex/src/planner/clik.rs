@@ -194,7 +194,8 @@ pub struct PlannerWorkspace {
     /// x_od, ẋ_od (dim).
     x_od: Vec<f64>,
     x_od_dot: Vec<f64>,
-    /// Per task: σ, J (dim × n), the W-scaled J (dim × n), e = σ_d − σ.
+    /// Per task: σ, J (dim × n), the W-scaled J by rows, `(J W^{-1/2})ᵀ` (n × dim: row k of
+    /// the scaled J is column k, contiguous), e = σ_d − σ.
     pub sigma: Vec<DVector<f64>>,
     jac: Vec<DMatrix<f64>>,
     jac_scaled: Vec<DMatrix<f64>>,
@@ -258,7 +259,7 @@ impl PlannerWorkspace {
             x_od_dot: vec![0.0; grasp.motion_space.dim()],
             sigma: dims.iter().map(|d| DVector::zeros(*d)).collect(),
             jac: dims.iter().map(|d| DMatrix::zeros(*d, n)).collect(),
-            jac_scaled: dims.iter().map(|d| DMatrix::zeros(*d, n)).collect(),
+            jac_scaled: dims.iter().map(|d| DMatrix::zeros(n, *d)).collect(),
             err: dims.iter().map(|d| DVector::zeros(*d)).collect(),
             y: DVector::zeros(n),
             null_sum: DVector::zeros(n),
@@ -474,10 +475,10 @@ impl Planner {
         self.scale_task_jacobians(ws);
     }
 
-    /// Each task's W-scaled Jacobian `J_h W^{-1/2}` from its Jacobian.
+    /// Each task's W-scaled Jacobian `J_h W^{-1/2}` from its Jacobian, by rows.
     fn scale_task_jacobians(&self, ws: &mut PlannerWorkspace) {
         for h in 0..self.tasks.len() {
-            scale_columns(&ws.jac[h], &ws.w_inv_sqrt, &mut ws.jac_scaled[h]);
+            scale_columns_by_rows(&ws.jac[h], ws.w_inv_sqrt.as_slice(), &mut ws.jac_scaled[h]);
         }
     }
 
@@ -725,16 +726,12 @@ impl Planner {
     }
 }
 
-/// out = J · diag(s) (column scaling), same shape.
-fn scale_columns(j: &DMatrix<f64>, s: &DVector<f64>, out: &mut DMatrix<f64>) {
-    let rows = j.nrows();
-    for ((src, dst), sc) in j
-        .as_slice()
-        .chunks_exact(rows.max(1))
-        .zip(out.as_mut_slice().chunks_exact_mut(rows.max(1)))
-        .zip(s.iter())
-    {
-        for (d, x) in dst.iter_mut().zip(src) {
+/// out = (J · diag(s))ᵀ (column scaling, stored by rows: `out` is J's transpose in shape).
+fn scale_columns_by_rows(j: &DMatrix<f64>, s: &[f64], out: &mut DMatrix<f64>) {
+    let dim = j.nrows();
+    for (k, row) in out.as_mut_slice().chunks_exact_mut(s.len()).enumerate() {
+        let src = j.as_slice().iter().skip(k).step_by(dim);
+        for ((d, x), sc) in row.iter_mut().zip(src).zip(s) {
             *d = x * sc;
         }
     }
@@ -744,16 +741,12 @@ fn scale_columns(j: &DMatrix<f64>, s: &DVector<f64>, out: &mut DMatrix<f64>) {
 /// x_k · ŷ, ŷ the main task's term (`ws.y` as [`Planner::compose`] leaves it then).
 fn reduce_task_rows(ws: &mut PlannerWorkspace, h: usize, dim: usize) {
     let stride = ws.reduced.nrows();
-    for k in 0..dim {
-        for c in 0..ws.u.len() {
-            ws.u[c] = ws.jac_scaled[h][(k, c)];
-        }
-        ws.reduced_norms[k] = ws.u.norm();
-        ws.main_products[k] = dot(ws.u.as_slice(), ws.y.as_slice());
-        ws.main.reduce(
-            ws.u.as_slice(),
-            &mut ws.reduced.as_mut_slice()[k * stride..(k + 1) * stride],
-        );
+    let rows = ws.jac_scaled[h].as_slice().chunks_exact(ws.y.len());
+    let reduced = ws.reduced.as_mut_slice().chunks_exact_mut(stride);
+    for (k, (x, out)) in rows.zip(reduced).enumerate().take(dim) {
+        ws.reduced_norms[k] = dot(x, x).sqrt();
+        ws.main_products[k] = dot(x, ws.y.as_slice());
+        ws.main.reduce(x, out);
     }
 }
 
@@ -770,16 +763,17 @@ fn has_no_rank_left(ws: &PlannerWorkspace, dim: usize, p: usize) -> bool {
         })
 }
 
-/// u = Ĵ⁺ v for a task's own W-scaled Jacobian (its first `dim` rows), rank-robust.
+/// u = Ĵ⁺ v for a task's own W-scaled Jacobian (its first `dim` rows, held by rows as
+/// [`PlannerWorkspace`]'s `jac_scaled`), rank-robust.
 fn own_pseudo_inverse_times(
     rows: &mut RowSpace,
-    j: &DMatrix<f64>,
+    j_by_rows: &DMatrix<f64>,
     dim: usize,
     v: &DVector<f64>,
     u: &mut DVector<f64>,
 ) {
-    rows.clear(j.ncols());
-    rows.add_rows(j, dim, true, 0.0, 1.0);
+    rows.clear(j_by_rows.nrows());
+    rows.add_columns_as_rows(j_by_rows, dim, true, 0.0, 1.0);
     rows.solve_first_block(v, u);
 }
 

@@ -107,25 +107,52 @@ impl RowSpace {
             for c in 0..self.len {
                 self.scratch[c] = rows[(i, c)];
             }
-            let row = &self.scratch.as_slice()[..self.len];
-            let norm0 = dot(row, row).sqrt();
-            let (keep, norm) = self.add_scratch(norm0, lambda, weight);
-            if first && self.first_block.len() < self.r.ncols() {
-                let ratio = if norm0 > 0.0 { norm / norm0 } else { 0.0 };
-                self.first_block_min_ratio = self.first_block_min_ratio.min(ratio);
-                let row = self.first_block.len();
-                let below = self.rank - usize::from(keep);
-                for k in 0..below {
-                    self.r[(k, row)] = self.coeffs[k];
-                }
-                if keep {
-                    self.r[(below, row)] = norm;
-                }
-                self.first_block.push(keep);
-            }
-            kept += usize::from(keep);
+            kept += usize::from(self.add_block_scratch(first, lambda, weight));
         }
         kept
+    }
+
+    /// [`Self::add_rows`] for rows held as the columns of `columns` (row i the first `len`
+    /// entries of column i, contiguous).
+    pub fn add_columns_as_rows(
+        &mut self,
+        columns: &DMatrix<f64>,
+        nrows: usize,
+        first: bool,
+        lambda: f64,
+        weight: f64,
+    ) -> usize {
+        let (stride, len) = (columns.nrows(), self.len);
+        let mut kept = 0;
+        for i in 0..nrows {
+            self.scratch.as_mut_slice()[..len]
+                .copy_from_slice(&columns.as_slice()[i * stride..i * stride + len]);
+            kept += usize::from(self.add_block_scratch(first, lambda, weight));
+        }
+        kept
+    }
+
+    /// Adds the row in `scratch` as one of a block of [`Self::add_rows`], its dependence
+    /// judged relative to its own norm, recording its R column if it belongs to the first
+    /// block; returns whether it was independent.
+    fn add_block_scratch(&mut self, first: bool, lambda: f64, weight: f64) -> bool {
+        let row = &self.scratch.as_slice()[..self.len];
+        let norm0 = dot(row, row).sqrt();
+        let (keep, norm) = self.add_scratch(norm0, lambda, weight);
+        if first && self.first_block.len() < self.r.ncols() {
+            let ratio = if norm0 > 0.0 { norm / norm0 } else { 0.0 };
+            self.first_block_min_ratio = self.first_block_min_ratio.min(ratio);
+            let row = self.first_block.len();
+            let below = self.rank - usize::from(keep);
+            for k in 0..below {
+                self.r[(k, row)] = self.coeffs[k];
+            }
+            if keep {
+                self.r[(below, row)] = norm;
+            }
+            self.first_block.push(keep);
+        }
+        keep
     }
 
     /// Adds one row (`len` entries) as [`Self::add_rows`] does, its dependence judged
