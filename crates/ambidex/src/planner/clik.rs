@@ -728,11 +728,10 @@ impl Planner {
 
 /// out = (J · diag(s))ᵀ (column scaling, stored by rows: `out` is J's transpose in shape).
 fn scale_columns_by_rows(j: &DMatrix<f64>, s: &[f64], out: &mut DMatrix<f64>) {
-    let dim = j.nrows();
+    let (dim, j) = (j.nrows(), j.as_slice());
     for (k, row) in out.as_mut_slice().chunks_exact_mut(s.len()).enumerate() {
-        let src = j.as_slice().iter().skip(k).step_by(dim);
-        for ((d, x), sc) in row.iter_mut().zip(src).zip(s) {
-            *d = x * sc;
+        for (c, (d, sc)) in row.iter_mut().zip(s).enumerate() {
+            *d = j[c * dim + k] * sc;
         }
     }
 }
