@@ -15,9 +15,13 @@ pub struct GraspKinematics {
     pub fingers: Vec<ExtendedFingerKinematics>,
     /// Per finger: J_{F_i} of (3)-(4), 6 × nq, zero outside the finger's support.
     pub finger_jacobians: Vec<Matrix6xX<f64>>,
-    /// J̃ = [J  J_η] of (25) on the motion space's rows: (dim·N) × (nq + n_free).
+    /// J̃ = [J  J_η] of (25) on the motion space's rows: (dim·N) × (nq + n_free). Finger i's
+    /// rows are non-zero only on the joints that move its tip and its own free contact
+    /// variables; [`Self::update`] writes exactly those entries, the others stay the zeros of
+    /// [`Self::new`].
     pub j_tilde: DMatrix<f64>,
     /// Gᵀ = diag(G_iᵀ) of (25) on the motion space's rows and columns: (dim·N) × (dim·N).
+    /// [`Self::update`] writes the diagonal blocks; the others stay the zeros of [`Self::new`].
     pub grasp_transpose: DMatrix<f64>,
     /// x̃_o of (27): the object pose seen through each finger, in motion-space coordinates
     /// (planar: x, y, ψ; spatial: o, XYZ Euler angles), dim·N.
@@ -66,8 +70,6 @@ impl GraspKinematics {
         forward_kinematics(model, &mut self.kinematics, &state.q)?;
         let rows = grasp.motion_space.twist_rows();
         let d = rows.len();
-        self.j_tilde.as_mut_slice().fill(0.0);
-        self.grasp_transpose.as_mut_slice().fill(0.0);
         for (i, finger) in grasp.fingers.iter().enumerate() {
             let chart =
                 grasp
@@ -88,7 +90,7 @@ impl GraspKinematics {
             let col0 = grasp.eta_offset(i);
             for (r, &row) in rows.iter().enumerate() {
                 let out = d * i + r;
-                // J_{F_i} is zero outside the joints that move the tip (J̃ was zeroed).
+                // J_{F_i} is zero outside the joints that move the tip (where J̃ stays zero).
                 for &j in model.frame_support(finger.tip_frame) {
                     self.j_tilde[(out, j.0)] = self.finger_jacobians[i][(row, j.0)];
                 }
