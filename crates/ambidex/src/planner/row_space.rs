@@ -1,4 +1,4 @@
-//! A rank-robust orthonormal basis of the row space of a stack of Jacobians, in the
+//! A rank-robust orthogonal basis of the row space of a stack of Jacobians, in the
 //! W-scaled coordinates ŷ = W^{1/2} q̃̇ where the weighted pseudo-inverse of (26) becomes the
 //! ordinary one: with Ĵ = J W^{-1/2}, `J† = W⁻¹Jᵀ(JW⁻¹Jᵀ)⁻¹ = W^{-1/2} Ĵ⁺` and the null
 //! projector `N(J) = I − J†J = W^{-1/2}(I − Ĵ⁺Ĵ)W^{1/2}`.
@@ -7,14 +7,17 @@
 //! whose remainder is below `tolerance` times its own norm is dependent on the rows before it
 //! and is dropped (a truncated pseudo-inverse). So the augmented Jacobians of (29) may have more rows
 //! than q̃ has columns, or dependent rows, and N(J^A) stays a projector. Projectors are never
-//! formed: `N y = y − Q (Qᵀ y)` costs two products with the n × r basis Q.
+//! formed: `N y = y − U D⁻¹ (Uᵀ y)` costs two products with the n × r basis U. The basis
+//! vectors are the rows' independent parts themselves, not normalized (D = UᵀU is diagonal,
+//! kept as 1/‖u_k‖²): adding a row then costs no square root and no division that the next
+//! row waits on.
 //!
 //! The planner keeps here the rows of its secondary tasks, given in the coordinates of the
 //! null space of the main task ([`MainTaskQr`](super::MainTaskQr)), where they are a fraction
 //! of their length in q̃; a row's dependence is still judged relative to its norm in q̃
 //! ([`RowSpace::add_row`]).
 //!
-//! A row may be added with a damping λ: its basis direction q then projects with the weight
+//! A row may be added with a damping λ: its basis direction u then projects with the weight
 //! s²/(s² + λ²), s the norm of its independent part, the damped least-squares projector
 //! I − Jᵀ(JJᵀ + λ²)⁻¹J along that direction. A task whose Jacobian fades (ε_m at its minimum,
 //! where J = m ∂m/∂ξ → 0) then releases its direction to the tasks below it continuously,
@@ -24,20 +27,24 @@ use nalgebra::{DMatrix, DVector};
 
 use super::kernels::{axpy, dot};
 
-/// The basis Q (len × r, orthonormal columns) of the rows added so far, with the triangular
+/// The basis U (len × r, orthogonal columns) of the rows added so far, with the triangular
 /// factor of the first block (a task's own Jacobian), so its minimum-norm solution is available.
 #[derive(Debug, Clone)]
 pub struct RowSpace {
-    /// Orthonormal basis, column k valid for k < rank in its first `len` entries
-    /// (n × capacity).
-    q: DMatrix<f64>,
+    /// Orthogonal basis, column k (u_k, the part of the k-th kept row independent of the rows
+    /// before it) valid for k < rank in its first `len` entries (n × capacity).
+    basis: DMatrix<f64>,
     /// Length of the rows, at most n.
     len: usize,
-    /// R of the first block: row i of that block = Σ_k R[(k, i)] Q_k (capacity × capacity).
+    /// C of the first block: row i of that block = Σ_k C[(k, i)] u_k, unit upper triangular
+    /// on the kept rows (capacity × capacity).
     r: DMatrix<f64>,
     /// Number of basis columns in use.
     rank: usize,
-    /// Projection weight s²/(s² + λ²) of each basis column (capacity).
+    /// 1/‖u_k‖² of each basis column (capacity).
+    inv_norm_sq: DVector<f64>,
+    /// Projection weight of each basis column over its squared norm, α_k/‖u_k‖², α_k the
+    /// damped weight s²/(s² + λ²) (times the row's weight) of s = ‖u_k‖ (capacity).
     alpha: DVector<f64>,
     /// Rows of the first block and whether each was kept.
     first_block: Vec<bool>,
@@ -61,10 +68,11 @@ impl RowSpace {
     pub fn new(n: usize, capacity: usize, tolerance: f64) -> Self {
         let capacity = capacity.max(1);
         Self {
-            q: DMatrix::zeros(n, capacity.min(n)),
+            basis: DMatrix::zeros(n, capacity.min(n)),
             len: n,
             r: DMatrix::zeros(capacity, capacity),
             rank: 0,
+            inv_norm_sq: DVector::zeros(capacity),
             alpha: DVector::zeros(capacity),
             first_block: Vec::with_capacity(capacity),
             tolerance,
@@ -78,7 +86,7 @@ impl RowSpace {
 
     /// Forgets every row; the rows added from now on have `len` entries (at most `n`).
     pub fn clear(&mut self, len: usize) {
-        self.len = len.min(self.q.nrows());
+        self.len = len.min(self.basis.nrows());
         self.rank = 0;
         self.first_block.clear();
         self.first_block_min_ratio = 1.0;
@@ -138,9 +146,13 @@ impl RowSpace {
     fn add_block_scratch(&mut self, first: bool, lambda: f64, weight: f64) -> bool {
         let row = &self.scratch.as_slice()[..self.len];
         let norm0 = dot(row, row).sqrt();
-        let (keep, norm) = self.add_scratch(norm0, lambda, weight);
+        let (keep, norm_sq) = self.add_scratch(norm0, lambda, weight);
         if first && self.first_block.len() < self.r.ncols() {
-            let ratio = if norm0 > 0.0 { norm / norm0 } else { 0.0 };
+            let ratio = if norm0 > 0.0 {
+                norm_sq.sqrt() / norm0
+            } else {
+                0.0
+            };
             self.first_block_min_ratio = self.first_block_min_ratio.min(ratio);
             let row = self.first_block.len();
             let below = self.rank - usize::from(keep);
@@ -148,7 +160,7 @@ impl RowSpace {
                 self.r[(k, row)] = self.coeffs[k];
             }
             if keep {
-                self.r[(below, row)] = norm;
+                self.r[(below, row)] = 1.0;
             }
             self.first_block.push(keep);
         }
@@ -166,52 +178,50 @@ impl RowSpace {
     }
 
     /// Orthogonalizes the row in `scratch` against the basis and, if its remainder is above
-    /// the tolerance times `reference_norm`, appends it; returns (kept, remainder norm), the
-    /// Gram-Schmidt coefficients left in `coeffs`.
+    /// the tolerance times `reference_norm`, appends it; returns (kept, squared remainder
+    /// norm), the Gram-Schmidt coefficients (on the u_k) left in `coeffs`.
     fn add_scratch(&mut self, reference_norm: f64, lambda: f64, weight: f64) -> (bool, f64) {
-        let (n, len) = (self.q.nrows(), self.len);
+        let (n, len, rank) = (self.basis.nrows(), self.len, self.rank);
         // Classical Gram-Schmidt, repeated once when the first pass cancelled most of the
-        // row ("twice is enough", Kahan-Parlett; CGS2): the second pass restores
-        // orthogonality, and a pass's dot products do not wait on each other.
-        self.coeffs.fill(0.0);
+        // row (to half its norm; "twice is enough", Kahan-Parlett; CGS2): the second pass
+        // restores orthogonality, and a pass's dot products do not wait on each other.
+        self.coeffs.as_mut_slice()[..rank].fill(0.0);
         let x = &mut self.scratch.as_mut_slice()[..len];
-        let mut before = dot(x, x).sqrt();
-        let mut norm = before;
+        let mut before = dot(x, x);
+        let mut norm_sq = before;
         for _ in 0..2 {
-            let q = self.q.as_slice();
-            for k in 0..self.rank {
-                self.dots[k] = dot(&q[k * n..k * n + len], x);
+            let q = self.basis.as_slice();
+            for k in 0..rank {
+                self.dots[k] = dot(&q[k * n..k * n + len], x) * self.inv_norm_sq[k];
             }
-            for k in 0..self.rank {
+            for k in 0..rank {
                 axpy(-self.dots[k], &q[k * n..k * n + len], x);
                 self.coeffs[k] += self.dots[k];
             }
-            norm = dot(x, x).sqrt();
-            if norm > 0.5 * before {
+            norm_sq = dot(x, x);
+            if norm_sq > 0.25 * before {
                 break;
             }
-            before = norm;
+            before = norm_sq;
         }
+        let threshold = self.tolerance * reference_norm;
         let keep = reference_norm > 0.0
-            && norm > self.tolerance * reference_norm
-            && self.rank < self.q.ncols().min(len);
+            && norm_sq > threshold * threshold
+            && rank < self.basis.ncols().min(len);
         if keep {
-            let col = &mut self.q.as_mut_slice()[self.rank * n..self.rank * n + len];
-            let inv = 1.0 / norm;
-            for (c, v) in col.iter_mut().zip(x.iter()) {
-                *c = v * inv;
-            }
-            self.alpha[self.rank] = weight * norm * norm / (norm * norm + lambda * lambda);
+            self.basis.as_mut_slice()[rank * n..rank * n + len].copy_from_slice(x);
+            self.inv_norm_sq[rank] = 1.0 / norm_sq;
+            self.alpha[rank] = weight / (norm_sq + lambda * lambda);
             self.rank += 1;
         }
-        (keep, norm)
+        (keep, norm_sq)
     }
 
-    /// `y ← y − Q diag(α) Qᵀ y` (`len` entries): the projection onto the null space of every
-    /// row added (exact for undamped rows).
+    /// `y ← y − U diag(α_k/‖u_k‖²) Uᵀ y` (`len` entries): the projection onto the null space
+    /// of every row added (exact for undamped rows).
     pub fn project_out(&self, y: &mut [f64]) {
-        let (n, len) = (self.q.nrows(), self.len);
-        let q = self.q.as_slice();
+        let (n, len) = (self.basis.nrows(), self.len);
+        let q = self.basis.as_slice();
         let y = &mut y[..len];
         for k in 0..self.rank {
             let col = &q[k * n..k * n + len];
@@ -220,12 +230,13 @@ impl RowSpace {
         }
     }
 
-    /// The minimum-norm solution ŷ of `Ĵ ŷ = b` for the first block, `Ĵᵀ = Q R`:
-    /// `ŷ = Q R⁻ᵀ b` over the kept rows; a dropped (dependent) row is ignored, so it is met
-    /// exactly when `b` is consistent and otherwise left over (the truncated solution).
-    /// Writes into `out` (its first `len` entries).
+    /// The minimum-norm solution ŷ of `Ĵ ŷ = b` for the first block, `Ĵᵀ = U C`:
+    /// `ŷ = U D⁻¹ C⁻ᵀ b` over the kept rows (D = UᵀU); a dropped (dependent) row is ignored,
+    /// so it is met exactly when `b` is consistent and otherwise left over (the truncated
+    /// solution). Writes into `out` (its first `len` entries).
     pub fn solve_first_block(&mut self, b: &DVector<f64>, out: &mut DVector<f64>) {
-        // Forward substitution on the kept rows: Rᵀ z = b, R upper triangular in (basis, row).
+        // Forward substitution on the kept rows: Cᵀ z = b, C unit upper triangular in
+        // (basis, row).
         let z = &mut self.z;
         let mut k = 0;
         for (row, kept) in self.first_block.iter().enumerate() {
@@ -236,14 +247,18 @@ impl RowSpace {
             for j in 0..k {
                 s -= self.r[(j, row)] * z[j];
             }
-            z[k] = s / self.r[(k, row)];
+            z[k] = s;
             k += 1;
         }
-        let (n, len) = (self.q.nrows(), self.len);
+        let (n, len) = (self.basis.nrows(), self.len);
         let out = &mut out.as_mut_slice()[..len];
         out.fill(0.0);
         for j in 0..k {
-            axpy(z[j], &self.q.as_slice()[j * n..j * n + len], out);
+            axpy(
+                z[j] * self.inv_norm_sq[j],
+                &self.basis.as_slice()[j * n..j * n + len],
+                out,
+            );
         }
     }
 }
