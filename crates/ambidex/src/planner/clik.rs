@@ -778,9 +778,9 @@ fn own_pseudo_inverse_times(
 
 /// u = Aᵀ(AAᵀ + λ²I)⁻¹ r for the `dim` rows of A held as the columns of `at` (their first
 /// `len` entries; u has `len`), the damped least-squares solution (the main task's damped
-/// option, and the successive scheme's task step), by an in-place Cholesky of the Gram
-/// matrix (allocation-free; `x` is scratch of at least `dim`). A row whose pivot vanishes is
-/// dropped; no row left gives u = 0.
+/// option, and the successive scheme's task step), by an in-place LDLᵀ factorization of the
+/// Gram matrix (allocation-free, no square roots; `x` is scratch of at least `dim`). A row
+/// whose pivot vanishes is dropped; no row left gives u = 0.
 #[allow(clippy::too_many_arguments)]
 fn damped_rows_solve(
     at: &DMatrix<f64>,
@@ -799,38 +799,33 @@ fn damped_rows_solve(
             gram[(i, k)] = dot(row(i), row(k)) + if i == k { lambda * lambda } else { 0.0 };
         }
     }
-    // Cholesky G = L Lᵀ in the lower triangle, the diagonal holding 1/L_jj; a zero there
-    // marks a dropped row.
+    // G = L D Lᵀ, L unit lower triangular: the lower triangle holds E = L D (E_jk = L_jk D_k,
+    // k < j), the diagonal 1/D_jj; a zero there marks a dropped row.
     let max_diag = (0..dim)
         .map(|j| gram[(j, j)])
         .fold(f64::MIN_POSITIVE, f64::max);
     for j in 0..dim {
+        for k in 0..j {
+            let mut e = gram[(j, k)];
+            for l in 0..k {
+                e -= gram[(j, l)] * gram[(k, l)] * gram[(l, l)];
+            }
+            gram[(j, k)] = e;
+        }
         let mut d = gram[(j, j)];
         for k in 0..j {
-            d -= gram[(j, k)] * gram[(j, k)];
+            d -= gram[(j, k)] * gram[(j, k)] * gram[(k, k)];
         }
         // A pivot below 1e-12 of the largest diagonal is a dependent row: dropped.
-        let inv_pivot = if d > 1e-12 * max_diag {
-            1.0 / d.sqrt()
-        } else {
-            0.0
-        };
-        gram[(j, j)] = inv_pivot;
-        for i in j + 1..dim {
-            let mut s = gram[(i, j)];
-            for k in 0..j {
-                s -= gram[(i, k)] * gram[(j, k)];
-            }
-            gram[(i, j)] = s * inv_pivot;
-        }
+        gram[(j, j)] = if d > 1e-12 * max_diag { 1.0 / d } else { 0.0 };
     }
-    // Solve L z = r, then Lᵀ x = z, in `x` (a dropped row's entry is 0).
+    // Solve L z = r, then Lᵀ x = D⁻¹ z, in `x` (a dropped row's entry is 0).
     for i in 0..dim {
         let mut s = r[i];
         for k in 0..i {
-            s -= gram[(i, k)] * x[k];
+            s -= gram[(i, k)] * gram[(k, k)] * x[k];
         }
-        x[i] = s * gram[(i, i)];
+        x[i] = s;
     }
     for i in (0..dim).rev() {
         let mut s = x[i];
