@@ -2,7 +2,7 @@ use nalgebra::{DMatrix, DVector, Matrix6xX};
 
 use super::{Grasp, GraspState};
 use crate::contact::ExtendedFingerKinematics;
-use crate::kinematics::{forward_kinematics, frame_jacobian, KinematicsData};
+use crate::kinematics::{forward_kinematics, frame_jacobian_support, KinematicsData};
 use crate::model::{Model, ModelError};
 
 /// The differential kinematics of the whole grasp, (25), at one state: a workspace allocated
@@ -13,7 +13,8 @@ pub struct GraspKinematics {
     pub kinematics: KinematicsData,
     /// Per finger: the extended-finger kinematics (8)-(24).
     pub fingers: Vec<ExtendedFingerKinematics>,
-    /// Per finger: J_{F_i} of (3)-(4), 6 × nq, zero outside the finger's support.
+    /// Per finger: J_{F_i} of (3)-(4), 6 × nq, zero outside the finger's support ([`Self::update`]
+    /// writes the support's columns; the others stay the zeros of [`Self::new`]).
     pub finger_jacobians: Vec<Matrix6xX<f64>>,
     /// J̃ = [J  J_η] of (25) on the motion space's rows: (dim·N) × (nq + n_free). Finger i's
     /// rows are non-zero only on the joints that move its tip and its own free contact
@@ -81,7 +82,7 @@ impl GraspKinematics {
                         known: format!("{} charts", grasp.object.chart_count()),
                     })?;
             let fk = finger.kinematics(chart, &self.kinematics, &state.eta[i], state.delta_l[i]);
-            frame_jacobian(
+            frame_jacobian_support(
                 model,
                 &self.kinematics,
                 finger.tip_frame,

@@ -21,6 +21,20 @@ pub fn frame_jacobian<S>(
     for mut c in out.column_iter_mut() {
         c.fill(0.0);
     }
+    frame_jacobian_support(model, data, frame, out);
+}
+
+/// The columns of [`frame_jacobian`] that can be non-zero, those of the joints that move the
+/// frame; the other columns of `out` are left as they are (for a workspace that keeps them
+/// zero). Allocates nothing.
+pub fn frame_jacobian_support<S>(
+    model: &Model,
+    data: &KinematicsData,
+    frame: FrameId,
+    out: &mut Matrix<f64, U6, Dyn, S>,
+) where
+    S: StorageMut<f64, U6, Dyn>,
+{
     let p = data.frame_placements[frame.0].translation.vector;
     for &j in model.frame_support(frame) {
         write_column(model, data, j, &p, out);
