@@ -555,8 +555,9 @@ impl Planner {
         }
         // Constraints (31): −k_∇ N(J^A_{m+1}) ∇C_Σᵀ, i.e. −k_∇ P W^{1/2} ∇C_Σ when scaled.
         let cost = self.constraint_gradient(model, grasp, &ws.kinematics, &st.grasp, &mut ws.grad);
-        for c in 0..ws.u.len() {
-            ws.u[c] = ws.w_sqrt[c] * ws.grad[c];
+        let u = ws.u.as_mut_slice().iter_mut();
+        for ((u, w), g) in u.zip(ws.w_sqrt.as_slice()).zip(ws.grad.as_slice()) {
+            *u = w * g;
         }
         ws.main.reduce(ws.u.as_slice(), ws.null_term.as_mut_slice());
         ws.rows.project_out(ws.null_term.as_mut_slice());
@@ -567,8 +568,9 @@ impl Planner {
         );
         ws.main
             .expand_add(&ws.null_sum.as_slice()[..p], ws.y.as_mut_slice());
-        for c in 0..ws.y.len() {
-            st.q_tilde_dot[c] = ws.w_inv_sqrt[c] * ws.y[c];
+        let v = st.q_tilde_dot.as_mut_slice().iter_mut();
+        for ((v, w), y) in v.zip(ws.w_inv_sqrt.as_slice()).zip(ws.y.as_slice()) {
+            *v = w * y;
         }
         cost
     }
