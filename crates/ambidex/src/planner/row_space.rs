@@ -185,18 +185,21 @@ impl RowSpace {
         // Classical Gram-Schmidt, repeated once when the first pass cancelled most of the
         // row (to half its norm; "twice is enough", Kahan-Parlett; CGS2): the second pass
         // restores orthogonality, and a pass's dot products do not wait on each other.
-        self.coeffs.as_mut_slice()[..rank].fill(0.0);
+        let q = self.basis.as_slice();
+        let inv_norm_sq = &self.inv_norm_sq.as_slice()[..rank];
+        let dots = &mut self.dots.as_mut_slice()[..rank];
+        let coeffs = &mut self.coeffs.as_mut_slice()[..rank];
+        coeffs.fill(0.0);
         let x = &mut self.scratch.as_mut_slice()[..len];
         let mut before = dot(x, x);
         let mut norm_sq = before;
         for _ in 0..2 {
-            let q = self.basis.as_slice();
             for k in 0..rank {
-                self.dots[k] = dot(&q[k * n..k * n + len], x) * self.inv_norm_sq[k];
+                dots[k] = dot(&q[k * n..k * n + len], x) * inv_norm_sq[k];
             }
             for k in 0..rank {
-                axpy(-self.dots[k], &q[k * n..k * n + len], x);
-                self.coeffs[k] += self.dots[k];
+                axpy(-dots[k], &q[k * n..k * n + len], x);
+                coeffs[k] += dots[k];
             }
             norm_sq = dot(x, x);
             if norm_sq > 0.25 * before {
@@ -223,9 +226,9 @@ impl RowSpace {
         let (n, len) = (self.basis.nrows(), self.len);
         let q = self.basis.as_slice();
         let y = &mut y[..len];
-        for k in 0..self.rank {
+        for (k, alpha) in self.alpha.as_slice()[..self.rank].iter().enumerate() {
             let col = &q[k * n..k * n + len];
-            let s = dot(col, y) * self.alpha[k];
+            let s = dot(col, y) * alpha;
             axpy(-s, col, y);
         }
     }
