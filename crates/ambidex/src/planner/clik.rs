@@ -796,49 +796,54 @@ fn damped_rows_solve(
 ) {
     let stride = at.nrows();
     let row = |i: usize| &at.as_slice()[i * stride..i * stride + len];
+    // G (dim × dim) in `gram`'s column-major storage, entry (i, k) at `ik(i, k)`.
+    let gs = gram.nrows();
+    let ik = |i: usize, k: usize| i + k * gs;
+    let g = gram.as_mut_slice();
     for i in 0..dim {
         for k in 0..=i {
-            gram[(i, k)] = dot(row(i), row(k)) + if i == k { lambda * lambda } else { 0.0 };
+            g[ik(i, k)] = dot(row(i), row(k)) + if i == k { lambda * lambda } else { 0.0 };
         }
     }
     // G = L D Lᵀ, L unit lower triangular: the lower triangle holds E = L D (E_jk = L_jk D_k,
     // k < j), the diagonal 1/D_jj; a zero there marks a dropped row.
     let max_diag = (0..dim)
-        .map(|j| gram[(j, j)])
+        .map(|j| g[ik(j, j)])
         .fold(f64::MIN_POSITIVE, f64::max);
     for j in 0..dim {
         for k in 0..j {
-            let mut e = gram[(j, k)];
+            let mut e = g[ik(j, k)];
             for l in 0..k {
-                e -= gram[(j, l)] * gram[(k, l)] * gram[(l, l)];
+                e -= g[ik(j, l)] * g[ik(k, l)] * g[ik(l, l)];
             }
-            gram[(j, k)] = e;
+            g[ik(j, k)] = e;
         }
-        let mut d = gram[(j, j)];
+        let mut d = g[ik(j, j)];
         for k in 0..j {
-            d -= gram[(j, k)] * gram[(j, k)] * gram[(k, k)];
+            d -= g[ik(j, k)] * g[ik(j, k)] * g[ik(k, k)];
         }
         // A pivot below 1e-12 of the largest diagonal is a dependent row: dropped.
-        gram[(j, j)] = if d > 1e-12 * max_diag { 1.0 / d } else { 0.0 };
+        g[ik(j, j)] = if d > 1e-12 * max_diag { 1.0 / d } else { 0.0 };
     }
     // Solve L z = r, then Lᵀ x = D⁻¹ z, in `x` (a dropped row's entry is 0).
+    let x = &mut x.as_mut_slice()[..dim];
     for i in 0..dim {
         let mut s = r[i];
         for k in 0..i {
-            s -= gram[(i, k)] * gram[(k, k)] * x[k];
+            s -= g[ik(i, k)] * g[ik(k, k)] * x[k];
         }
         x[i] = s;
     }
     for i in (0..dim).rev() {
         let mut s = x[i];
         for k in i + 1..dim {
-            s -= gram[(k, i)] * x[k];
+            s -= g[ik(k, i)] * x[k];
         }
-        x[i] = s * gram[(i, i)];
+        x[i] = s * g[ik(i, i)];
     }
     let u = &mut u[..len];
     u.fill(0.0);
-    for (i, xi) in x.iter().enumerate().take(dim) {
+    for (i, xi) in x.iter().enumerate() {
         axpy(*xi, row(i), u);
     }
 }
