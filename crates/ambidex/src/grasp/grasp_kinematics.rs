@@ -89,14 +89,20 @@ impl GraspKinematics {
                 &mut self.finger_jacobians[i],
             );
             let col0 = grasp.eta_offset(i);
+            // Column-major storage: J̃ (m rows), J_{F_i} (6 rows).
+            let m = self.j_tilde.nrows();
+            let (j_tilde, j_f) = (
+                self.j_tilde.as_mut_slice(),
+                self.finger_jacobians[i].as_slice(),
+            );
             for (r, &row) in rows.iter().enumerate() {
                 let out = d * i + r;
                 // J_{F_i} is zero outside the joints that move the tip (where J̃ stays zero).
                 for &j in model.frame_support(finger.tip_frame) {
-                    self.j_tilde[(out, j.0)] = self.finger_jacobians[i][(row, j.0)];
+                    j_tilde[out + j.0 * m] = j_f[row + j.0 * 6];
                 }
                 for (k, idx) in finger.mask.free_indices().enumerate() {
-                    self.j_tilde[(out, col0 + k)] = fk.j_eta[(row, idx)];
+                    j_tilde[out + (col0 + k) * m] = fk.j_eta[(row, idx)];
                 }
                 for (s, &col) in rows.iter().enumerate() {
                     self.grasp_transpose[(out, d * i + s)] = fk.grasp_transpose[(row, col)];
