@@ -256,9 +256,7 @@ impl Block {
                 self.reflectors.set(k, col, alpha, tau);
                 col[k] = alpha;
                 self.inv_diagonal[i] = 1.0 / alpha;
-                for next in later.chunks_exact_mut(nc) {
-                    self.reflectors.apply(k, next);
-                }
+                self.reflectors.apply_to_each(k, later);
                 self.rank += 1;
             }
         }
@@ -301,9 +299,7 @@ impl Block {
             col[rank + t] = 1.0;
         }
         for k in (0..rank).rev() {
-            for col in columns.chunks_exact_mut(nc) {
-                self.reflectors.apply(k, col);
-            }
+            self.reflectors.apply_to_each(k, columns);
         }
         for (t, col) in columns.chunks_exact(nc).enumerate() {
             for (i, z) in col.iter().enumerate() {
@@ -315,7 +311,7 @@ impl Block {
     /// `work ← Q_b work = H_0 ⋯ H_{rank−1} work`.
     fn apply_q(&mut self) {
         for k in (0..self.rank).rev() {
-            self.reflectors.apply(k, &mut self.work);
+            self.reflectors.apply_to_each(k, &mut self.work);
         }
     }
 }
@@ -352,15 +348,15 @@ impl Reflectors {
         self.ends[k] = end;
     }
 
-    /// `x ← H_k x` (x of length n_b).
-    fn apply(&self, k: usize, x: &mut [f64]) {
-        let end = self.ends[k];
-        let (u, x) = (
-            &self.data[k * self.len + k..k * self.len + end],
-            &mut x[k..end],
-        );
-        let s = self.tau[k] * dot(u, x);
-        axpy(-s, u, x);
+    /// `x ← H_k x` for each of the vectors (of length n_b) laid end to end in `xs`.
+    fn apply_to_each(&self, k: usize, xs: &mut [f64]) {
+        let (end, tau) = (self.ends[k], self.tau[k]);
+        let u = &self.data[k * self.len + k..k * self.len + end];
+        for x in xs.chunks_exact_mut(self.len) {
+            let x = &mut x[k..end];
+            let s = tau * dot(u, x);
+            axpy(-s, u, x);
+        }
     }
 }
 
