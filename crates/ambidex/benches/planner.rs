@@ -1,6 +1,7 @@
 //! Planner timings on the case study (`Scenario::paper()`): one CLIK step (39) with the
 //! supervisor, the grasp kinematics (25) it starts from, and the whole 4 s planner-only run
-//! (4001 steps, recorded). Target: 5 µs per step. Run:
+//! (4001 steps, recorded). Target: 5 µs per step; measured 4.47-4.63 µs (median of each run,
+//! 2026-12-13, interleaved with ae86301's 4.97-5.31 µs: ratio 0.90). Run:
 //! `cargo bench -p ambidex --bench planner -- --warm-up-time 1 --measurement-time 3`.
 
 // `criterion_group!` defines an undocumented public function.
