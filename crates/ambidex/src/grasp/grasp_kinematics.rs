@@ -2,7 +2,7 @@ use nalgebra::{DMatrix, DVector, Matrix6xX};
 
 use super::{Grasp, GraspState};
 use crate::contact::ExtendedFingerKinematics;
-use crate::kinematics::{forward_kinematics, frame_jacobian, KinematicsData};
+use crate::kinematics::{forward_kinematics, frame_jacobian_support, KinematicsData};
 use crate::model::{Model, ModelError};
 
 /// The differential kinematics of the whole grasp, (25), at one state: a workspace allocated
@@ -13,11 +13,16 @@ pub struct GraspKinematics {
     pub kinematics: KinematicsData,
     /// Per finger: the extended-finger kinematics (8)-(24).
     pub fingers: Vec<ExtendedFingerKinematics>,
-    /// Per finger: J_{F_i} of (3)-(4), 6 × nq, zero outside the finger's support.
+    /// Per finger: J_{F_i} of (3)-(4), 6 × nq, zero outside the finger's support ([`Self::update`]
+    /// writes the support's columns; the others stay the zeros of [`Self::new`]).
     pub finger_jacobians: Vec<Matrix6xX<f64>>,
-    /// J̃ = [J  J_η] of (25) on the motion space's rows: (dim·N) × (nq + n_free).
+    /// J̃ = [J  J_η] of (25) on the motion space's rows: (dim·N) × (nq + n_free). Finger i's
+    /// rows are non-zero only on the joints that move its tip and its own free contact
+    /// variables; [`Self::update`] writes exactly those entries, the others stay the zeros of
+    /// [`Self::new`].
     pub j_tilde: DMatrix<f64>,
     /// Gᵀ = diag(G_iᵀ) of (25) on the motion space's rows and columns: (dim·N) × (dim·N).
+    /// [`Self::update`] writes the diagonal blocks; the others stay the zeros of [`Self::new`].
     pub grasp_transpose: DMatrix<f64>,
     /// x̃_o of (27): the object pose seen through each finger, in motion-space coordinates
     /// (planar: x, y, ψ; spatial: o, XYZ Euler angles), dim·N.
@@ -66,8 +71,6 @@ impl GraspKinematics {
         forward_kinematics(model, &mut self.kinematics, &state.q)?;
         let rows = grasp.motion_space.twist_rows();
         let d = rows.len();
-        self.j_tilde.as_mut_slice().fill(0.0);
-        self.grasp_transpose.as_mut_slice().fill(0.0);
         for (i, finger) in grasp.fingers.iter().enumerate() {
             let chart =
                 grasp
@@ -79,21 +82,27 @@ impl GraspKinematics {
                         known: format!("{} charts", grasp.object.chart_count()),
                     })?;
             let fk = finger.kinematics(chart, &self.kinematics, &state.eta[i], state.delta_l[i]);
-            frame_jacobian(
+            frame_jacobian_support(
                 model,
                 &self.kinematics,
                 finger.tip_frame,
                 &mut self.finger_jacobians[i],
             );
             let col0 = grasp.eta_offset(i);
+            // Column-major storage: J̃ (m rows), J_{F_i} (6 rows).
+            let m = self.j_tilde.nrows();
+            let (j_tilde, j_f) = (
+                self.j_tilde.as_mut_slice(),
+                self.finger_jacobians[i].as_slice(),
+            );
             for (r, &row) in rows.iter().enumerate() {
                 let out = d * i + r;
-                // J_{F_i} is zero outside the joints that move the tip (J̃ was zeroed).
+                // J_{F_i} is zero outside the joints that move the tip (where J̃ stays zero).
                 for &j in model.frame_support(finger.tip_frame) {
-                    self.j_tilde[(out, j.0)] = self.finger_jacobians[i][(row, j.0)];
+                    j_tilde[out + j.0 * m] = j_f[row + j.0 * 6];
                 }
                 for (k, idx) in finger.mask.free_indices().enumerate() {
-                    self.j_tilde[(out, col0 + k)] = fk.j_eta[(row, idx)];
+                    j_tilde[out + (col0 + k) * m] = fk.j_eta[(row, idx)];
                 }
                 for (s, &col) in rows.iter().enumerate() {
                     self.grasp_transpose[(out, d * i + s)] = fk.grasp_transpose[(row, col)];

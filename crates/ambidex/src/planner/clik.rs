@@ -194,7 +194,8 @@ pub struct PlannerWorkspace {
     /// x_od, ẋ_od (dim).
     x_od: Vec<f64>,
     x_od_dot: Vec<f64>,
-    /// Per task: σ, J (dim × n), the W-scaled J (dim × n), e = σ_d − σ.
+    /// Per task: σ, J (dim × n), the W-scaled J by rows, `(J W^{-1/2})ᵀ` (n × dim: row k of
+    /// the scaled J is column k, contiguous), e = σ_d − σ.
     pub sigma: Vec<DVector<f64>>,
     jac: Vec<DMatrix<f64>>,
     jac_scaled: Vec<DMatrix<f64>>,
@@ -258,7 +259,7 @@ impl PlannerWorkspace {
             x_od_dot: vec![0.0; grasp.motion_space.dim()],
             sigma: dims.iter().map(|d| DVector::zeros(*d)).collect(),
             jac: dims.iter().map(|d| DMatrix::zeros(*d, n)).collect(),
-            jac_scaled: dims.iter().map(|d| DMatrix::zeros(*d, n)).collect(),
+            jac_scaled: dims.iter().map(|d| DMatrix::zeros(n, *d)).collect(),
             err: dims.iter().map(|d| DVector::zeros(*d)).collect(),
             y: DVector::zeros(n),
             null_sum: DVector::zeros(n),
@@ -474,10 +475,10 @@ impl Planner {
         self.scale_task_jacobians(ws);
     }
 
-    /// Each task's W-scaled Jacobian `J_h W^{-1/2}` from its Jacobian.
+    /// Each task's W-scaled Jacobian `J_h W^{-1/2}` from its Jacobian, by rows.
     fn scale_task_jacobians(&self, ws: &mut PlannerWorkspace) {
         for h in 0..self.tasks.len() {
-            scale_columns(&ws.jac[h], &ws.w_inv_sqrt, &mut ws.jac_scaled[h]);
+            scale_columns_by_rows(&ws.jac[h], ws.w_inv_sqrt.as_slice(), &mut ws.jac_scaled[h]);
         }
     }
 
@@ -554,8 +555,9 @@ impl Planner {
         }
         // Constraints (31): −k_∇ N(J^A_{m+1}) ∇C_Σᵀ, i.e. −k_∇ P W^{1/2} ∇C_Σ when scaled.
         let cost = self.constraint_gradient(model, grasp, &ws.kinematics, &st.grasp, &mut ws.grad);
-        for c in 0..ws.u.len() {
-            ws.u[c] = ws.w_sqrt[c] * ws.grad[c];
+        let u = ws.u.as_mut_slice().iter_mut();
+        for ((u, w), g) in u.zip(ws.w_sqrt.as_slice()).zip(ws.grad.as_slice()) {
+            *u = w * g;
         }
         ws.main.reduce(ws.u.as_slice(), ws.null_term.as_mut_slice());
         ws.rows.project_out(ws.null_term.as_mut_slice());
@@ -566,8 +568,9 @@ impl Planner {
         );
         ws.main
             .expand_add(&ws.null_sum.as_slice()[..p], ws.y.as_mut_slice());
-        for c in 0..ws.y.len() {
-            st.q_tilde_dot[c] = ws.w_inv_sqrt[c] * ws.y[c];
+        let v = st.q_tilde_dot.as_mut_slice().iter_mut();
+        for ((v, w), y) in v.zip(ws.w_inv_sqrt.as_slice()).zip(ws.y.as_slice()) {
+            *v = w * y;
         }
         cost
     }
@@ -725,17 +728,12 @@ impl Planner {
     }
 }
 
-/// out = J · diag(s) (column scaling), same shape.
-fn scale_columns(j: &DMatrix<f64>, s: &DVector<f64>, out: &mut DMatrix<f64>) {
-    let rows = j.nrows();
-    for ((src, dst), sc) in j
-        .as_slice()
-        .chunks_exact(rows.max(1))
-        .zip(out.as_mut_slice().chunks_exact_mut(rows.max(1)))
-        .zip(s.iter())
-    {
-        for (d, x) in dst.iter_mut().zip(src) {
-            *d = x * sc;
+/// out = (J · diag(s))ᵀ (column scaling, stored by rows: `out` is J's transpose in shape).
+fn scale_columns_by_rows(j: &DMatrix<f64>, s: &[f64], out: &mut DMatrix<f64>) {
+    let (dim, j) = (j.nrows(), j.as_slice());
+    for (k, row) in out.as_mut_slice().chunks_exact_mut(s.len()).enumerate() {
+        for (c, (d, sc)) in row.iter_mut().zip(s).enumerate() {
+            *d = j[c * dim + k] * sc;
         }
     }
 }
@@ -744,16 +742,12 @@ fn scale_columns(j: &DMatrix<f64>, s: &DVector<f64>, out: &mut DMatrix<f64>) {
 /// x_k · ŷ, ŷ the main task's term (`ws.y` as [`Planner::compose`] leaves it then).
 fn reduce_task_rows(ws: &mut PlannerWorkspace, h: usize, dim: usize) {
     let stride = ws.reduced.nrows();
-    for k in 0..dim {
-        for c in 0..ws.u.len() {
-            ws.u[c] = ws.jac_scaled[h][(k, c)];
-        }
-        ws.reduced_norms[k] = ws.u.norm();
-        ws.main_products[k] = dot(ws.u.as_slice(), ws.y.as_slice());
-        ws.main.reduce(
-            ws.u.as_slice(),
-            &mut ws.reduced.as_mut_slice()[k * stride..(k + 1) * stride],
-        );
+    let rows = ws.jac_scaled[h].as_slice().chunks_exact(ws.y.len());
+    let reduced = ws.reduced.as_mut_slice().chunks_exact_mut(stride);
+    for (k, (x, out)) in rows.zip(reduced).enumerate().take(dim) {
+        ws.reduced_norms[k] = dot(x, x).sqrt();
+        ws.main_products[k] = dot(x, ws.y.as_slice());
+        ws.main.reduce(x, out);
     }
 }
 
@@ -770,24 +764,25 @@ fn has_no_rank_left(ws: &PlannerWorkspace, dim: usize, p: usize) -> bool {
         })
 }
 
-/// u = Ĵ⁺ v for a task's own W-scaled Jacobian (its first `dim` rows), rank-robust.
+/// u = Ĵ⁺ v for a task's own W-scaled Jacobian (its first `dim` rows, held by rows as
+/// [`PlannerWorkspace`]'s `jac_scaled`), rank-robust.
 fn own_pseudo_inverse_times(
     rows: &mut RowSpace,
-    j: &DMatrix<f64>,
+    j_by_rows: &DMatrix<f64>,
     dim: usize,
     v: &DVector<f64>,
     u: &mut DVector<f64>,
 ) {
-    rows.clear(j.ncols());
-    rows.add_rows(j, dim, true, 0.0, 1.0);
+    rows.clear(j_by_rows.nrows());
+    rows.add_columns_as_rows(j_by_rows, dim, true, 0.0, 1.0);
     rows.solve_first_block(v, u);
 }
 
 /// u = Aᵀ(AAᵀ + λ²I)⁻¹ r for the `dim` rows of A held as the columns of `at` (their first
 /// `len` entries; u has `len`), the damped least-squares solution (the main task's damped
-/// option, and the successive scheme's task step), by an in-place Cholesky of the Gram
-/// matrix (allocation-free; `x` is scratch of at least `dim`). A row whose pivot vanishes is
-/// dropped; no row left gives u = 0.
+/// option, and the successive scheme's task step), by an in-place LDLᵀ factorization of the
+/// Gram matrix (allocation-free, no square roots; `x` is scratch of at least `dim`). A row
+/// whose pivot vanishes is dropped; no row left gives u = 0.
 #[allow(clippy::too_many_arguments)]
 fn damped_rows_solve(
     at: &DMatrix<f64>,
@@ -801,54 +796,54 @@ fn damped_rows_solve(
 ) {
     let stride = at.nrows();
     let row = |i: usize| &at.as_slice()[i * stride..i * stride + len];
+    // G (dim × dim) in `gram`'s column-major storage, entry (i, k) at `ik(i, k)`.
+    let gs = gram.nrows();
+    let ik = |i: usize, k: usize| i + k * gs;
+    let g = gram.as_mut_slice();
     for i in 0..dim {
         for k in 0..=i {
-            gram[(i, k)] = dot(row(i), row(k)) + if i == k { lambda * lambda } else { 0.0 };
+            g[ik(i, k)] = dot(row(i), row(k)) + if i == k { lambda * lambda } else { 0.0 };
         }
     }
-    // Cholesky G = L Lᵀ in the lower triangle, the diagonal holding 1/L_jj; a zero there
-    // marks a dropped row.
+    // G = L D Lᵀ, L unit lower triangular: the lower triangle holds E = L D (E_jk = L_jk D_k,
+    // k < j), the diagonal 1/D_jj; a zero there marks a dropped row.
     let max_diag = (0..dim)
-        .map(|j| gram[(j, j)])
+        .map(|j| g[ik(j, j)])
         .fold(f64::MIN_POSITIVE, f64::max);
     for j in 0..dim {
-        let mut d = gram[(j, j)];
         for k in 0..j {
-            d -= gram[(j, k)] * gram[(j, k)];
+            let mut e = g[ik(j, k)];
+            for l in 0..k {
+                e -= g[ik(j, l)] * g[ik(k, l)] * g[ik(l, l)];
+            }
+            g[ik(j, k)] = e;
+        }
+        let mut d = g[ik(j, j)];
+        for k in 0..j {
+            d -= g[ik(j, k)] * g[ik(j, k)] * g[ik(k, k)];
         }
         // A pivot below 1e-12 of the largest diagonal is a dependent row: dropped.
-        let inv_pivot = if d > 1e-12 * max_diag {
-            1.0 / d.sqrt()
-        } else {
-            0.0
-        };
-        gram[(j, j)] = inv_pivot;
-        for i in j + 1..dim {
-            let mut s = gram[(i, j)];
-            for k in 0..j {
-                s -= gram[(i, k)] * gram[(j, k)];
-            }
-            gram[(i, j)] = s * inv_pivot;
-        }
+        g[ik(j, j)] = if d > 1e-12 * max_diag { 1.0 / d } else { 0.0 };
     }
-    // Solve L z = r, then Lᵀ x = z, in `x` (a dropped row's entry is 0).
+    // Solve L z = r, then Lᵀ x = D⁻¹ z, in `x` (a dropped row's entry is 0).
+    let x = &mut x.as_mut_slice()[..dim];
     for i in 0..dim {
         let mut s = r[i];
         for k in 0..i {
-            s -= gram[(i, k)] * x[k];
+            s -= g[ik(i, k)] * g[ik(k, k)] * x[k];
         }
-        x[i] = s * gram[(i, i)];
+        x[i] = s;
     }
     for i in (0..dim).rev() {
         let mut s = x[i];
         for k in i + 1..dim {
-            s -= gram[(k, i)] * x[k];
+            s -= g[ik(k, i)] * x[k];
         }
-        x[i] = s * gram[(i, i)];
+        x[i] = s * g[ik(i, i)];
     }
     let u = &mut u[..len];
     u.fill(0.0);
-    for (i, xi) in x.iter().enumerate().take(dim) {
+    for (i, xi) in x.iter().enumerate() {
         axpy(*xi, row(i), u);
     }
 }
