@@ -79,6 +79,8 @@ pub enum Hazard {
         t: f64,
         /// The conditioning indicator.
         ratio: f64,
+        /// The smallest singular value of J̃ W^{-1/2} (0: a dependent row was dropped).
+        sigma_min: f64,
     },
     /// A secondary task with an error to correct had a Jacobian of rank zero in the main task's
     /// null space (its rows zero, or in the main task's span).
@@ -167,9 +169,13 @@ impl Hazard {
 impl std::fmt::Display for Hazard {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            Hazard::SingularStep { t, ratio } => write!(
+            Hazard::SingularStep {
+                t,
+                ratio,
+                sigma_min,
+            } => write!(
                 f,
-                "t = {t:.4} s: the main task's J̃W⁻¹J̃ᵀ is (near) singular (smallest independent-row ratio {ratio:.3e}): a finger is stretched or the grasp lost a direction"
+                "t = {t:.4} s: the main task's J̃W⁻¹J̃ᵀ is (near) singular (smallest singular value of J̃W^(-1/2) {sigma_min:.3e}, smallest independent-row ratio {ratio:.3e}): a finger is stretched or the grasp lost a direction"
             ),
             Hazard::TaskRank { t, task } => write!(
                 f,
@@ -274,6 +280,7 @@ mod tests {
         log.report(Hazard::SingularStep {
             t: 0.1,
             ratio: 1e-9,
+            sigma_min: 1e-9,
         })
         .unwrap();
         assert_eq!(log.singular_steps, 1);

@@ -276,11 +276,17 @@ fn a_singular_main_task_is_logged_and_stepped_over_or_stops_the_plan() {
     // rows are still met: the object's pose error through each finger converges in x, y.
     assert_eq!(r.hazards.singular_steps, 11, "{:?}", r.hazards);
     assert!(r.q_tilde.iter().all(|q| q.iter().all(|x| x.is_finite())));
-    let Some(Hazard::SingularStep { t, ratio }) = r.hazards.hazards.first() else {
+    let Some(Hazard::SingularStep {
+        t,
+        ratio,
+        sigma_min,
+    }) = r.hazards.hazards.first()
+    else {
         panic!("no singular step logged: {:?}", r.hazards);
     };
     assert_eq!(*t, 0.0);
     assert!(*ratio < 1e-12, "ratio {ratio}");
+    assert_eq!(*sigma_min, 0.0, "the vanished orientation rows are dropped");
     let e0 = r.series.column("obj_err_pos_1").unwrap()[0];
     let e1 = r.series.last("obj_err_pos_1").unwrap();
     assert!(e1 < 0.7 * e0, "position error {e0} -> {e1}");

@@ -1714,10 +1714,13 @@ fn a_dependent_main_task_is_reported_and_met_on_its_independent_rows() {
         let mut st = p.initial_state(&grasp, &state);
         for k in 0..100 {
             let report = p.step(&model, &grasp, &mut ws, &mut st).unwrap();
-            let ratio = report
-                .singular_ratio
-                .expect("a singular main task is reported");
-            assert!(ratio < 1e-9, "λ = {damping}, step {k}: ratio {ratio:e}");
+            let singular = report.singular.expect("a singular main task is reported");
+            assert!(
+                singular.ratio < 1e-9,
+                "λ = {damping}, step {k}: ratio {:e}",
+                singular.ratio
+            );
+            assert_eq!(singular.sigma_min, 0.0, "the copy's rows are dropped");
             assert!(st.q_tilde_dot.iter().all(|x| x.is_finite()));
             assert!(
                 ws.e_o.amax() < 1e-9,

@@ -21,12 +21,22 @@ use crate::model::{Model, ModelError};
 pub const RANK_TOLERANCE: f64 = 1e-9;
 
 /// Relative size of a main-task row's independent part below which a step is reported as
-/// (near) singular ([`StepReport::singular_ratio`]): a ratio r bounds the smallest singular
+/// (near) singular ([`StepReport::singular`]): a ratio r bounds the smallest singular
 /// value of the W-scaled J̃ by about r times a row norm, so below 1e-3 the step's joint rates
 /// grow by three orders of magnitude over a well-conditioned grasp's (the case study never
 /// reaches it: no step reported), well before the truncation at [`RANK_TOLERANCE`] drops the
 /// row.
 pub const SINGULAR_RATIO: f64 = 1e-3;
+
+/// How singular the main task of a flagged step was.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MainTaskSingularity {
+    /// The smallest ratio of a row's part independent of the rows before it to its norm.
+    pub ratio: f64,
+    /// The smallest singular value of the W-scaled J̃ W^{-1/2}; 0 when a row was dropped as
+    /// dependent (the step then truncates it).
+    pub sigma_min: f64,
+}
 
 /// Supervisor settings, (33), (37), (38).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -122,9 +132,9 @@ pub struct StepReport {
     pub removed: Option<usize>,
     /// A task reinserted at this step (its priority number).
     pub inserted: Option<usize>,
-    /// The main task's Jacobian was (near) singular: the smallest ratio of a row's part
-    /// independent of the rows before it to its norm, below [`SINGULAR_RATIO`].
-    pub singular_ratio: Option<f64>,
+    /// The main task's Jacobian was (near) singular (a row's independent part below
+    /// [`SINGULAR_RATIO`] of its norm).
+    pub singular: Option<MainTaskSingularity>,
     /// A task in the stack with something to do (K e ≠ 0) but no row left in the main task's
     /// null space — its Jacobian of zero rank there (the first such, its priority number); it
     /// contributes nothing at this step.
@@ -497,7 +507,10 @@ impl Planner {
         // Main task: ŷ = Ĵ⁺ b, Ĵ = J̃ W^{-1/2}, and the basis Z of N(Ĵ).
         ws.main.factorize(&ws.kinematics.j_tilde, &ws.w_inv_sqrt);
         if ws.main.min_ratio < SINGULAR_RATIO {
-            report.singular_ratio = Some(ws.main.min_ratio);
+            report.singular = Some(MainTaskSingularity {
+                ratio: ws.main.min_ratio,
+                sigma_min: ws.main.smallest_singular_value(),
+            });
         }
         if self.damping > 0.0 {
             self.damped_main_task(grasp, ws);

@@ -49,6 +49,8 @@ struct Block {
     null_rows: Vec<f64>,
     /// Scratch: one column of the block (n_b).
     work: Vec<f64>,
+    /// Scratch of the singular-value estimate (m_b).
+    iterate: Vec<f64>,
 }
 
 /// The factorization `Ĵᵀ = Q R` of the main task, block by block, with the basis Z of its null
@@ -135,6 +137,7 @@ impl MainTaskQr {
                     null_basis: vec![0.0; nc * nc],
                     null_rows: vec![0.0; nc * nc],
                     work: vec![0.0; nc],
+                    iterate: vec![0.0; m],
                     rows,
                     columns,
                 }
@@ -173,6 +176,18 @@ impl MainTaskQr {
     /// p, the dimension of the null space (the number of columns of Z).
     pub fn nullity(&self) -> usize {
         self.nullity
+    }
+
+    /// The smallest singular value of the factorized Ĵ = J̃ W^{-1/2}: the smallest over the
+    /// blocks, 0 if a row was dropped as dependent. Each block's is σ_min of its triangular
+    /// factor, by inverse iteration on R Rᵀ (two triangular solves an iteration); the estimate
+    /// approaches σ_min from above. Meant for reporting a step flagged singular; allocates
+    /// nothing.
+    pub fn smallest_singular_value(&mut self) -> f64 {
+        self.blocks
+            .iter_mut()
+            .map(Block::smallest_singular_value)
+            .fold(f64::INFINITY, f64::min)
     }
 
     /// The minimum-norm solution ŷ of `Ĵ ŷ = b` (b over the rows of J̃), into `out` (n); a
@@ -286,6 +301,63 @@ impl Block {
     /// n_b − rank, the block's share of the columns of Z.
     fn nullity(&self) -> usize {
         self.columns.len() - self.rank
+    }
+
+    /// σ_min of this block of Ĵ, 0 with a dropped row. The kept rows are `L Q_bᵀ` with L
+    /// lower triangular (row k of L: the k-th kept row's coordinates on the basis, ending at
+    /// its diagonal), so σ(Ĵ_b) = σ(L). Inverse iteration x ← (L Lᵀ)⁻¹ x, normalized, from the
+    /// unit-norm vector of equal entries: after it, ‖(L Lᵀ)⁻¹ x‖ → 1/σ_min².
+    fn smallest_singular_value(&mut self) -> f64 {
+        const ITERATIONS: usize = 30;
+        let r = self.rank;
+        if r < self.rows.len() {
+            return 0.0;
+        }
+        if r == 0 {
+            return f64::INFINITY;
+        }
+        // Moved out for the solves, which read the rest of the block (no allocation).
+        let mut iterate = std::mem::take(&mut self.iterate);
+        let x = &mut iterate[..r];
+        x.fill(1.0 / (r as f64).sqrt());
+        let mut sigma = f64::INFINITY;
+        for _ in 0..ITERATIONS {
+            self.solve_lower(x);
+            self.solve_lower_transposed(x);
+            let growth = norm(x);
+            if !(growth.is_finite() && growth > 0.0) {
+                sigma = 0.0;
+                break;
+            }
+            x.iter_mut().for_each(|e| *e /= growth);
+            let next = 1.0 / growth.sqrt();
+            let converged = (sigma - next).abs() <= 1e-12 * next;
+            sigma = next;
+            if converged {
+                break;
+            }
+        }
+        self.iterate = iterate;
+        sigma
+    }
+
+    /// `x ← L⁻¹ x` (every row kept, so row k of L is row k of `a`'s columns).
+    fn solve_lower(&self, x: &mut [f64]) {
+        let nc = self.columns.len();
+        for k in 0..x.len() {
+            let (done, rest) = x.split_at_mut(k);
+            rest[0] = (rest[0] - dot(&self.a[k * nc..k * nc + k], done)) * self.inv_diagonal[k];
+        }
+    }
+
+    /// `x ← L⁻ᵀ x`, by columns of Lᵀ (the rows of L, contiguous).
+    fn solve_lower_transposed(&self, x: &mut [f64]) {
+        let nc = self.columns.len();
+        for k in (0..x.len()).rev() {
+            x[k] *= self.inv_diagonal[k];
+            let (before, rest) = x.split_at_mut(k);
+            axpy(-rest[0], &self.a[k * nc..k * nc + k], before);
+        }
     }
 
     /// `Q_b [0; I] = H_0 ⋯ H_{rank−1} [0; I]`, one reflector at a time for all the columns
@@ -437,5 +509,29 @@ mod tests {
             .pseudo_inverse(1e-14)
             .unwrap_or_else(|e| panic!("{e}"));
         assert_relative_eq!(px, &x - &pinv * (&jh4 * &x), epsilon = 1e-12);
+        // Row 4 was dropped as dependent: Ĵ is rank-deficient.
+        assert_eq!(qr.smallest_singular_value(), 0.0);
+    }
+
+    /// σ_min against nalgebra's SVD, on a well-conditioned Ĵ and on ones whose last row comes
+    /// within ε of the others' span (kept: ε is above the tolerance).
+    #[test]
+    fn smallest_singular_value_matches_the_svd() {
+        let (mut j, _) = sparse();
+        let groups = vec![(vec![0, 1], vec![0, 1, 4]), (vec![2, 3, 4], vec![2, 3, 5])];
+        let w = DVector::from_fn(7, |i, _| 1.0 / (1.0 + i as f64).sqrt());
+        for eps in [1.0, 1e-2, 1e-4, 1e-7] {
+            let r4 = j.row(2) * 2.0 - j.row(3);
+            j.set_row(4, &r4);
+            j[(4, 2)] += eps;
+            j[(4, 3)] -= 0.5 * eps;
+            let mut qr = MainTaskQr::from_row_groups(7, &groups, 1e-10);
+            qr.factorize(&j, &w);
+            assert_eq!(qr.rank(), 5);
+            let jh = DMatrix::from_fn(5, 7, |r, c| j[(r, c)] * w[c]);
+            let expected = jh.singular_values().min();
+            let sigma = qr.smallest_singular_value();
+            assert_relative_eq!(sigma, expected, max_relative = 1e-9);
+        }
     }
 }

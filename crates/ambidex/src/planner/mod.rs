@@ -14,8 +14,8 @@ mod trajectory;
 mod transition;
 
 pub use clik::{
-    Planner, PlannerError, PlannerState, PlannerWorkspace, PriorityScheme, StackEvent, StepReport,
-    SupervisorSettings, RANK_TOLERANCE, SINGULAR_RATIO,
+    MainTaskSingularity, Planner, PlannerError, PlannerState, PlannerWorkspace, PriorityScheme,
+    StackEvent, StepReport, SupervisorSettings, RANK_TOLERANCE, SINGULAR_RATIO,
 };
 pub use main_task_qr::MainTaskQr;
 pub use plan::{joint_columns, log_step_hazards, plan, plan_columns, state_columns, PlanRecord};

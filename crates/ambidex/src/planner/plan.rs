@@ -157,8 +157,12 @@ pub fn log_step_hazards(
     past: &mut [bool],
     log: &mut HazardLog,
 ) -> Result<(), HazardStop> {
-    if let Some(ratio) = report.singular_ratio {
-        log.report(Hazard::SingularStep { t, ratio })?;
+    if let Some(s) = report.singular {
+        log.report(Hazard::SingularStep {
+            t,
+            ratio: s.ratio,
+            sigma_min: s.sigma_min,
+        })?;
     }
     if let Some(task) = report.rankless_task {
         log.report(Hazard::TaskRank { t, task })?;
