@@ -72,7 +72,8 @@ fn max_abs_after(r: &ClosedLoopRecord, name: &str, t0: f64) -> f64 {
 
 #[test]
 fn the_online_planner_reproduces_the_offline_plan() {
-    // Without feedback every planner sample of the closed loop is the offline plan's, bit for bit.
+    // Without feedback every planner sample of the closed loop is the offline plan's, bit for
+    // bit, in every column of a planner-only run (`t` is the control instant there).
     let r = runs();
     let s = &r.scenario;
     let planner = s.planner().unwrap();
@@ -81,13 +82,7 @@ fn the_online_planner_reproduces_the_offline_plan() {
         (planner.period / s.simulation_settings().unwrap().control_period).round() as usize;
     let mut compared = 0;
     for name in offline.series.columns() {
-        if !(name.starts_with("q_")
-            || name.starts_with("qdot_")
-            || name.starts_with("eta_")
-            || name.starts_with("obj_err_")
-            || name.starts_with("stack_")
-            || name.starts_with("rho_"))
-        {
+        if name == "t" {
             continue;
         }
         let off = offline.series.column(name).unwrap();
@@ -102,6 +97,39 @@ fn the_online_planner_reproduces_the_offline_plan() {
         }
     }
     assert!(compared > 100_000, "compared only {compared} values");
+}
+
+#[test]
+fn with_object_feedback_the_record_holds_the_plan_the_run_followed() {
+    // The feedback moves the desired object pose, so the online plan leaves the off-line one:
+    // its constraint costs and planned joints, recorded at 1 kHz, are not the off-line plan's.
+    let r = runs();
+    let s = &r.scenario;
+    let planner = s.planner().unwrap();
+    let offline = plan(&s.model, &s.grasp, &planner, &s.initial_state, 1).unwrap();
+    assert_eq!(r.feedback.series.len(), offline.series.len());
+    for name in ["cost_joint_limits", "q_10", "eps_m"] {
+        let off = offline.series.column(name).unwrap();
+        let on = column(&r.feedback, name);
+        let gap = off
+            .iter()
+            .zip(&on)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            gap > 1e-9,
+            "{name}: the feedback run's column is the off-line plan's"
+        );
+    }
+    // Its own supervisor's stack changes are recorded, with the paper's pattern.
+    let removed: Vec<usize> = r
+        .feedback
+        .stack_events
+        .iter()
+        .filter(|e| e.removed)
+        .map(|e| e.task)
+        .collect();
+    assert!(removed.contains(&2) && removed.contains(&4), "{removed:?}");
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use ambidex::hazards::HazardLog;
-use ambidex::planner::{plan, PlanRecord};
+use ambidex::planner::{plan, StackEvent};
 use ambidex::record::TimeSeries;
 use ambidex::scenario::Scenario;
 use anyhow::Context;
@@ -71,24 +71,36 @@ pub fn run(args: &RunArgs) -> Result<ExitCode, CliError> {
         }
         planner.duration = d;
     }
-    let started = Instant::now();
-    let record = plan(
-        &scenario.model,
-        &scenario.grasp,
-        &planner,
-        &scenario.initial_state,
-        1,
-    )
-    .map_err(|e| CliError::check(anyhow::anyhow!("{}: planner: {e}", scenario.name)))?;
-    let wall = started.elapsed().as_secs_f64();
     fs::create_dir_all(&out)
         .with_context(|| format!("cannot create the output folder {}", out.display()))
         .map_err(CliError::input)?;
     let settings = ClaimSettings::paper();
-    let mut claims = planner_claims(&record.series, &record.events, &settings);
-    let mut summary = planner_summary(&scenario, &record, wall);
-    let series = if args.planner_only {
-        record.series.clone()
+    let run = if args.planner_only {
+        let started = Instant::now();
+        let record = plan(
+            &scenario.model,
+            &scenario.grasp,
+            &planner,
+            &scenario.initial_state,
+            1,
+        )
+        .map_err(|e| CliError::check(anyhow::anyhow!("{}: planner: {e}", scenario.name)))?;
+        let wall = started.elapsed().as_secs_f64();
+        let claims = planner_claims(&record.series, &record.events, &settings);
+        let summary = planner_summary(
+            &scenario,
+            &record.series,
+            &record.events,
+            &record.hazards,
+            wall,
+        );
+        RunOutcome {
+            series: record.series,
+            events: record.events,
+            claims,
+            summary,
+            wall,
+        }
     } else {
         let options = ClosedLoopOptions {
             object_feedback: args.object_feedback.then_some(OBJECT_FEEDBACK_GAIN),
@@ -108,23 +120,47 @@ pub fn run(args: &RunArgs) -> Result<ExitCode, CliError> {
         }
         let cl = result
             .map_err(|e| CliError::check(anyhow::anyhow!("{}: closed loop: {e}", scenario.name)))?;
+        // The online planner's columns and stack changes are the run's (with object feedback,
+        // they differ from an off-line plan's).
+        let mut claims = planner_claims(&cl.series, &cl.stack_events, &settings);
         claims.extend(closed_loop_claims(
             &cl.series,
             cl.contact_breaks.len(),
             &settings,
         ));
+        let wall = cl.wall_time.as_secs_f64();
+        let mut summary =
+            planner_summary(&scenario, &cl.series, &cl.stack_events, &cl.hazards, wall);
         summary["closed_loop"] = closed_loop_summary(&cl);
-        with_planner_columns(&cl.series, &record.series, args.object_feedback)
+        RunOutcome {
+            series: cl.series,
+            events: cl.stack_events,
+            claims,
+            summary,
+            wall,
+        }
     };
+    let RunOutcome {
+        series,
+        events,
+        claims,
+        mut summary,
+        wall,
+    } = run;
     summary["claims"] = claims_json(&claims);
     write_csv(&series, &out.join("timeseries.csv"))?;
     let text = serde_json::to_string_pretty(&summary).map_err(CliError::input)?;
     fs::write(out.join("summary.json"), text + "\n")
         .with_context(|| format!("cannot write {}", out.join("summary.json").display()))
         .map_err(CliError::input)?;
-    let files = report_files::write(&scenario, &series, &record.events, &claims, &summary, &out)?;
+    let files = report_files::write(&scenario, &series, &events, &claims, &summary, &out)?;
     if !args.quiet {
-        println!("{}", text_summary(&record, wall, &out));
+        let label = if args.planner_only {
+            "planner"
+        } else {
+            "closed loop (planner online)"
+        };
+        println!("{}", text_summary(label, &series, &events, wall, &out));
         if let Some(cl) = summary.get("closed_loop") {
             println!(
                 "closed loop: final object error {} m, {} rad; contact breaks {}; largest |tau| {} N m; wall {} s",
@@ -180,34 +216,6 @@ fn hazards_json(log: &HazardLog) -> Value {
     })
 }
 
-/// The closed-loop history with the planner's task and constraint columns beside it. Without
-/// object feedback the online planner takes exactly the off-line plan's steps, so the plan's
-/// columns (costs, residuals, manipulabilities, tip distance) are the run's; with feedback the
-/// plan differs and only the closed loop's own columns are kept.
-fn with_planner_columns(
-    closed: &TimeSeries,
-    plan: &TimeSeries,
-    object_feedback: bool,
-) -> TimeSeries {
-    if object_feedback || closed.len() != plan.len() {
-        return closed.clone();
-    }
-    let extra: Vec<usize> = (0..plan.columns().len())
-        .filter(|&k| closed.index(&plan.columns()[k]).is_none())
-        .collect();
-    let mut columns = closed.columns().to_vec();
-    columns.extend(extra.iter().map(|&k| plan.columns()[k].clone()));
-    let mut merged = TimeSeries::new(columns, closed.len());
-    let mut row = Vec::new();
-    for r in 0..closed.len() {
-        row.clear();
-        row.extend_from_slice(closed.row(r));
-        row.extend(extra.iter().map(|&k| plan.row(r)[k]));
-        merged.push_row(&row);
-    }
-    merged
-}
-
 fn write_csv(series: &TimeSeries, path: &Path) -> Result<(), CliError> {
     let file = fs::File::create(path)
         .with_context(|| format!("cannot write {}", path.display()))
@@ -218,9 +226,25 @@ fn write_csv(series: &TimeSeries, path: &Path) -> Result<(), CliError> {
         .map_err(CliError::input)
 }
 
-/// The planner part of `summary.json`: stack events, final values, wall time.
-fn planner_summary(scenario: &Scenario, record: &PlanRecord, wall: f64) -> Value {
-    let series = &record.series;
+/// What a run leaves for its files and its text summary.
+struct RunOutcome {
+    series: TimeSeries,
+    events: Vec<StackEvent>,
+    claims: Vec<Claim>,
+    summary: Value,
+    /// The run's wall time (s).
+    wall: f64,
+}
+
+/// The top level of `summary.json`: the stack events, the hazards, the final values, the wall
+/// time.
+fn planner_summary(
+    scenario: &Scenario,
+    series: &TimeSeries,
+    events: &[StackEvent],
+    hazards: &HazardLog,
+    wall: f64,
+) -> Value {
     let mut finals = Map::new();
     for name in series.columns() {
         if let Some(v) = series.last(name) {
@@ -229,30 +253,34 @@ fn planner_summary(scenario: &Scenario, record: &PlanRecord, wall: f64) -> Value
     }
     json!({
         "scenario": scenario.file.name,
-        "events": record.events.iter().map(|e| json!({
+        "events": events.iter().map(|e| json!({
             "task": e.task,
             "t": e.t,
             "kind": if e.removed { "removal" } else { "insertion" },
         })).collect::<Vec<_>>(),
-        "removals": record.events.iter().filter(|e| e.removed).map(|e| json!({"task": e.task, "t": e.t})).collect::<Vec<_>>(),
-        "insertions": record.events.iter().filter(|e| !e.removed).map(|e| json!({"task": e.task, "t": e.t})).collect::<Vec<_>>(),
-        "singular_steps": record.hazards.singular_steps,
-        "hazards": hazards_json(&record.hazards),
+        "removals": events.iter().filter(|e| e.removed).map(|e| json!({"task": e.task, "t": e.t})).collect::<Vec<_>>(),
+        "insertions": events.iter().filter(|e| !e.removed).map(|e| json!({"task": e.task, "t": e.t})).collect::<Vec<_>>(),
+        "singular_steps": hazards.singular_steps,
+        "hazards": hazards_json(hazards),
         "final": Value::Object(finals),
         "wall_time_s": wall,
     })
 }
 
-fn text_summary(record: &PlanRecord, wall: f64, out: &Path) -> String {
-    let s = &record.series;
+fn text_summary(
+    label: &str,
+    s: &TimeSeries,
+    events: &[StackEvent],
+    wall: f64,
+    out: &Path,
+) -> String {
     let last = |n: &str| s.last(n).unwrap_or(f64::NAN);
     let peak = |n: &str| {
         s.column(n)
             .map(|c| c.iter().copied().fold(0.0, f64::max))
             .unwrap_or(f64::NAN)
     };
-    let events: Vec<String> = record
-        .events
+    let events: Vec<String> = events
         .iter()
         .map(|e| {
             format!(
@@ -264,7 +292,7 @@ fn text_summary(record: &PlanRecord, wall: f64, out: &Path) -> String {
         })
         .collect();
     format!(
-        "planner: {} samples in {:.3} s wall\n  final object pose error (max over fingers): {:.2e} m, {:.2e} rad\n  stack changes: {}\n  constraint peaks: joint limits {:.3e}, collision {:.3e}\n  files: {}/timeseries.csv, {}/summary.json",
+        "{label}: {} samples in {:.3} s wall\n  final object pose error (max over fingers): {:.2e} m, {:.2e} rad\n  stack changes: {}\n  constraint peaks: joint limits {:.3e}, collision {:.3e}\n  files: {}/timeseries.csv, {}/summary.json",
         s.len(),
         wall,
         (1..=4).map(|i| last(&format!("obj_err_pos_{i}"))).fold(0.0, f64::max),

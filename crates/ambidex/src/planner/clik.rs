@@ -114,6 +114,17 @@ pub struct PlannerState {
     pub tasks: Vec<TaskStatus>,
 }
 
+impl PlannerState {
+    /// Copies another state of the same grasp into this one without allocating.
+    pub fn copy_from(&mut self, other: &PlannerState) {
+        self.t = other.t;
+        self.grasp.copy_from(&other.grasp);
+        self.q_tilde.copy_from(&other.q_tilde);
+        self.q_tilde_dot.copy_from(&other.q_tilde_dot);
+        self.tasks.copy_from_slice(&other.tasks);
+    }
+}
+
 /// A change of the stack.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StackEvent {

@@ -80,9 +80,7 @@ pub fn plan(
     let every = record_every.max(1);
     let columns = plan_columns(model, grasp, planner);
     let mut row = vec![0.0; columns.len()];
-    // Each task's number of recorded channels, and room for the largest.
-    let channels: Vec<usize> = planner.tasks.iter().map(|t| t.channels().len()).collect();
-    let mut scratch = vec![0.0; channels.iter().copied().max().unwrap_or(0)];
+    let mut recorder = PlanRow::new(model, grasp, planner);
     let mut series = TimeSeries::new(columns, steps / every + 2);
     let mut ws = PlannerWorkspace::new(model, grasp, planner);
     let mut st = planner.initial_state(grasp, start);
@@ -93,7 +91,7 @@ pub fn plan(
     let mut q_tilde = Vec::with_capacity(steps + 1);
     let mut q_tilde_dot = Vec::with_capacity(steps + 1);
     for k in 0..=steps {
-        before.clone_from(&st);
+        before.copy_from(&st);
         let report = planner.step(model, grasp, &mut ws, &mut st)?;
         if let Some(task) = report.removed {
             events.push(StackEvent {
@@ -121,17 +119,7 @@ pub fn plan(
         q_tilde.push(before.q_tilde.clone());
         q_tilde_dot.push(st.q_tilde_dot.clone());
         if k % every == 0 || k == steps {
-            fill_row(
-                model,
-                grasp,
-                planner,
-                &ws,
-                &before,
-                &st,
-                &channels,
-                &mut scratch,
-                &mut row,
-            );
+            recorder.fill(model, grasp, planner, &ws, &before, &st, &mut row);
             series.push_row(&row);
         }
     }
@@ -189,62 +177,92 @@ pub fn log_step_hazards(
     Ok(())
 }
 
-/// One row of [`plan_columns`] for the state `at` (whose kinematics `ws` holds) and the
-/// velocity and stack of `after`.
-#[allow(clippy::too_many_arguments)]
-fn fill_row(
-    model: &Model,
-    grasp: &Grasp,
-    planner: &Planner,
-    ws: &PlannerWorkspace,
-    at: &PlannerState,
-    after: &PlannerState,
-    channels: &[usize],
-    scratch: &mut [f64],
-    row: &mut [f64],
-) {
-    let n = grasp.fingers.len();
-    let mut c = 0;
-    let mut put = |x: f64| {
-        row[c] = x;
-        c += 1;
-    };
-    put(at.t);
-    for i in 0..n {
-        put(ws.object_error_norms(grasp.motion_space, i).0);
-    }
-    for i in 0..n {
-        put(ws.object_error_norms(grasp.motion_space, i).1);
-    }
-    for s in &after.tasks {
-        put(if s.in_stack { 1.0 } else { 0.0 });
-    }
-    for s in &at.tasks {
-        put(s.rho);
-    }
-    let ctx = TaskContext {
-        model,
-        grasp,
-        state: &at.grasp,
-        kinematics: &ws.kinematics,
-    };
-    for k in &planner.constraints {
-        put(k.cost(&ctx));
-    }
-    for (t, &nc) in planner.tasks.iter().zip(channels) {
-        t.record(&ctx, &mut scratch[..nc]);
-        for x in &scratch[..nc] {
-            put(*x);
+/// Writes the [`plan_columns`] of one planner sample into a row; the room for the tasks'
+/// channels is allocated once.
+#[derive(Debug, Clone)]
+pub struct PlanRow {
+    /// Each task's number of recorded channels.
+    channels: Vec<usize>,
+    /// Room for the largest.
+    scratch: Vec<f64>,
+    /// The number of columns written.
+    columns: usize,
+}
+
+impl PlanRow {
+    /// A recorder of `planner`'s columns on `grasp`.
+    pub fn new(model: &Model, grasp: &Grasp, planner: &Planner) -> Self {
+        let channels: Vec<usize> = planner.tasks.iter().map(|t| t.channels().len()).collect();
+        let scratch = vec![0.0; channels.iter().copied().max().unwrap_or(0)];
+        Self {
+            channels,
+            scratch,
+            columns: plan_columns(model, grasp, planner).len(),
         }
     }
-    for j in 0..model.nq() {
-        put(at.q_tilde[j]);
+
+    /// The number of [`plan_columns`] it writes.
+    pub fn columns(&self) -> usize {
+        self.columns
     }
-    for j in 0..model.nq() {
-        put(after.q_tilde_dot[j]);
+
+    /// The first `plan_columns().len()` entries of `row`, for the state `at` (whose kinematics
+    /// `ws` holds: the state a step started from) and the velocity and stack of `after` (the
+    /// state that step left). Allocates nothing.
+    #[allow(clippy::too_many_arguments)]
+    pub fn fill(
+        &mut self,
+        model: &Model,
+        grasp: &Grasp,
+        planner: &Planner,
+        ws: &PlannerWorkspace,
+        at: &PlannerState,
+        after: &PlannerState,
+        row: &mut [f64],
+    ) {
+        let n = grasp.fingers.len();
+        let mut c = 0;
+        let mut put = |x: f64| {
+            row[c] = x;
+            c += 1;
+        };
+        put(at.t);
+        for i in 0..n {
+            put(ws.object_error_norms(grasp.motion_space, i).0);
+        }
+        for i in 0..n {
+            put(ws.object_error_norms(grasp.motion_space, i).1);
+        }
+        for s in &after.tasks {
+            put(if s.in_stack { 1.0 } else { 0.0 });
+        }
+        for s in &at.tasks {
+            put(s.rho);
+        }
+        let ctx = TaskContext {
+            model,
+            grasp,
+            state: &at.grasp,
+            kinematics: &ws.kinematics,
+        };
+        for k in &planner.constraints {
+            put(k.cost(&ctx));
+        }
+        for (t, &nc) in planner.tasks.iter().zip(&self.channels) {
+            t.record(&ctx, &mut self.scratch[..nc]);
+            for x in &self.scratch[..nc] {
+                put(*x);
+            }
+        }
+        for j in 0..model.nq() {
+            put(at.q_tilde[j]);
+        }
+        for j in 0..model.nq() {
+            put(after.q_tilde_dot[j]);
+        }
+        for k in model.nq()..grasp.n_tilde() {
+            put(at.q_tilde[k]);
+        }
+        put(FingerCollision::min_distance(&ctx));
     }
-    for k in model.nq()..grasp.n_tilde() {
-        put(at.q_tilde[k]);
-    }
-    put(FingerCollision::min_distance(&ctx));
 }

@@ -203,9 +203,10 @@ fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
 
 /// The column names of a closed-loop record for `scenario` and `planner`.
 ///
-/// From the planner (as [`crate::planner::plan`] names them): `t`, `obj_err_pos_i` (m),
-/// `obj_err_ori_i` (rad) (the object pose error of the planner's extended finger i), `stack_h`,
-/// `rho_h`, `q_j`, `qdot_j` (planned), `eta_<finger>.<var>`. From the simulation: `q_sim_j`
+/// From the online planner, every column of a planner-only run
+/// ([`crate::planner::plan_columns`]: the object pose error of each extended finger, the
+/// stack and the gains ρ, the constraint costs, the tasks' values, the planned q̃_d and q̇_d,
+/// the smallest tip distance), `t` being the control instant. From the simulation: `q_sim_j`
 /// (rad), `tau_j` (N m, applied), `f_n_i` (N, measured normal force), `force_err_i` (N,
 /// |f_d| − f_n), `track_err_i` (m, |Δx̄| of (40)), `obj_sim_x`, `obj_sim_y`, `obj_sim_z` (m),
 /// `obj_sim_err_pos` (m), `obj_sim_err_ori` (rad): the simulated object's position and its
@@ -213,11 +214,7 @@ fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
 pub fn columns(scenario: &Scenario, planner: &Planner) -> Vec<String> {
     let n = scenario.grasp.fingers.len();
     let nq = scenario.model.nq();
-    let mut c = crate::planner::state_columns(&scenario.grasp, planner);
-    c.extend(crate::planner::joint_columns(
-        &scenario.model,
-        &scenario.grasp,
-    ));
+    let mut c = crate::planner::plan_columns(&scenario.model, &scenario.grasp, planner);
     c.extend((1..=nq).map(|j| format!("q_sim_{j}")));
     c.extend((1..=nq).map(|j| format!("tau_{j}")));
     c.extend((1..=n).map(|i| format!("f_n_{i}")));
@@ -334,6 +331,9 @@ pub fn run_with_progress(
     let mut ctrl_state = controller.initial_state();
     let mut plan_ws = crate::planner::PlannerWorkspace::new(model, grasp, &planner);
     let mut plan_state = planner.initial_state(grasp, &scenario.initial_state);
+    // The state each planner step starts from (the record's planned q̃_d, costs and tasks).
+    let mut plan_before = plan_state.clone();
+    let mut plan_row = crate::planner::PlanRow::new(model, grasp, &planner);
     let space = grasp.motion_space;
     let dim = space.dim();
     let mut x_od = vec![0.0; dim];
@@ -346,7 +346,6 @@ pub fn run_with_progress(
     let columns = columns(scenario, &planner);
     let mut row = vec![0.0; columns.len()];
     let mut series = TimeSeries::new(columns, controls / every + 2);
-    let mut q_plan = DVector::zeros(nq);
     let mut v_plan = DVector::zeros(nq);
     let mut reference = ReferenceGenerator::new(
         options.interpolation,
@@ -362,8 +361,6 @@ pub fn run_with_progress(
     let mut v_read = DVector::zeros(nq);
     let mut actuators = Actuators::new(nq, options.timing_fault);
     let mut tau_command = DVector::zeros(nq);
-    let mut rho_before = vec![0.0; planner.tasks.len()];
-    let mut eta_before = DVector::zeros(grasp.n_tilde() - nq);
     let mut stack_events = Vec::with_capacity(64);
     let mut max_abs_tau = vec![0.0_f64; nq];
     let mut max_abs_tau_command = vec![0.0_f64; nq];
@@ -387,11 +384,7 @@ pub fn run_with_progress(
                 }
                 set_desired_pose(&mut planner.trajectory, &x_od, &correction)?;
             }
-            for (r, s) in rho_before.iter_mut().zip(&plan_state.tasks) {
-                *r = s.rho;
-            }
-            q_plan.copy_from(&plan_state.q_tilde.rows(0, nq));
-            eta_before.copy_from(&plan_state.q_tilde.rows(nq, grasp.n_tilde() - nq));
+            plan_before.copy_from(&plan_state);
             let plan_t0 = plan_state.t;
             let report = planner.step(model, grasp, &mut plan_ws, &mut plan_state)?;
             log_step_hazards(
@@ -399,7 +392,7 @@ pub fn run_with_progress(
                 grasp,
                 &report,
                 plan_t0,
-                &q_plan,
+                &plan_before.grasp.q,
                 &mut past_limits,
                 &mut hazards,
             )
@@ -419,7 +412,7 @@ pub fn run_with_progress(
                 });
             }
             v_plan.copy_from(&plan_state.q_tilde_dot.rows(0, nq));
-            reference.push(plan_t0, &q_plan, &v_plan);
+            reference.push(plan_t0, &plan_before.grasp.q, &v_plan);
         }
         // The reference on the planner's segment, the measurements, the control law.
         reference.sample(t, &mut q_ref, &mut v_ref);
@@ -471,18 +464,19 @@ pub fn run_with_progress(
             *m = m.max(f.tracking_norm());
         }
         if c % every == 0 || c == controls {
-            let ctx = RowContext {
-                scenario,
-                plan_ws: &plan_ws,
-                plan_state: &plan_state,
-                rho_before: &rho_before,
-                q_plan: &q_plan,
-                eta_before: &eta_before,
-                data: &data,
-                ctrl_ws: &ctrl_ws,
-                tau: &tau,
-            };
-            fill_row(&ctx, t, &mut row);
+            let planned = plan_row.columns();
+            plan_row.fill(
+                model,
+                grasp,
+                &planner,
+                &plan_ws,
+                &plan_before,
+                &plan_state,
+                &mut row[..planned],
+            );
+            // `t` is the control instant (the planner's sample time between its instants).
+            row[0] = t;
+            fill_sim_columns(&data, &ctrl_ws, &tau, scenario, &mut row[planned..]);
             series.push_row(&row);
         }
         if c == controls {
@@ -685,65 +679,35 @@ pub fn object_error(space: MotionSpace, desired: &Placement, actual: &Placement)
     (pos, ori)
 }
 
-/// What a record row reads.
-struct RowContext<'a> {
-    scenario: &'a Scenario,
-    plan_ws: &'a crate::planner::PlannerWorkspace,
-    plan_state: &'a crate::planner::PlannerState,
-    rho_before: &'a [f64],
-    q_plan: &'a DVector<f64>,
-    eta_before: &'a DVector<f64>,
-    data: &'a SimData,
-    ctrl_ws: &'a crate::control::ControllerWorkspace,
-    tau: &'a DVector<f64>,
-}
-
-/// One row of [`columns`] at time `t`.
-fn fill_row(ctx: &RowContext, t: f64, row: &mut [f64]) {
-    let grasp = &ctx.scenario.grasp;
-    let n = grasp.fingers.len();
+/// The simulation's columns of a record row (after the planner's, [`columns`]).
+fn fill_sim_columns(
+    data: &SimData,
+    ctrl_ws: &crate::control::ControllerWorkspace,
+    tau: &DVector<f64>,
+    scenario: &Scenario,
+    row: &mut [f64],
+) {
+    let grasp = &scenario.grasp;
     let mut c = 0;
     let mut put = |x: f64| {
         row[c] = x;
         c += 1;
     };
-    put(t);
-    for i in 0..n {
-        put(ctx.plan_ws.object_error_norms(grasp.motion_space, i).0);
-    }
-    for i in 0..n {
-        put(ctx.plan_ws.object_error_norms(grasp.motion_space, i).1);
-    }
-    for s in &ctx.plan_state.tasks {
-        put(if s.in_stack { 1.0 } else { 0.0 });
-    }
-    for r in ctx.rho_before {
-        put(*r);
-    }
-    let nq = ctx.q_plan.len();
-    for j in 0..nq {
-        put(ctx.q_plan[j]);
-    }
-    for j in 0..nq {
-        put(ctx.plan_state.q_tilde_dot[j]);
-    }
-    for x in ctx.eta_before.iter() {
-        put(*x);
-    }
-    let sensors = &ctx.data.sensors;
+    let nq = tau.len();
+    let sensors = &data.sensors;
     for j in 0..nq {
         put(sensors.q[j]);
     }
     for j in 0..nq {
-        put(ctx.tau[j]);
+        put(tau[j]);
     }
     for s in &sensors.contacts {
         put(s.normal_force);
     }
-    for f in &ctx.ctrl_ws.fingers {
+    for f in &ctrl_ws.fingers {
         put(f.force_error);
     }
-    for f in &ctx.ctrl_ws.fingers {
+    for f in &ctrl_ws.fingers {
         put(f.pose_error[..f.dim]
             .iter()
             .map(|x| x * x)
@@ -756,7 +720,7 @@ fn fill_row(ctx: &RowContext, t: f64, row: &mut [f64]) {
     put(p.z);
     let (pos, ori) = object_error(
         grasp.motion_space,
-        &ctx.scenario.object_pose,
+        &scenario.object_pose,
         &sensors.object_pose,
     );
     put(pos);
