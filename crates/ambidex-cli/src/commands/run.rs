@@ -87,7 +87,7 @@ pub fn run(args: &RunArgs) -> Result<ExitCode, CliError> {
         .map_err(|e| CliError::check(anyhow::anyhow!("{}: planner: {e}", scenario.name)))?;
         let wall = started.elapsed().as_secs_f64();
         let claims = planner_claims(&record.series, &record.events, &settings);
-        let summary = planner_summary(
+        let summary = run_summary(
             &scenario,
             &record.series,
             &record.events,
@@ -129,8 +129,7 @@ pub fn run(args: &RunArgs) -> Result<ExitCode, CliError> {
             &settings,
         ));
         let wall = cl.wall_time.as_secs_f64();
-        let mut summary =
-            planner_summary(&scenario, &cl.series, &cl.stack_events, &cl.hazards, wall);
+        let mut summary = run_summary(&scenario, &cl.series, &cl.stack_events, &cl.hazards, wall);
         summary["closed_loop"] = closed_loop_summary(&cl);
         RunOutcome {
             series: cl.series,
@@ -194,7 +193,6 @@ fn closed_loop_summary(cl: &ClosedLoopRecord) -> Value {
         "final_object_error_pos": cl.final_object_error.0,
         "final_object_error_ori": cl.final_object_error.1,
         "steps": cl.steps,
-        "hazards": hazards_json(&cl.hazards),
         "wall_time_s": cl.wall_time.as_secs_f64(),
     })
 }
@@ -236,9 +234,9 @@ struct RunOutcome {
     wall: f64,
 }
 
-/// The top level of `summary.json`: the stack events, the hazards, the final values, the wall
-/// time.
-fn planner_summary(
+/// The top level of `summary.json`: the stack events, the hazards (the planner's, and in a
+/// closed-loop run the simulator's too), the final values, the wall time.
+fn run_summary(
     scenario: &Scenario,
     series: &TimeSeries,
     events: &[StackEvent],

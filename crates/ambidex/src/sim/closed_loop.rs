@@ -334,6 +334,8 @@ pub fn run_with_progress(
     // The state each planner step starts from (the record's planned q̃_d, costs and tasks).
     let mut plan_before = plan_state.clone();
     let mut plan_row = crate::planner::PlanRow::new(model, grasp, &planner);
+    // Whether the record row's planner columns predate the last planner step.
+    let mut plan_row_stale = true;
     let space = grasp.motion_space;
     let dim = space.dim();
     let mut x_od = vec![0.0; dim];
@@ -413,6 +415,7 @@ pub fn run_with_progress(
             }
             v_plan.copy_from(&plan_state.q_tilde_dot.rows(0, nq));
             reference.push(plan_t0, &plan_before.grasp.q, &v_plan);
+            plan_row_stale = true;
         }
         // The reference on the planner's segment, the measurements, the control law.
         reference.sample(t, &mut q_ref, &mut v_ref);
@@ -464,17 +467,21 @@ pub fn run_with_progress(
             *m = m.max(f.tracking_norm());
         }
         if c % every == 0 || c == controls {
+            // The planner's columns once per planner step (the rows between its instants
+            // repeat them), `t` the control instant.
             let planned = plan_row.columns();
-            plan_row.fill(
-                model,
-                grasp,
-                &planner,
-                &plan_ws,
-                &plan_before,
-                &plan_state,
-                &mut row[..planned],
-            );
-            // `t` is the control instant (the planner's sample time between its instants).
+            if plan_row_stale {
+                plan_row.fill(
+                    model,
+                    grasp,
+                    &planner,
+                    &plan_ws,
+                    &plan_before,
+                    &plan_state,
+                    &mut row[..planned],
+                );
+                plan_row_stale = false;
+            }
             row[0] = t;
             fill_sim_columns(&data, &ctrl_ws, &tau, scenario, &mut row[planned..]);
             series.push_row(&row);
