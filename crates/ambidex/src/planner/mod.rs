@@ -18,9 +18,7 @@ pub use clik::{
     StackEvent, StepReport, SupervisorSettings, RANK_TOLERANCE, SINGULAR_RATIO,
 };
 pub use main_task_qr::MainTaskQr;
-pub use plan::{
-    joint_columns, log_step_hazards, plan, plan_columns, state_columns, PlanRecord, PlanRow,
-};
+pub use plan::{log_step_hazards, plan, plan_columns, PlanRecord, PlanRow};
 pub use row_space::RowSpace;
 pub use trajectory::ObjectTrajectory;
 pub use transition::TaskStatus;

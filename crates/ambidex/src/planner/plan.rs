@@ -46,7 +46,7 @@ pub fn plan_columns(model: &Model, grasp: &Grasp, planner: &Planner) -> Vec<Stri
 
 /// The planner-state columns every history starts with: `t`, `obj_err_pos_i`,
 /// `obj_err_ori_i`, `stack_h`, `rho_h`.
-pub fn state_columns(grasp: &Grasp, planner: &Planner) -> Vec<String> {
+fn state_columns(grasp: &Grasp, planner: &Planner) -> Vec<String> {
     let n = grasp.fingers.len();
     let mut c = vec!["t".to_string()];
     c.extend((1..=n).map(|i| format!("obj_err_pos_{i}")));
@@ -57,7 +57,7 @@ pub fn state_columns(grasp: &Grasp, planner: &Planner) -> Vec<String> {
 }
 
 /// The planned joint columns: `q_j`, `qdot_j` and the free contact variables `eta_<finger>.<var>`.
-pub fn joint_columns(model: &Model, grasp: &Grasp) -> Vec<String> {
+fn joint_columns(model: &Model, grasp: &Grasp) -> Vec<String> {
     let mut c: Vec<String> = (1..=model.nq()).map(|j| format!("q_{j}")).collect();
     c.extend((1..=model.nq()).map(|j| format!("qdot_{j}")));
     c.extend(
