@@ -196,3 +196,34 @@ fn runs_are_bit_for_bit_repeatable_whatever_the_thread_count() {
         "the robustness table depends on the thread count"
     );
 }
+
+/// The README's robustness table is what `ambidex robustness` prints, row for row (so a change
+/// that moves a figure has to update the README).
+#[test]
+fn the_readme_robustness_table_is_the_commands_output() {
+    let out = Command::new(env!("CARGO_BIN_EXE_ambidex"))
+        .args(["robustness", "--threads", "2"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let table = |text: &str| -> Vec<String> {
+        text.lines()
+            .skip_while(|l| !l.starts_with("| fault | size |"))
+            .take_while(|l| l.starts_with('|'))
+            .map(str::to_string)
+            .collect()
+    };
+    let printed = table(&String::from_utf8_lossy(&out.stdout));
+    let readme =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../README.md")).unwrap();
+    assert!(printed.len() > 10, "{printed:?}");
+    assert_eq!(
+        table(&readme),
+        printed,
+        "README.md's robustness table is stale"
+    );
+}
