@@ -28,10 +28,11 @@ const TWO_GRIPPER: &str = include_str!("../../../../shared/models/two_gripper.ur
 const ARM_HAND: &str = include_str!("../../../../shared/models/arm_hand.urdf");
 const DUAL_ARM_HAND: &str = include_str!("../../../../shared/models/dual_arm_hand.urdf");
 
-/// Seeded random trees (6-14 joints, mixed kinds, branched) and the three shared URDF models.
+/// Seeded random trees (6-14 joints, mixed kinds, branched; every third joint with an armature)
+/// and the three shared URDF models.
 fn models() -> Vec<Model> {
     let mut out: Vec<Model> = (0..10)
-        .map(|seed| random_tree(6 + (seed as usize % 9), seed))
+        .map(|seed| with_armature(random_tree(6 + (seed as usize % 9), seed)))
         .collect();
     for (text, name) in [
         (TWO_GRIPPER, "two_gripper.urdf"),
@@ -44,6 +45,19 @@ fn models() -> Vec<Model> {
         .iter()
         .any(|m| m.joints.iter().any(|j| j.kind == JointKind::Prismatic)));
     out
+}
+
+/// `model` with an armature on every third joint (0.01-0.03 kg m² or kg).
+fn with_armature(mut model: Model) -> Model {
+    for (k, j) in model
+        .joints
+        .iter_mut()
+        .enumerate()
+        .filter(|(k, _)| k % 3 == 1)
+    {
+        j.armature = 0.01 * (1.0 + (k % 3) as f64 + 0.5 * (k as f64).sin().abs());
+    }
+    model
 }
 
 /// Uniform in [-scale, scale), from a small LCG.
@@ -275,8 +289,8 @@ fn gravity_is_the_gradient_of_the_potential_energy() {
 
 #[test]
 fn kinetic_energy_is_the_sum_over_bodies() {
-    // ½ q̇ᵀ M q̇ = Σ_k ½ (m_k |v_ck|² + ω_kᵀ R_k I_k R_kᵀ ω_k), body velocities by central
-    // differences of forward kinematics along q̇.
+    // ½ q̇ᵀ M q̇ = Σ_k ½ (m_k |v_ck|² + ω_kᵀ R_k I_k R_kᵀ ω_k + armature_k q̇_k²), body
+    // velocities by central differences of forward kinematics along q̇.
     let h = 1e-6;
     for model in models() {
         let n = model.nq();
@@ -298,12 +312,41 @@ fn kinetic_energy_is_the_sum_over_bodies() {
             let w = vee(&(r_dot * r.transpose()));
             let v_c = o_dot + w.cross(&(r * j.inertia.com));
             let i_world = r * j.inertia.rotational * r.transpose();
-            t_bodies += 0.5 * (j.inertia.mass * v_c.norm_squared() + w.dot(&(i_world * w)));
+            t_bodies += 0.5
+                * (j.inertia.mass * v_c.norm_squared()
+                    + w.dot(&(i_world * w))
+                    + j.armature * v[k] * v[k]);
         }
         let m = mass_matrix(&model, &mut data, &q);
         let t = 0.5 * v.dot(&(&m * &v));
         assert_relative_eq!(t, t_bodies, max_relative = 1e-8);
         assert!(t > 1e-6);
+    }
+}
+
+#[test]
+fn armature_adds_to_the_mass_matrix_diagonal_and_to_the_torque_only() {
+    for model in models().into_iter().take(10) {
+        assert!(model.joints.iter().any(|j| j.armature > 0.0));
+        let n = model.nq();
+        let mut bare = model.clone();
+        bare.joints.iter_mut().for_each(|j| j.armature = 0.0);
+        let (q, v, a) = (seeded(n, 80, 1.5), seeded(n, 81, 2.0), seeded(n, 82, 3.0));
+        let g = seeded_gravity(83);
+        let mut data = DynamicsData::new(&model);
+        let m = mass_matrix(&model, &mut data, &q);
+        let m0 = mass_matrix(&bare, &mut data, &q);
+        let diag = DVector::from_iterator(n, model.joints.iter().map(|j| j.armature));
+        assert_relative_eq!(m - m0, DMatrix::from_diagonal(&diag), epsilon = 1e-15);
+        rnea(&model, &mut data, &q, &v, &a, &g).unwrap();
+        let tau = data.tau.clone();
+        rnea(&bare, &mut data, &q, &v, &a, &g).unwrap();
+        assert_relative_eq!(tau, &data.tau + diag.component_mul(&a), epsilon = 1e-12);
+        // Bias and gravity do not see it (a constant inertia on the joint's own rate).
+        bias(&model, &mut data, &q, &v, &g).unwrap();
+        let b = data.bias.clone();
+        bias(&bare, &mut data, &q, &v, &g).unwrap();
+        assert_eq!(b, data.bias);
     }
 }
 

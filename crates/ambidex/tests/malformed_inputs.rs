@@ -465,6 +465,19 @@ fn solved_initial_configuration_past_a_joint_limit() {
 }
 
 #[test]
+fn joint_armature_is_read_and_checked() {
+    let line = "limits = { lower = -1.74, upper = 1.74, effort = 1.5, velocity = 6.0 }";
+    let with = |a: &str| paper_with(line, &format!("{line}\narmature = {a}"));
+    let s = match Scenario::from_toml(&with("2e-4"), "ok.toml", &fixtures()) {
+        Ok(s) => s,
+        Err(e) => panic!("{e}"),
+    };
+    assert_eq!(s.model.joints[0].armature, 2e-4);
+    assert!(s.model.joints[1..].iter().all(|j| j.armature == 0.0));
+    scenario_message(&with("-1e-3"), &["robot.joints[0].armature", "-0.001"]);
+}
+
+#[test]
 fn duplicate_joint_name() {
     let text = paper_with("name = \"j2\"", "name = \"j1\"");
     scenario_message(&text, &["robot.joints[1].name = \"j1\"", "its own name"]);

@@ -55,6 +55,24 @@ fn random_trees_round_trip_through_urdf() {
 }
 
 #[test]
+fn an_armature_urdf_cannot_hold_is_written_as_a_comment() {
+    let mut model = random_tree(4, 7);
+    model.joints[2].armature = 2.5e-3;
+    let text = model_to_urdf(&model);
+    let name = &model.joints[2].name;
+    assert!(
+        text.contains(&format!("<!-- joint {name} armature 0.0025 ")),
+        "{text}"
+    );
+    assert_eq!(
+        text.matches("armature").count(),
+        3,
+        "one comment only: {text}"
+    );
+    round_trip(&model);
+}
+
+#[test]
 fn the_case_study_robot_round_trips_through_urdf() {
     round_trip(&Scenario::paper().unwrap().model);
 }

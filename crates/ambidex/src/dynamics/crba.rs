@@ -11,7 +11,8 @@ use crate::model::{JointId, Model};
 ///
 /// Writes `data.mass_matrix` (and the position stage and `data.composite_inertias`). With
 /// composite inertias `I^c_i` (the subtree of joint i, about Σ_b's origin):
-/// `M_ji = S_jᵀ I^c_i S_i` for every joint j that supports i. Allocates nothing.
+/// `M_ji = S_jᵀ I^c_i S_i` for every joint j that supports i, plus each joint's armature on
+/// the diagonal. Allocates nothing.
 pub fn crba(model: &Model, data: &mut DynamicsData, q: &DVector<f64>) -> Result<(), DynamicsError> {
     update_placements(model, data, q)?;
     mass_matrix_stage(model, data);
@@ -39,5 +40,14 @@ pub(crate) fn mass_matrix_stage(model: &Model, data: &mut DynamicsData) {
         if let Some(p) = data.joints[i].parent {
             data.composite_inertias[p] += ic;
         }
+    }
+    add_armature(model, m);
+}
+
+/// `M_ii += armature_i` (column-major n × n `m`): the actuators' reflected inertia.
+pub(crate) fn add_armature(model: &Model, m: &mut [f64]) {
+    let n = model.joints.len();
+    for (i, j) in model.joints.iter().enumerate() {
+        m[i * n + i] += j.armature;
     }
 }

@@ -14,7 +14,7 @@ use crate::model::Model;
 /// Forward pass, parents first, with `a_root = [−g; 0]`:
 /// `v_i = v_λ + S_i q̇_i`, `a_i = a_λ + S_i q̈_i + v_i × S_i q̇_i`,
 /// `f_i = I_i a_i + v_i ×* I_i v_i`; backward pass, leaves first: `τ_i = S_iᵀ f_i`,
-/// `f_λ += f_i`.
+/// `f_λ += f_i`; then each joint's armature times its q̈_i.
 pub fn rnea(
     model: &Model,
     data: &mut DynamicsData,
@@ -27,6 +27,9 @@ pub fn rnea(
     model.check_len("a", a.len())?;
     update_placements(model, data, q)?;
     newton_euler(data, Some(v), Some(a), gravity, Output::Tau);
+    for (i, j) in model.joints.iter().enumerate() {
+        data.tau[i] += j.armature * a[i];
+    }
     Ok(())
 }
 

@@ -76,6 +76,10 @@ pub struct Joint {
     /// The inertia of the body moved by this joint, in the joint frame (merged with every body
     /// fixed to it).
     pub inertia: Inertia,
+    /// Armature: the inertia the joint's actuator reflects onto it (a rotor turning N times
+    /// faster behind an N:1 gear: N² J_rotor; kg m², or kg for a prismatic joint). It adds to
+    /// M's diagonal entry only, as MuJoCo's and Pinocchio's `armature` do; 0 by default.
+    pub armature: f64,
 }
 
 /// A named frame rigidly attached to a joint's body (or to the base): a link frame, a palm
@@ -293,6 +297,7 @@ impl ModelBuilder {
             axis: Unit::new_normalize(axis),
             limits,
             inertia,
+            armature: 0.0,
         });
         Ok(id)
     }
@@ -339,6 +344,28 @@ impl ModelBuilder {
         };
         check_inertia("joint", &j.name.clone(), inertia)?;
         j.inertia = j.inertia.combined(inertia);
+        Ok(())
+    }
+
+    /// Sets a joint's armature (see [`Joint::armature`]): finite and ≥ 0.
+    pub fn set_armature(&mut self, joint: JointId, armature: f64) -> Result<(), ModelError> {
+        let Some(j) = self.joints.get_mut(joint.0) else {
+            return Err(ModelError::UnknownParent {
+                what: "armature",
+                name: format!("joint #{}", joint.0),
+                parent: format!("joint #{}", joint.0),
+            });
+        };
+        if !(armature.is_finite() && armature >= 0.0) {
+            return Err(ModelError::BadValue {
+                element: "joint",
+                name: j.name.clone(),
+                field: "armature",
+                value: armature.to_string(),
+                expected: "a finite value >= 0 (kg m², or kg for a prismatic joint)",
+            });
+        }
+        j.armature = armature;
         Ok(())
     }
 

@@ -38,7 +38,8 @@ fn inertial(i: &Inertia) -> String {
 }
 
 /// Writes `model` as URDF text. Joint order in the file is the model's (so q is the same
-/// vector in both); continuous joints are revolute joints without position limits.
+/// vector in both); continuous joints are revolute joints without position limits. URDF has no
+/// armature: a joint's is written as a comment after it.
 pub fn model_to_urdf(model: &Model) -> String {
     let is_identity = |p: &Placement| {
         p.translation.vector.norm() < 1e-15
@@ -108,6 +109,14 @@ pub fn model_to_urdf(model: &Model) -> String {
             a.y,
             a.z
         );
+        if joint.armature > 0.0 {
+            // URDF has no field for it; say so in the file rather than drop it unseen.
+            let _ = writeln!(
+                out,
+                "  <!-- joint {} armature {:?} (URDF has no field for it: set MuJoCo's joint armature or Pinocchio's model.armature to it) -->",
+                joint.name, joint.armature
+            );
+        }
     }
     for f in &model.frames {
         let at_body = f

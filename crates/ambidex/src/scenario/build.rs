@@ -425,7 +425,8 @@ fn build_model(c: &Check, robot: &RobotSection, base_dir: &Path) -> Result<Model
             JointKindName::Revolute => JointKind::Revolute,
             JointKindName::Prismatic => JointKind::Prismatic,
         };
-        builder
+        let armature = c.non_negative(format!("{field}.armature"), j.armature)?;
+        let id = builder
             .add_joint(
                 &j.name,
                 kind,
@@ -436,6 +437,7 @@ fn build_model(c: &Check, robot: &RobotSection, base_dir: &Path) -> Result<Model
                 inertia,
             )
             .map_err(model_err)?;
+        builder.set_armature(id, armature).map_err(model_err)?;
     }
     for (k, f) in robot.frames.iter().enumerate() {
         let field = format!("robot.frames[{k}]");

@@ -105,6 +105,10 @@ pub struct JointSection {
     /// The moved body's inertia.
     #[serde(default)]
     pub inertia: Option<InertiaSection>,
+    /// The actuator's reflected inertia on this joint (kg m², or kg for a prismatic joint):
+    /// N² J_rotor behind an N:1 gear. 0 if omitted.
+    #[serde(default)]
+    pub armature: f64,
 }
 
 /// Joint kinds by name.

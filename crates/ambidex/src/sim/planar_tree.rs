@@ -33,6 +33,8 @@ struct PlanarJoint {
     mass: f64,
     /// The z-z moment of inertia about the centre of mass, Σ_b axes (kg m²), constant.
     inertia_zz: f64,
+    /// The joint's armature (kg m²), on M's diagonal.
+    armature: f64,
 }
 
 /// A kinematic tree of revolute joints about ±ẑ, for the simulator's fast path.
@@ -174,6 +176,7 @@ impl PlanarTree {
                 com: com.xy(),
                 mass: j.inertia.mass,
                 inertia_zz,
+                armature: j.armature,
             });
         }
         Some(Self { joints })
@@ -257,6 +260,7 @@ impl PlanarTree {
                 data.mass_matrix[(i, kk)] = mki;
                 k = self.joints[kk].parent;
             }
+            data.mass_matrix[(i, i)] += self.joints[i].armature;
             if let Some(p) = self.joints[i].parent {
                 data.force[p] += f;
                 for (a, b) in data.composite[p].iter_mut().zip(ic) {
@@ -297,7 +301,7 @@ mod tests {
     use nalgebra::Matrix3;
 
     /// A branched tree of revolute joints about ±ẑ, some placements flipped about x or y,
-    /// with generic (off-axis, non-diagonal) inertias.
+    /// with generic (off-axis, non-diagonal) inertias and every other joint with armature.
     fn planar_model(seed: u64) -> Model {
         let mut s = seed
             .wrapping_mul(6364136223846793005)
@@ -347,7 +351,7 @@ mod tests {
             } else {
                 -Vector3::z()
             };
-            match b.add_joint(
+            let joint = match b.add_joint(
                 &format!("j{i}"),
                 JointKind::Revolute,
                 parent,
@@ -356,8 +360,13 @@ mod tests {
                 JointLimits::NONE,
                 inertia,
             ) {
-                Ok(_) => {}
+                Ok(j) => j,
                 Err(e) => panic!("{e}"),
+            };
+            if i % 2 == 1 {
+                if let Err(e) = b.set_armature(joint, 1e-4 * (1.0 + rnd().abs())) {
+                    panic!("{e}");
+                }
             }
         }
         b.build()
