@@ -177,18 +177,7 @@ fn runs_are_bit_for_bit_repeatable_whatever_the_thread_count() {
     assert!(a == b, "two runs differ");
     assert!(a == c, "a run with another thread count differs");
 
-    let table = |threads: &str| {
-        let out = Command::new(env!("CARGO_BIN_EXE_ambidex"))
-            .args(["robustness", "--threads", threads])
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        out.stdout
-    };
+    let table = |threads: &str| succeeding(&["robustness", "--threads", threads]).stdout;
     let one = table("1");
     assert!(String::from_utf8_lossy(&one).contains("| nominal |"));
     assert!(
@@ -201,15 +190,7 @@ fn runs_are_bit_for_bit_repeatable_whatever_the_thread_count() {
 /// that moves a figure has to update the README).
 #[test]
 fn the_readme_robustness_table_is_the_commands_output() {
-    let out = Command::new(env!("CARGO_BIN_EXE_ambidex"))
-        .args(["robustness", "--threads", "2"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = succeeding(&["robustness", "--threads", "2"]);
     let table = |text: &str| -> Vec<String> {
         text.lines()
             .skip_while(|l| !l.starts_with("| fault | size |"))
@@ -226,4 +207,18 @@ fn the_readme_robustness_table_is_the_commands_output() {
         printed,
         "README.md's robustness table is stale"
     );
+}
+
+/// `ambidex ARGS`, which must exit 0 (its standard error shown if not).
+fn succeeding(args: &[&str]) -> std::process::Output {
+    let out = Command::new(env!("CARGO_BIN_EXE_ambidex"))
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
 }
