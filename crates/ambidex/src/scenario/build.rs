@@ -13,7 +13,9 @@ use super::{Scenario, ScenarioError};
 use crate::contact::{ContactMask, ContactVariable, ElasticPad, ExtendedFinger};
 use crate::grasp::{initial_contacts, solve_grasp_configuration, Grasp, GraspState};
 use crate::kinematics::{forward_kinematics, KinematicsData, MotionSpace};
-use crate::model::{model_from_urdf_file, Inertia, JointKind, JointLimits, Model, ModelBuilder};
+use crate::model::{
+    model_from_urdf_file, Inertia, Joint, JointKind, JointLimits, Model, ModelBuilder,
+};
 use crate::spatial::{euler_xyz, placement, Placement};
 use crate::surface::{BoxFace, BoxShape, Shape};
 
@@ -219,20 +221,17 @@ pub fn build(file: ScenarioFile, name: &str, base_dir: &Path) -> Result<Scenario
         &format!("one per joint, in order: {}", joint_names.join(", ")),
     )?;
     c.finite_all("initial.q", &file.initial.q)?;
-    for (k, (x, j)) in file.initial.q.iter().zip(&model.joints).enumerate() {
-        let l = &j.limits;
-        if *x < l.lower || *x > l.upper {
-            return Err(c.invalid(
-                format!("initial.q[{k}]"),
-                number(*x),
-                format!(
-                    "a value within the limits [{}, {}] of joint '{}'",
-                    number(l.lower),
-                    number(l.upper),
-                    j.name
-                ),
-            ));
-        }
+    if let Some((k, x, j)) = first_past_limit(&model, &file.initial.q) {
+        return Err(c.invalid(
+            format!("initial.q[{k}]"),
+            number(x),
+            format!(
+                "a value within the limits [{}, {}] of joint '{}'",
+                number(j.limits.lower),
+                number(j.limits.upper),
+                j.name
+            ),
+        ));
     }
     let mut q = DVector::from_column_slice(&file.initial.q);
     if file.initial.solve {
@@ -298,23 +297,30 @@ fn check_solved_within_limits(
     model: &Model,
     q: &DVector<f64>,
 ) -> Result<(), ScenarioError> {
-    for (k, (x, j)) in q.iter().zip(&model.joints).enumerate() {
-        let l = &j.limits;
-        if *x < l.lower || *x > l.upper {
-            return Err(c.invalid(
-                format!("initial.q[{k}]"),
-                format!("a guess that initial.solve takes to {}", number(*x)),
-                format!(
-                    "a guess from which the solved joint '{}' stays within its limits [{}, {}]: \
-                     start nearer a reachable configuration, or move the contacts' xi",
-                    j.name,
-                    number(l.lower),
-                    number(l.upper)
-                ),
-            ));
-        }
+    match first_past_limit(model, q.as_slice()) {
+        None => Ok(()),
+        Some((k, x, j)) => Err(c.invalid(
+            format!("initial.q[{k}]"),
+            format!("a guess that initial.solve takes to {}", number(x)),
+            format!(
+                "a guess from which the solved joint '{}' stays within its limits [{}, {}]: \
+                 start nearer a reachable configuration, or move the contacts' xi",
+                j.name,
+                number(j.limits.lower),
+                number(j.limits.upper)
+            ),
+        )),
     }
-    Ok(())
+}
+
+/// The first joint of `q` past its position limits ([`JointLimits::passed`]): its index, value
+/// and joint.
+fn first_past_limit<'m>(model: &'m Model, q: &[f64]) -> Option<(usize, f64, &'m Joint)> {
+    q.iter()
+        .zip(&model.joints)
+        .enumerate()
+        .find(|(_, (x, j))| j.limits.passed(**x).is_some())
+        .map(|(k, (x, j))| (k, *x, j))
 }
 
 fn build_model(c: &Check, robot: &RobotSection, base_dir: &Path) -> Result<Model, ScenarioError> {
