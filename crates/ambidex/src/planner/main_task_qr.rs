@@ -281,17 +281,16 @@ impl Block {
     /// Writes this block's part of the minimum-norm solution into `out`: `Rᵀ z = b` over the
     /// kept rows by forward substitution, then `Q_b [z; 0]`.
     fn solve(&mut self, b: &[f64], out: &mut [f64]) {
-        let nc = self.columns.len();
         let mut k = 0;
-        for (i, &row) in self.rows.iter().enumerate() {
-            if !self.kept[i] {
-                continue;
-            }
-            let r = &self.a[i * nc..i * nc + k];
-            self.work[k] = (b[row] - dot(r, &self.work)) * self.inv_diagonal[i];
+        for (&row, _) in self.rows.iter().zip(&self.kept).filter(|(_, kept)| **kept) {
+            self.work[k] = b[row];
             k += 1;
         }
         self.work[k..].fill(0.0);
+        // Moved out for the substitution, which reads the rest of the block (no allocation).
+        let mut work = std::mem::take(&mut self.work);
+        self.solve_lower(&mut work[..k]);
+        self.work = work;
         self.apply_q();
         for (&c, x) in self.columns.iter().zip(&self.work) {
             out[c] = *x;
@@ -341,22 +340,35 @@ impl Block {
         sigma
     }
 
-    /// `x ← L⁻¹ x` (every row kept, so row k of L is row k of `a`'s columns).
+    /// The kept rows, in order: (k, i) with i the row's index in the block and k its rank
+    /// among the kept ones (row k of L is then column i of `a`, entries ..=k).
+    fn kept_rows(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
+        self.kept
+            .iter()
+            .enumerate()
+            .filter(|(_, kept)| **kept)
+            .map(|(i, _)| i)
+            .enumerate()
+    }
+
+    /// `x ← L⁻¹ x` by forward substitution (x: one entry per kept row).
     fn solve_lower(&self, x: &mut [f64]) {
         let nc = self.columns.len();
-        for k in 0..x.len() {
+        for (k, i) in self.kept_rows() {
             let (done, rest) = x.split_at_mut(k);
-            rest[0] = (rest[0] - dot(&self.a[k * nc..k * nc + k], done)) * self.inv_diagonal[k];
+            rest[0] = (rest[0] - dot(&self.a[i * nc..i * nc + k], done)) * self.inv_diagonal[i];
         }
     }
 
     /// `x ← L⁻ᵀ x`, by columns of Lᵀ (the rows of L, contiguous).
     fn solve_lower_transposed(&self, x: &mut [f64]) {
         let nc = self.columns.len();
-        for k in (0..x.len()).rev() {
-            x[k] *= self.inv_diagonal[k];
+        let mut k = self.rank;
+        for i in (0..self.kept.len()).rev().filter(|&i| self.kept[i]) {
+            k -= 1;
+            x[k] *= self.inv_diagonal[i];
             let (before, rest) = x.split_at_mut(k);
-            axpy(-rest[0], &self.a[k * nc..k * nc + k], before);
+            axpy(-rest[0], &self.a[i * nc..i * nc + k], before);
         }
     }
 
