@@ -10,7 +10,7 @@ mod common;
 
 use ambidex::control::sampled_stability::sampled_stability;
 use ambidex::control::{Measurement, Reference, TipForce};
-use ambidex::planner::plan;
+use ambidex::planner::{plan, PlanRecord};
 use ambidex::scenario::Scenario;
 use ambidex::sim::closed_loop::{run, ClosedLoopOptions, ClosedLoopRecord};
 use ambidex::sim::{forward, SimData, SimState};
@@ -26,6 +26,8 @@ struct Runs {
     feedback: ClosedLoopRecord,
     /// The paper's run with gravity normal to the plane instead of along the box.
     normal_gravity: ClosedLoopRecord,
+    /// The paper's off-line plan, every planner sample recorded.
+    offline: PlanRecord,
 }
 
 fn runs() -> &'static Runs {
@@ -41,11 +43,21 @@ fn runs() -> &'static Runs {
         let mut normal = scenario.clone();
         normal.gravity = Vector3::new(0.0, 0.0, -9.81);
         let normal_gravity = run(&normal, &ClosedLoopOptions::default()).unwrap();
+        let p = &scenario;
+        let offline = plan(
+            &p.model,
+            &p.grasp,
+            &p.planner().unwrap(),
+            &p.initial_state,
+            1,
+        )
+        .unwrap();
         Runs {
             scenario,
             paper,
             feedback,
             normal_gravity,
+            offline,
         }
     })
 }
@@ -75,9 +87,8 @@ fn the_online_planner_reproduces_the_offline_plan() {
     // Without feedback every planner sample of the closed loop is the offline plan's, bit for
     // bit, in every column of a planner-only run (`t` is the control instant there).
     let r = runs();
-    let s = &r.scenario;
+    let (s, offline) = (&r.scenario, &r.offline);
     let planner = s.planner().unwrap();
-    let offline = plan(&s.model, &s.grasp, &planner, &s.initial_state, 1).unwrap();
     let per_sample =
         (planner.period / s.simulation_settings().unwrap().control_period).round() as usize;
     let mut compared = 0;
@@ -104,9 +115,7 @@ fn with_object_feedback_the_record_holds_the_plan_the_run_followed() {
     // The feedback moves the desired object pose, so the online plan leaves the off-line one:
     // its constraint costs and planned joints, recorded at 1 kHz, are not the off-line plan's.
     let r = runs();
-    let s = &r.scenario;
-    let planner = s.planner().unwrap();
-    let offline = plan(&s.model, &s.grasp, &planner, &s.initial_state, 1).unwrap();
+    let offline = &r.offline;
     assert_eq!(r.feedback.series.len(), offline.series.len());
     for name in ["cost_joint_limits", "q_10", "eps_m"] {
         let off = offline.series.column(name).unwrap();
