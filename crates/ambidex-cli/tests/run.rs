@@ -3,6 +3,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+use std::ffi::OsStr;
 use std::path::PathBuf;
 use std::process::Command;
 
@@ -17,16 +18,7 @@ fn out_dir(name: &str) -> PathBuf {
 #[test]
 fn the_default_run_writes_data_figures_animation_and_report_without_progress_on_a_pipe() {
     let out = out_dir("default");
-    let run = Command::new(env!("CARGO_BIN_EXE_ambidex"))
-        .args(["run", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    let run = succeeding([OsStr::new("run"), OsStr::new("--out"), out.as_os_str()]);
     // Standard error is a pipe here: no progress bar, nothing at all.
     assert!(
         run.stderr.is_empty(),
@@ -90,12 +82,13 @@ fn the_default_run_writes_data_figures_animation_and_report_without_progress_on_
 #[test]
 fn quiet_prints_nothing() {
     let out = out_dir("quiet");
-    let run = Command::new(env!("CARGO_BIN_EXE_ambidex"))
-        .args(["run", "--planner-only", "--quiet", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(run.status.success());
+    let run = succeeding([
+        OsStr::new("run"),
+        OsStr::new("--planner-only"),
+        OsStr::new("--quiet"),
+        OsStr::new("--out"),
+        out.as_os_str(),
+    ]);
     assert!(run.stdout.is_empty() && run.stderr.is_empty());
     assert!(out.join("report.html").is_file());
 }
@@ -177,7 +170,7 @@ fn runs_are_bit_for_bit_repeatable_whatever_the_thread_count() {
     assert!(a == b, "two runs differ");
     assert!(a == c, "a run with another thread count differs");
 
-    let table = |threads: &str| succeeding(&["robustness", "--threads", threads]).stdout;
+    let table = |threads: &str| succeeding(["robustness", "--threads", threads]).stdout;
     let one = table("1");
     assert!(String::from_utf8_lossy(&one).contains("| nominal |"));
     assert!(
@@ -190,7 +183,7 @@ fn runs_are_bit_for_bit_repeatable_whatever_the_thread_count() {
 /// that moves a figure has to update the README).
 #[test]
 fn the_readme_robustness_table_is_the_commands_output() {
-    let out = succeeding(&["robustness", "--threads", "2"]);
+    let out = succeeding(["robustness", "--threads", "2"]);
     let table = |text: &str| -> Vec<String> {
         text.lines()
             .skip_while(|l| !l.starts_with("| fault | size |"))
@@ -210,7 +203,7 @@ fn the_readme_robustness_table_is_the_commands_output() {
 }
 
 /// `ambidex ARGS`, which must exit 0 (its standard error shown if not).
-fn succeeding(args: &[&str]) -> std::process::Output {
+fn succeeding<S: AsRef<OsStr>>(args: impl IntoIterator<Item = S>) -> std::process::Output {
     let out = Command::new(env!("CARGO_BIN_EXE_ambidex"))
         .args(args)
         .output()
