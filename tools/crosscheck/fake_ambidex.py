@@ -7,7 +7,7 @@ verdict) before or without the Rust binary:
     tools/crosscheck/pinocchio_check.py --fixtures --ambidex tools/crosscheck/fake_ambidex.py
 
 It prints the JSON of the public contract (joints in URDF file order, frames by link name,
-LOCAL_WORLD_ALIGNED Jacobians, M / bias / gravity). Its joint mapping is written separately from the
+LOCAL_WORLD_ALIGNED Jacobians, M / bias / gravity, tau with --a, --armature). Its joint mapping is written separately from the
 checker's. Environment knobs to see the checker fail:
     AMBIDEX_FAKE_ERROR=1e-6        add this to one element of every array
     AMBIDEX_FAKE_ORDER=pinocchio   emit q-indexed results in Pinocchio's order, not the file's
@@ -48,6 +48,8 @@ def main():
     dyn.add_argument("--q", required=True)
     dyn.add_argument("--v", required=True)
     dyn.add_argument("--gravity", default="0,0,-9.81")
+    dyn.add_argument("--a")
+    dyn.add_argument("--armature")
     args = parser.parse_args()
     if os.environ.get("AMBIDEX_FAKE_MISSING") == args.command:
         sys.exit(f"error: unrecognized subcommand '{args.command}'")
@@ -98,12 +100,19 @@ def main():
     v = np.zeros(model.nv)
     v[cols] = floats(args.v)
     model.gravity.linear = np.array(floats(args.gravity))
+    if args.armature:
+        model.armature[cols] = floats(args.armature)
     mass = pin.crba(model, data, q)
     mass = np.triu(mass) + np.triu(mass, 1).T
     bias = pin.nonLinearEffects(model, data, q, v)
     grav = pin.computeGeneralizedGravity(model, data, q)
-    print(json.dumps({"joints": names, "mass_matrix": bump(mass[np.ix_(cols, cols)]),
-                      "bias": bump(bias[cols]), "gravity": bump(grav[cols])}))
+    out = {"joints": names, "mass_matrix": bump(mass[np.ix_(cols, cols)]),
+           "bias": bump(bias[cols]), "gravity": bump(grav[cols])}
+    if args.a:
+        a = np.zeros(model.nv)
+        a[cols] = floats(args.a)
+        out["tau"] = bump(pin.rnea(model, data, q, v, a)[cols])
+    print(json.dumps(out))
 
 
 if __name__ == "__main__":

@@ -219,17 +219,27 @@ class PinSide:
     def set_gravity(self, gravity) -> None:
         self.model.gravity = pin.Motion(np.array(gravity, dtype=float), np.zeros(3))
 
-    def dynamics(self, q: np.ndarray, v: np.ndarray, gravity=DEFAULT_GRAVITY) -> dict:
-        """{mass_matrix (n, n), bias (n,), gravity (n,)} in file order."""
+    def dynamics(self, q: np.ndarray, v: np.ndarray, gravity=DEFAULT_GRAVITY, a=None,
+                 armature=None) -> dict:
+        """{mass_matrix (n, n), bias (n,), gravity (n,)} in file order, and tau (n,) = rnea(q, v, a)
+        when accelerations a are given; armature (file order, None for zeros) sets
+        `model.armature`, which Pinocchio adds to crba's diagonal and rnea's armature * a."""
         m, d = self.model, self.data
         self.set_gravity(gravity)
+        iv = self.iv
+        m.armature[:] = 0.0
+        if armature is not None:
+            m.armature[iv] = armature
         qp, vp = self.q_pin(q), self.v_pin(v)
         upper = np.triu(pin.crba(m, d, qp))
         mass = upper + np.triu(upper, 1).T
         bias = pin.rnea(m, d, qp, vp, np.zeros(m.nv)).copy()
         grav = pin.computeGeneralizedGravity(m, d, qp).copy()
-        iv = self.iv
-        return {"mass_matrix": mass[np.ix_(iv, iv)], "bias": bias[iv], "gravity": grav[iv]}
+        out = {"mass_matrix": mass[np.ix_(iv, iv)], "bias": bias[iv], "gravity": grav[iv]}
+        if a is not None:
+            out["tau"] = pin.rnea(m, d, qp, vp, self.v_pin(a)).copy()[iv]
+        m.armature[:] = 0.0
+        return out
 
 
 def sample_gravity(index: int, rng: np.random.Generator):
@@ -241,12 +251,17 @@ def sample_gravity(index: int, rng: np.random.Generator):
 
 
 def samples(urdf: Urdf, count: int, seed: int):
-    """Seeded (q, v, gravity-or-None) triples; the same for a given seed and file name."""
+    """Seeded (q, v, gravity-or-None, a, armature-or-None) tuples; the same for a given seed and
+    file name. Samples 2, 3, 6, 7, ... (index % 4 >= 2) carry a random armature, so it meets both
+    gravity cases."""
     rng = np.random.default_rng([seed, zlib.crc32(urdf.path.name.encode())])
     for i in range(count):
         q = sample_q(urdf, rng)
         v = rng.normal(size=len(urdf.joints))
-        yield q, v, sample_gravity(i, rng)
+        g = sample_gravity(i, rng)
+        a = rng.normal(size=len(urdf.joints))
+        armature = rng.uniform(0.0, 0.1, size=len(urdf.joints))
+        yield q, v, g, a, (armature if i % 4 >= 2 else None)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -363,7 +378,7 @@ def check_fk(urdf: Urdf, side: PinSide, cmd, opts, report: Report, pin_time: lis
     contract = Stat()
     names = urdf.joint_names()
     try:
-        for i, (q, _v, _g) in enumerate(samples(urdf, opts.samples, opts.seed)):
+        for i, (q, *_rest) in enumerate(samples(urdf, opts.samples, opts.seed)):
             out = run_ambidex(cmd, ["fk", "--urdf", str(urdf.path), f"--q={csv(q)}"])
             t0 = time.perf_counter()
             ref = side.fk(q)
@@ -414,19 +429,23 @@ def compare_fk(out, ref, names, where, stats, contract: Stat, expected_frames) -
 
 def check_dynamics(urdf: Urdf, side: PinSide, cmd, opts, report: Report, pin_time: list) -> None:
     name = urdf.path.name
-    stats = {key: Stat() for key in ("mass_matrix", "bias", "gravity")}
+    stats = {key: Stat() for key in ("mass_matrix", "bias", "gravity", "tau")}
     contract = Stat()
     names = urdf.joint_names()
     try:
-        for i, (q, v, g) in enumerate(samples(urdf, opts.samples, opts.seed)):
-            args = ["dynamics", "--urdf", str(urdf.path), f"--q={csv(q)}", f"--v={csv(v)}"]
+        for i, (q, v, g, a, armature) in enumerate(samples(urdf, opts.samples, opts.seed)):
+            args = ["dynamics", "--urdf", str(urdf.path), f"--q={csv(q)}", f"--v={csv(v)}",
+                    f"--a={csv(a)}"]
             if g is not None:
                 args.append(f"--gravity={csv(g)}")
+            if armature is not None:
+                args.append(f"--armature={csv(armature)}")
             out = run_ambidex(cmd, args)
             t0 = time.perf_counter()
-            ref = side.dynamics(q, v, g if g is not None else DEFAULT_GRAVITY)
+            ref = side.dynamics(q, v, g if g is not None else DEFAULT_GRAVITY, a, armature)
             pin_time[0] += time.perf_counter() - t0
-            where = f"sample {i}" + (" (--gravity)" if g is not None else "")
+            where = (f"sample {i}" + (" (--gravity)" if g is not None else "")
+                     + (" (--armature)" if armature is not None else ""))
             if not isinstance(out, dict) or out.get("joints") != names:
                 contract.problems.append(f"{where}: joints != URDF movable joints in file order")
                 continue
@@ -442,7 +461,8 @@ def check_dynamics(urdf: Urdf, side: PinSide, cmd, opts, report: Report, pin_tim
         contract.problems.append(str(e))
     ok = not contract.problems
     report.line(name, "dynamics.contract", ok,
-                f"joints in URDF order, shapes ({opts.samples} samples, odd ones with --gravity)"
+                f"joints in URDF order, shapes ({opts.samples} samples with --a, odd ones with "
+                f"--gravity, index % 4 >= 2 with --armature)"
                 if ok else f"{len(contract.problems)} problems; first: {contract.problems[0]}")
     for key, stat in stats.items():
         report.stat(name, f"dynamics.{key}", stat)
@@ -506,10 +526,11 @@ def selftest_one(urdf: Urdf, opts, tmp: Path) -> tuple[bool, float]:
     # The quantities the check computes, timed.
     t0 = time.perf_counter()
     computed = []
-    for q, v, g in samples(urdf, opts.samples, opts.seed):
-        computed.append((q, v, g, side.fk(q), side.dynamics(q, v, g or DEFAULT_GRAVITY)))
+    for q, v, g, a, armature in samples(urdf, opts.samples, opts.seed):
+        computed.append((q, v, g, side.fk(q), side.dynamics(q, v, g or DEFAULT_GRAVITY, a, armature),
+                         a, armature))
     elapsed = time.perf_counter() - t0
-    _, _, _, fk0, dyn0 = computed[0]
+    _, _, _, fk0, dyn0, _, _ = computed[0]
     p, r, j = fk0[urdf.leaves[0]]
     print(f"  per sample        : fk {len(fk0)} frames (position {p.shape}, rotation {r.shape}, "
           f"jacobian {j.shape}); mass_matrix {dyn0['mass_matrix'].shape}, bias {dyn0['bias'].shape}, "
@@ -522,7 +543,7 @@ def selftest_one(urdf: Urdf, opts, tmp: Path) -> tuple[bool, float]:
     # 1. Jacobian columns against central differences in file order (tests q/v mapping, continuous
     #    (cos, sin), column order, and the LOCAL_WORLD_ALIGNED convention).
     h, fd_err = 1e-6, 0.0
-    for q, _v, _g, fk, _dyn in computed[:2]:
+    for q, _v, _g, fk, _dyn, _a, _arm in computed[:2]:
         for k in range(n):
             step = np.zeros(n)
             step[k] = h
@@ -535,7 +556,7 @@ def selftest_one(urdf: Urdf, opts, tmp: Path) -> tuple[bool, float]:
 
     # 2. Gravity torque = dV/dq (potential energy) and bias at v = 0 equals gravity.
     grav_err, bias0_err, ke_err, spd = 0.0, 0.0, 0.0, True
-    for q, v, g, _fk, dyn in computed[:2]:
+    for q, v, g, _fk, dyn, _a, _arm in computed[:2]:
         side.set_gravity(g or DEFAULT_GRAVITY)
         fd = np.empty(n)
         for k in range(n):
@@ -556,22 +577,37 @@ def selftest_one(urdf: Urdf, opts, tmp: Path) -> tuple[bool, float]:
     checks.append(("1/2 v^T M v equals the kinetic energy", ke_err, 1e-12))
     checks.append(("M symmetric positive definite", 0.0 if spd else 1.0, 0.0))
 
+    # 3b. rnea(q, v, a) = M a + b, and armature adds diag(armature) to M and nothing to b: the
+    #     convention `ambidex dynamics --armature` is compared against.
+    id_err, arm_err = 0.0, 0.0
+    for q, v, g, _fk, dyn, a, armature in computed:
+        id_err = max(id_err, np.abs(dyn["tau"] - dyn["mass_matrix"] @ a - dyn["bias"]).max())
+        if armature is not None:
+            bare = side.dynamics(q, v, g or DEFAULT_GRAVITY)
+            arm_err = max(arm_err,
+                          np.abs(dyn["mass_matrix"] - bare["mass_matrix"] - np.diag(armature)).max(),
+                          np.abs(dyn["bias"] - bare["bias"]).max())
+    checks.append(("rnea(q, v, a) equals M a + b (with and without armature)", id_err, 1e-10))
+    checks.append(("armature adds diag(armature) to M only", arm_err, 1e-12))
+
     # 4. The same model with its file order reversed: joint k of the reversed file gets the value
     #    of the same-named joint, and all results must agree after the name permutation.
     rev = Urdf.read(reversed_copy(urdf.path, tmp))
     rev_side = PinSide(rev)
     perm = [file_order.index(nm) for nm in rev.joint_names()]  # rev k -> original k
     rev_err = 0.0
-    for q, v, g, fk, dyn in computed:
+    for q, v, g, fk, dyn, a, armature in computed:
         rfk = rev_side.fk(q[perm])
-        rdyn = rev_side.dynamics(q[perm], v[perm], g or DEFAULT_GRAVITY)
+        rdyn = rev_side.dynamics(q[perm], v[perm], g or DEFAULT_GRAVITY, a[perm],
+                                 None if armature is None else armature[perm])
         for link, (p, r, j) in fk.items():
             rp, rr, rj = rfk[link]
             rev_err = max(rev_err, np.abs(rp - p).max(), np.abs(rr - r).max(),
                           np.abs(rj - j[:, perm]).max())
         rev_err = max(rev_err, np.abs(rdyn["mass_matrix"] - dyn["mass_matrix"][np.ix_(perm, perm)]).max(),
                       np.abs(rdyn["bias"] - dyn["bias"][perm]).max(),
-                      np.abs(rdyn["gravity"] - dyn["gravity"][perm]).max())
+                      np.abs(rdyn["gravity"] - dyn["gravity"][perm]).max(),
+                      np.abs(rdyn["tau"] - dyn["tau"][perm]).max())
     nontrivial = rev_side.pin_order != rev.joint_names()
     checks.append(("reversed-file URDF agrees by joint name"
                    + ("" if nontrivial else " (orders coincide: trivial)"), rev_err, 1e-12))
@@ -581,8 +617,9 @@ def selftest_one(urdf: Urdf, opts, tmp: Path) -> tuple[bool, float]:
     if revolute is not None:
         rv_side = PinSide(Urdf.read(revolute))
         rv_err = 0.0
-        for q, v, g, fk, dyn in computed:
-            rfk, rdyn = rv_side.fk(q), rv_side.dynamics(q, v, g or DEFAULT_GRAVITY)
+        for q, v, g, fk, dyn, a, armature in computed:
+            rfk = rv_side.fk(q)
+            rdyn = rv_side.dynamics(q, v, g or DEFAULT_GRAVITY, a, armature)
             for link, (p, r, j) in fk.items():
                 rv_err = max(rv_err, np.abs(rfk[link][0] - p).max(), np.abs(rfk[link][1] - r).max(),
                              np.abs(rfk[link][2] - j).max())

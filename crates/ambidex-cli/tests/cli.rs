@@ -349,6 +349,67 @@ fn dynamics_wrong_v_length_and_bad_gravity() {
     );
 }
 
+/// A JSON array of numbers as a Vec (panics, naming the key, otherwise).
+fn numbers(doc: &Value, key: &str) -> Vec<f64> {
+    match doc[key].as_array() {
+        Some(a) => a
+            .iter()
+            .map(|x| {
+                x.as_f64()
+                    .unwrap_or_else(|| panic!("{key}: {x} is not a number"))
+            })
+            .collect(),
+        None => panic!("no array {key:?} in {doc}"),
+    }
+}
+
+#[test]
+fn dynamics_inverse_dynamics_and_armature() {
+    let urdf = fixture("two_link.urdf");
+    let base = [
+        "dynamics",
+        "--urdf",
+        s(&urdf),
+        "--q=0.3,-0.7",
+        "--v=0.4,-1.1",
+    ];
+    let with = |extra: &[&str]| json_output(&[&base[..], extra].concat());
+    let plain = with(&["--a=1.5,-2.0"]);
+    let armed = with(&["--a=1.5,-2.0", "--armature=0.25,0.5"]);
+    assert!(with(&[]).get("tau").is_none(), "tau without --a");
+    let a = [1.5, -2.0];
+    for (doc, armature) in [(&plain, [0.0, 0.0]), (&armed, [0.25, 0.5])] {
+        let m: Vec<Vec<f64>> = (0..2)
+            .map(|r| match doc["mass_matrix"][r].as_array() {
+                Some(row) => row.iter().filter_map(Value::as_f64).collect(),
+                None => panic!("mass_matrix row {r}: {doc}"),
+            })
+            .collect();
+        let (bias, tau) = (numbers(doc, "bias"), numbers(doc, "tau"));
+        for i in 0..2 {
+            // τ = M a + b, M carrying the armature on its diagonal.
+            let ma: f64 = (0..2).map(|k| m[i][k] * a[k]).sum();
+            assert!((tau[i] - ma - bias[i]).abs() < 1e-12, "{doc}");
+            let m0 = plain["mass_matrix"][i][i].as_f64().unwrap_or(f64::NAN);
+            assert!((m[i][i] - m0 - armature[i]).abs() < 1e-15, "{doc}");
+        }
+        assert_eq!(bias, numbers(&plain, "bias"), "armature changed the bias");
+        assert_eq!(
+            m[0][1],
+            plain["mass_matrix"][0][1].as_f64().unwrap_or(f64::NAN)
+        );
+    }
+    bad_input(
+        &[&base[..], &["--armature=0.1,-0.2"]].concat(),
+        &["--armature", "joint 'j2'", "armature = -0.2", ">= 0"],
+    );
+    bad_input(
+        &[&base[..], &["--armature=0.1"]].concat(),
+        &["--armature has 1 values", "2 movable joints"],
+    );
+    bad_input(&[&base[..], &["--a=1,2,3"]].concat(), &["--a has 3 values"]);
+}
+
 #[test]
 fn dynamics_bad_urdf() {
     bad_input(

@@ -1,15 +1,16 @@
-//! `ambidex dynamics`: the mass matrix, bias and gravity of a URDF at a configuration, as JSON.
+//! `ambidex dynamics`: the mass matrix, bias and gravity of a URDF at a configuration, and the
+//! inverse dynamics at an acceleration, as JSON.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use ambidex::dynamics::{bias, crba, gravity, DynamicsData};
-use ambidex::model::{model_from_urdf_file, UrdfModel};
+use ambidex::dynamics::{bias, crba, gravity, rnea, DynamicsData};
+use ambidex::model::{model_from_urdf_file, JointId, ModelBuilder, UrdfModel};
 use clap::Args;
 use nalgebra::{DMatrix, DVector, Vector3};
 use serde_json::json;
 
-use super::fk::{joint_names, q_from_file_order};
+use super::fk::{joint_names, joint_values};
 use crate::cli_error::CliError;
 use crate::parse;
 
@@ -17,7 +18,10 @@ use crate::parse;
 #[derive(Debug, Args)]
 #[command(
     after_help = "Prints {\"joints\": [...], \"mass_matrix\": [[...]], \"bias\": [...], \"gravity\": [...]}: \
-M(q), b = C(q, v) v + g(q) and g(q) of M q'' + C q' + g = tau, joints in URDF file order.\n\n\
+M(q), b = C(q, v) v + g(q) and g(q) of M q'' + C q' + g = tau, joints in URDF file order; \
+with --a also \"tau\": [...], the inverse dynamics M a + b. --armature adds each joint's \
+reflected actuator inertia to M's diagonal (and armature * a to tau), as Pinocchio's and \
+MuJoCo's armature do; URDF has no field for it.\n\n\
 Example:\n  ambidex dynamics --urdf two_gripper.urdf --q -0.5,1.2,0,0,0,0,0,0,0,0,0,0,0,0 \
 --v 0.1,0,0,0,0,0,0,0,0,0,0,0,0,-0.3 --gravity 0,-9.81,0"
 )]
@@ -35,19 +39,20 @@ pub struct DynamicsArgs {
     /// Gravity vector (m/s²) in the URDF's root link frame.
     #[arg(long, allow_hyphen_values = true, default_value = "0,0,-9.81")]
     gravity: String,
+    /// Joint accelerations (rad/s² or m/s²), same order as --q: also prints the inverse
+    /// dynamics tau = M(q) a + C(q, v) v + g(q).
+    #[arg(long, allow_hyphen_values = true)]
+    a: Option<String>,
+    /// Joint armatures (kg m², or kg for a prismatic joint; each >= 0), same order as --q.
+    #[arg(long)]
+    armature: Option<String>,
 }
 
 /// Runs `ambidex dynamics`.
 pub fn run(args: &DynamicsArgs) -> Result<ExitCode, CliError> {
     let urdf = model_from_urdf_file(&args.urdf)?;
-    let q = q_from_file_order(
-        &urdf,
-        &parse::numbers("q", &args.q).map_err(CliError::input)?,
-    )?;
-    let v = v_from_file_order(
-        &urdf,
-        &parse::numbers("v", &args.v).map_err(CliError::input)?,
-    )?;
+    let q = joint_values(&urdf, "q", &args.q)?;
+    let v = joint_values(&urdf, "v", &args.v)?;
     let g = match parse::numbers("gravity", &args.gravity).map_err(CliError::input)?[..] {
         [x, y, z] => Vector3::new(x, y, z),
         ref other => {
@@ -57,37 +62,48 @@ pub fn run(args: &DynamicsArgs) -> Result<ExitCode, CliError> {
             )))
         }
     };
+    let a = match &args.a {
+        Some(text) => Some(joint_values(&urdf, "a", text)?),
+        None => None,
+    };
+    let urdf = match &args.armature {
+        Some(text) => with_armature(urdf, text)?,
+        None => urdf,
+    };
     let model = &urdf.model;
     let mut data = DynamicsData::new(model);
     crba(model, &mut data, &q)?;
     let m = data.mass_matrix.clone();
     bias(model, &mut data, &q, &v, &g)?;
     gravity(model, &mut data, &q, &g)?;
-    let doc = json!({
+    let mut doc = json!({
         "joints": joint_names(&urdf),
         "mass_matrix": matrix_in_file_order(&urdf, &m),
         "bias": vector_in_file_order(&urdf, &data.bias),
         "gravity": vector_in_file_order(&urdf, &data.gravity),
     });
+    if let Some(a) = a {
+        rnea(model, &mut data, &q, &v, &a, &g)?;
+        doc["tau"] = json!(vector_in_file_order(&urdf, &data.tau));
+    }
     println!("{}", serde_json::to_string(&doc).map_err(CliError::input)?);
     Ok(ExitCode::SUCCESS)
 }
 
-/// Joint velocities in model order from values given in URDF file order.
-fn v_from_file_order(urdf: &UrdfModel, values: &[f64]) -> Result<DVector<f64>, CliError> {
-    let n = urdf.model.nq();
-    if values.len() != n {
-        return Err(CliError::input(anyhow::anyhow!(
-            "--v has {} values, the URDF has {n} movable joints ({})",
-            values.len(),
-            joint_names(urdf).join(", ")
-        )));
+/// The URDF's model with each joint's armature set from `--armature` (URDF file order).
+fn with_armature(urdf: UrdfModel, text: &str) -> Result<UrdfModel, CliError> {
+    let armature = joint_values(&urdf, "armature", text)?;
+    let UrdfModel { model, file_order } = urdf;
+    let mut builder = ModelBuilder::from_model(model);
+    for (i, value) in armature.iter().enumerate() {
+        builder
+            .set_armature(JointId(i), *value)
+            .map_err(|e| CliError::input(anyhow::anyhow!("--armature: {e}")))?;
     }
-    let mut v = DVector::zeros(n);
-    for (k, id) in urdf.file_order.iter().enumerate() {
-        v[id.0] = values[k];
-    }
-    Ok(v)
+    Ok(UrdfModel {
+        model: builder.build(),
+        file_order,
+    })
 }
 
 fn vector_in_file_order(urdf: &UrdfModel, x: &DVector<f64>) -> Vec<f64> {

@@ -30,21 +30,23 @@ pub struct FkArgs {
     frame: Vec<String>,
 }
 
-/// Joint positions in model order from values given in URDF file order.
-pub fn q_from_file_order(urdf: &UrdfModel, values: &[f64]) -> Result<DVector<f64>, CliError> {
+/// The per-joint values of option `--<option>` (positions, velocities, ...), comma separated in
+/// URDF file order, in model order.
+pub fn joint_values(urdf: &UrdfModel, option: &str, text: &str) -> Result<DVector<f64>, CliError> {
+    let values = parse::numbers(option, text).map_err(CliError::input)?;
     let n = urdf.model.nq();
     if values.len() != n {
         return Err(CliError::input(anyhow::anyhow!(
-            "--q has {} values, the URDF has {n} movable joints ({})",
+            "--{option} has {} values, the URDF has {n} movable joints ({})",
             values.len(),
             joint_names(urdf).join(", ")
         )));
     }
-    let mut q = DVector::zeros(n);
+    let mut out = DVector::zeros(n);
     for (k, id) in urdf.file_order.iter().enumerate() {
-        q[id.0] = values[k];
+        out[id.0] = values[k];
     }
-    Ok(q)
+    Ok(out)
 }
 
 /// The movable joints' names in URDF file order.
@@ -58,10 +60,7 @@ pub fn joint_names(urdf: &UrdfModel) -> Vec<String> {
 /// Runs `ambidex fk`.
 pub fn run(args: &FkArgs) -> Result<ExitCode, CliError> {
     let urdf = model_from_urdf_file(&args.urdf)?;
-    let q = q_from_file_order(
-        &urdf,
-        &parse::numbers("q", &args.q).map_err(CliError::input)?,
-    )?;
+    let q = joint_values(&urdf, "q", &args.q)?;
     let model = &urdf.model;
     let frames: Vec<FrameId> = if args.frame.is_empty() {
         (0..model.frames.len()).map(FrameId).collect()
