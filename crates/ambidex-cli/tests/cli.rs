@@ -446,6 +446,27 @@ fn classify_the_paper_as_json() {
 }
 
 #[test]
+fn an_indeterminate_grasp_is_classified_but_not_run() {
+    // Every tip free to slide along its face: the box can slide between them with the joints
+    // locked (one object motion).
+    let paper = std::fs::read_to_string(paper_toml()).unwrap_or_else(|e| panic!("{e}"));
+    let sliding = paper.replace(r#"free = ["theta2"]"#, r#"free = ["u", "theta2"]"#);
+    let path = write_file("indeterminate", "sliding.toml", sliding.as_bytes());
+    let doc = json_output(&["classify", s(&path), "--json"]);
+    assert_eq!(doc["indeterminate"], serde_json::json!(true), "{doc}");
+    assert_eq!(doc["indeterminate_dim"], serde_json::json!(1), "{doc}");
+    let out = path.with_file_name("out");
+    bad_input(
+        &["run", "--planner-only", s(&path), "--out", s(&out)],
+        &[
+            "sliding.toml",
+            "indeterminate: 1 object motion(s)",
+            "lock contact variables",
+        ],
+    );
+}
+
+#[test]
 fn classify_missing_empty_and_garbage_files() {
     bad_input(
         &["classify", s(&fixture("no_such.toml"))],

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use ambidex::grasp::{classify, GraspClass, GraspKinematics};
+use ambidex::grasp::GraspClass;
 use ambidex::scenario::Scenario;
 use clap::Args;
 use serde_json::json;
@@ -30,13 +30,6 @@ pub fn load_scenario(path: Option<&PathBuf>) -> Result<Scenario, CliError> {
         Some(p) => Scenario::from_path(p)?,
         None => Scenario::paper()?,
     })
-}
-
-/// The classification of the scenario's initial grasp.
-pub fn initial_class(s: &Scenario) -> Result<GraspClass, CliError> {
-    let mut gk = GraspKinematics::new(&s.model, &s.grasp);
-    gk.update(&s.model, &s.grasp, &s.initial_state)?;
-    Ok(classify(&s.model, &s.grasp, &gk))
 }
 
 /// The classification as text.
@@ -87,7 +80,7 @@ pub fn describe(s: &Scenario, class: &GraspClass) -> String {
 /// Runs `ambidex classify`.
 pub fn run(args: &ClassifyArgs) -> Result<ExitCode, CliError> {
     let s = load_scenario(args.scenario.as_ref())?;
-    let class = initial_class(&s)?;
+    let class = s.initial_class()?;
     if args.json {
         let doc = json!({
             "scenario": s.file.name,

@@ -14,7 +14,7 @@ use anyhow::Context;
 use clap::Args;
 use serde_json::{json, Map, Value};
 
-use super::classify::{initial_class, load_scenario};
+use super::classify::load_scenario;
 use super::report_files;
 use crate::cli_error::CliError;
 use ambidex::claims::{closed_loop_claims, planner_claims, Claim, ClaimSettings};
@@ -49,15 +49,7 @@ pub struct RunArgs {
 /// Runs `ambidex run`.
 pub fn run(args: &RunArgs) -> Result<ExitCode, CliError> {
     let scenario = load_scenario(args.scenario.as_ref())?;
-    // The planner's precondition (Section III): a kinematically determinate grasp.
-    let class = initial_class(&scenario)?;
-    if class.indeterminate() {
-        return Err(CliError::input(anyhow::anyhow!(
-            "{}: the initial grasp is indeterminate: {} object motion(s) are possible with every active joint locked, so the object pose cannot be planned from the joints; lock contact variables (the `free` lists of [[contacts]]) or add contacts (see `ambidex classify`)",
-            scenario.name,
-            class.indeterminate_dim
-        )));
-    }
+    scenario.require_determinate()?;
     let out = args
         .out
         .clone()

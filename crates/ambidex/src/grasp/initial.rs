@@ -52,6 +52,13 @@ pub enum GraspSetupError {
         /// Iterations run.
         iterations: usize,
     },
+    /// Object motions are possible with every active joint locked (Section II-C), so the
+    /// object pose cannot be planned from the joints: the planner's precondition fails.
+    #[error("the grasp is indeterminate: {dim} object motion(s) are possible with every active joint locked, so the object pose cannot be planned from the joints; lock contact variables (the `free` lists of [[contacts]]) or add contacts (see `ambidex classify`)")]
+    Indeterminate {
+        /// The dimension of the object motions possible with the joints locked.
+        dim: usize,
+    },
 }
 
 /// The contact of one finger at a configuration and object pose: the contact variables

@@ -17,7 +17,7 @@ pub use build::origin_placement;
 pub use error::ScenarioError;
 pub use file::ScenarioFile;
 
-use crate::grasp::{Grasp, GraspState};
+use crate::grasp::{classify, Grasp, GraspClass, GraspKinematics, GraspSetupError, GraspState};
 use crate::model::Model;
 use crate::spatial::Placement;
 
@@ -75,5 +75,32 @@ impl Scenario {
             "scenarios/paper.toml (built in)",
             Path::new("."),
         )
+    }
+
+    /// The kinematic classification of the initial grasp (Section II-C).
+    pub fn initial_class(&self) -> Result<GraspClass, ScenarioError> {
+        let mut gk = GraspKinematics::new(&self.model, &self.grasp);
+        gk.update(&self.model, &self.grasp, &self.initial_state)
+            .map_err(|e| self.grasp_error(e.into()))?;
+        Ok(classify(&self.model, &self.grasp, &gk))
+    }
+
+    /// The planner's precondition (Section III): a kinematically determinate initial grasp.
+    /// An error naming the indeterminate motions' dimension and the fix otherwise.
+    pub fn require_determinate(&self) -> Result<(), ScenarioError> {
+        let class = self.initial_class()?;
+        if class.indeterminate() {
+            return Err(self.grasp_error(GraspSetupError::Indeterminate {
+                dim: class.indeterminate_dim,
+            }));
+        }
+        Ok(())
+    }
+
+    fn grasp_error(&self, source: GraspSetupError) -> ScenarioError {
+        ScenarioError::Grasp {
+            file: self.name.clone(),
+            source,
+        }
     }
 }
