@@ -4,6 +4,7 @@
 
 use crate::planner::StackEvent;
 use crate::record::TimeSeries;
+use crate::sim::closed_loop::ClosedLoopRecord;
 
 /// One claim of the paper, checked on a run.
 #[derive(Debug, Clone, PartialEq)]
@@ -207,6 +208,18 @@ pub fn planner_claims(
         ));
     }
     out
+}
+
+/// Every claim of a closed-loop run: the planner's (Figs. 5-6) on the plan its online planner
+/// made, then the closed loop's (Figs. 7-9).
+pub fn run_claims(record: &ClosedLoopRecord, settings: &ClaimSettings) -> Vec<Claim> {
+    let mut claims = planner_claims(&record.series, &record.stack_events, settings);
+    claims.extend(closed_loop_claims(
+        &record.series,
+        record.contact_breaks.len(),
+        settings,
+    ));
+    claims
 }
 
 /// The closed loop's claims (Figs. 7-9) on a closed-loop history.

@@ -17,7 +17,7 @@ use serde_json::{json, Map, Value};
 use super::classify::load_scenario;
 use super::report_files;
 use crate::cli_error::CliError;
-use ambidex::claims::{closed_loop_claims, planner_claims, Claim, ClaimSettings};
+use ambidex::claims::{planner_claims, run_claims, Claim, ClaimSettings};
 use ambidex::sim::closed_loop::{self, ClosedLoopOptions, ClosedLoopRecord, OBJECT_FEEDBACK_GAIN};
 
 /// Arguments of `ambidex run`.
@@ -114,12 +114,7 @@ pub fn run(args: &RunArgs) -> Result<ExitCode, CliError> {
             .map_err(|e| CliError::check(anyhow::anyhow!("{}: closed loop: {e}", scenario.name)))?;
         // The online planner's columns and stack changes are the run's (with object feedback,
         // they differ from an off-line plan's).
-        let mut claims = planner_claims(&cl.series, &cl.stack_events, &settings);
-        claims.extend(closed_loop_claims(
-            &cl.series,
-            cl.contact_breaks.len(),
-            &settings,
-        ));
+        let claims = run_claims(&cl, &settings);
         let wall = cl.wall_time.as_secs_f64();
         let mut summary = run_summary(&scenario, &cl.series, &cl.stack_events, &cl.hazards, wall);
         summary["closed_loop"] = closed_loop_summary(&cl);

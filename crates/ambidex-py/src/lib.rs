@@ -1,0 +1,505 @@
+//! Python bindings of ambidex (PyO3, built with maturin; see `crates/ambidex-py/README.md`).
+//!
+//! - [`Scenario`]: a scenario file (or the built-in case study), its planner-only run
+//!   (`plan`) and its closed-loop run (`run`), each returning a [`Run`].
+//! - [`Run`]: the recorded time histories by column name (the README's columns), the stack
+//!   changes, the case study's claims, the contact breaks and the wall time.
+//! - [`Model`]: a robot (from a URDF, or a scenario's) and its forward kinematics, frame
+//!   Jacobians, mass matrix, inverse dynamics, bias and gravity torques, joints in URDF file
+//!   order as `ambidex fk` and `ambidex dynamics` give them.
+//!
+//! Every error a user can cause (a bad file, a wrong length, a failed run) is a `ValueError`
+//! (or `KeyError` for an unknown column or frame) with the library's message. The runs release
+//! the GIL, so a batch of runs can use threads.
+
+use std::path::{Path, PathBuf};
+
+use ambidex::claims::{planner_claims, run_claims, Claim, ClaimSettings};
+use ambidex::dynamics::{bias, crba, rnea, DynamicsData};
+use ambidex::kinematics::{forward_kinematics, frame_jacobian, KinematicsData};
+use ambidex::model::{model_from_urdf_file, FrameId, JointId, ModelBuilder};
+use ambidex::planner::{plan, StackEvent};
+use ambidex::record::TimeSeries;
+use ambidex::sim::closed_loop::{self, ClosedLoopOptions, OBJECT_FEEDBACK_GAIN};
+use nalgebra::{DVector, Matrix6xX, Vector3};
+use pyo3::exceptions::{PyKeyError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+/// Standard gravity along −z (m/s²), the default of `ambidex dynamics`.
+const DEFAULT_GRAVITY: [f64; 3] = [0.0, 0.0, -9.81];
+
+fn value_error(e: impl std::fmt::Display) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+/// A scenario ready to run: the robot, the object, the contacts, the initial configuration and
+/// the planner, controller and simulation settings (the TOML format of the README).
+#[pyclass(module = "ambidex", frozen)]
+struct Scenario {
+    inner: ambidex::scenario::Scenario,
+}
+
+#[pymethods]
+impl Scenario {
+    /// The built-in case study (`scenarios/paper.toml`).
+    #[staticmethod]
+    fn paper() -> PyResult<Self> {
+        ambidex::scenario::Scenario::paper()
+            .map(|inner| Self { inner })
+            .map_err(value_error)
+    }
+
+    /// Reads a scenario file (relative paths in it, a URDF, resolve against its folder).
+    #[staticmethod]
+    fn from_file(path: PathBuf) -> PyResult<Self> {
+        ambidex::scenario::Scenario::from_path(&path)
+            .map(|inner| Self { inner })
+            .map_err(value_error)
+    }
+
+    /// Builds a scenario from TOML text; `name` names it in messages and `base_dir` resolves
+    /// relative paths (default: the current folder).
+    #[staticmethod]
+    #[pyo3(signature = (text, name = "scenario.toml", base_dir = None))]
+    fn from_toml(text: &str, name: &str, base_dir: Option<PathBuf>) -> PyResult<Self> {
+        let base = base_dir.unwrap_or_else(|| PathBuf::from("."));
+        ambidex::scenario::Scenario::from_toml(text, name, &base)
+            .map(|inner| Self { inner })
+            .map_err(value_error)
+    }
+
+    /// The scenario's name (its `name` field).
+    #[getter]
+    fn name(&self) -> String {
+        self.inner.file.name.clone()
+    }
+
+    /// The robot's joint names, in the order of q.
+    #[getter]
+    fn joint_names(&self) -> Vec<String> {
+        self.inner
+            .model
+            .joints
+            .iter()
+            .map(|j| j.name.clone())
+            .collect()
+    }
+
+    /// The initial configuration q (rad or m), solved onto the contacts.
+    #[getter]
+    fn initial_q(&self) -> Vec<f64> {
+        self.inner.initial_state.q.iter().copied().collect()
+    }
+
+    /// The task duration of the planner (s).
+    #[getter]
+    fn duration(&self) -> PyResult<f64> {
+        Ok(self.inner.planner().map_err(value_error)?.duration)
+    }
+
+    /// The dimension of the object motions possible with every active joint locked: 0 for a
+    /// determinate grasp, which the planner needs (Section II-C).
+    fn indeterminate_dim(&self) -> PyResult<usize> {
+        Ok(self
+            .inner
+            .initial_class()
+            .map_err(value_error)?
+            .indeterminate_dim)
+    }
+
+    /// The scenario's robot (joints in the order of q).
+    fn model(&self) -> Model {
+        let model = self.inner.model.clone();
+        let order = (0..model.nq()).map(JointId).collect();
+        Model { model, order }
+    }
+
+    /// The planner alone (Figs. 5-6): integrates q̃_d over the task (or `duration` s) at the
+    /// planner period and records every sample.
+    #[pyo3(signature = (duration = None))]
+    fn plan(&self, py: Python<'_>, duration: Option<f64>) -> PyResult<Run> {
+        let scenario = &self.inner;
+        scenario.require_determinate().map_err(value_error)?;
+        let mut planner = scenario.planner().map_err(value_error)?;
+        if let Some(d) = duration {
+            planner.duration = checked_duration(d)?;
+        }
+        let started = std::time::Instant::now();
+        let record = py
+            .detach(|| {
+                plan(
+                    &scenario.model,
+                    &scenario.grasp,
+                    &planner,
+                    &scenario.initial_state,
+                    1,
+                )
+            })
+            .map_err(|e| value_error(format!("{}: planner: {e}", scenario.name)))?;
+        let claims = planner_claims(&record.series, &record.events, &ClaimSettings::paper());
+        Ok(Run {
+            series: record.series,
+            events: record.events,
+            claims,
+            contact_breaks: Vec::new(),
+            wall_time: started.elapsed().as_secs_f64(),
+        })
+    }
+
+    /// The closed loop (Figs. 5-9): the planner online, the controller (40) and the simulator,
+    /// for the task (or `duration` s); `object_feedback` closes the planner's loop on the
+    /// simulated object pose (beyond the paper).
+    #[pyo3(signature = (duration = None, object_feedback = false))]
+    fn run(&self, py: Python<'_>, duration: Option<f64>, object_feedback: bool) -> PyResult<Run> {
+        let scenario = &self.inner;
+        scenario.require_determinate().map_err(value_error)?;
+        let options = ClosedLoopOptions {
+            object_feedback: object_feedback.then_some(OBJECT_FEEDBACK_GAIN),
+            duration: duration.map(checked_duration).transpose()?,
+            ..ClosedLoopOptions::default()
+        };
+        let record = py
+            .detach(|| closed_loop::run(scenario, &options))
+            .map_err(|e| value_error(format!("{}: closed loop: {e}", scenario.name)))?;
+        let claims = run_claims(&record, &ClaimSettings::paper());
+        Ok(Run {
+            contact_breaks: record
+                .contact_breaks
+                .iter()
+                .map(|b| (b.finger.clone(), b.t))
+                .collect(),
+            wall_time: record.wall_time.as_secs_f64(),
+            series: record.series,
+            events: record.stack_events,
+            claims,
+        })
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Scenario({:?}, {} joints, {} fingers)",
+            self.inner.file.name,
+            self.inner.model.nq(),
+            self.inner.grasp.fingers.len()
+        )
+    }
+}
+
+fn checked_duration(d: f64) -> PyResult<f64> {
+    if d.is_finite() && d > 0.0 {
+        Ok(d)
+    } else {
+        Err(PyValueError::new_err(format!(
+            "duration {d} is invalid: expected a positive number of seconds"
+        )))
+    }
+}
+
+/// A finished run: its time histories by column, its stack changes and the case study's claims.
+#[pyclass(module = "ambidex", frozen)]
+struct Run {
+    series: TimeSeries,
+    events: Vec<StackEvent>,
+    claims: Vec<Claim>,
+    contact_breaks: Vec<(String, f64)>,
+    wall_time: f64,
+}
+
+#[pymethods]
+impl Run {
+    /// The recorded columns (the README documents each, with its unit).
+    #[getter]
+    fn columns(&self) -> Vec<String> {
+        self.series.columns().to_vec()
+    }
+
+    /// The number of recorded samples.
+    fn __len__(&self) -> usize {
+        self.series.len()
+    }
+
+    fn __contains__(&self, name: &str) -> bool {
+        self.series.index(name).is_some()
+    }
+
+    /// One column's values, one per sample.
+    fn __getitem__(&self, name: &str) -> PyResult<Vec<f64>> {
+        self.series.column(name).ok_or_else(|| {
+            PyKeyError::new_err(format!(
+                "no column {name:?}; the run recorded: {}",
+                self.series.columns().join(", ")
+            ))
+        })
+    }
+
+    /// Every removal and insertion: dicts with `task` (priority number), `t` (s) and `kind`
+    /// ("removal" or "insertion").
+    #[getter]
+    fn events<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        self.events
+            .iter()
+            .map(|e| {
+                let d = PyDict::new(py);
+                d.set_item("task", e.task)?;
+                d.set_item("t", e.t)?;
+                d.set_item("kind", if e.removed { "removal" } else { "insertion" })?;
+                Ok(d)
+            })
+            .collect()
+    }
+
+    /// The case study's claims on this run: dicts with `figure`, `claim`, `measured`, `pass`.
+    #[getter]
+    fn claims<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        self.claims
+            .iter()
+            .map(|c| {
+                let d = PyDict::new(py);
+                d.set_item("figure", c.figure)?;
+                d.set_item("claim", &c.statement)?;
+                d.set_item("measured", &c.measured)?;
+                d.set_item("pass", c.pass)?;
+                Ok(d)
+            })
+            .collect()
+    }
+
+    /// The contacts that broke, as (finger, t) pairs (none in a planner-only run).
+    #[getter]
+    fn contact_breaks(&self) -> Vec<(String, f64)> {
+        self.contact_breaks.clone()
+    }
+
+    /// The run's wall time (s).
+    #[getter]
+    fn wall_time(&self) -> f64 {
+        self.wall_time
+    }
+
+    /// Writes the time histories as CSV (the same file as `ambidex run`'s `timeseries.csv`).
+    fn write_csv(&self, path: PathBuf) -> PyResult<()> {
+        let fail = |e: std::io::Error| value_error(format!("cannot write {}: {e}", path.display()));
+        let file = std::fs::File::create(&path).map_err(fail)?;
+        self.series
+            .write_csv(std::io::BufWriter::new(file))
+            .map_err(fail)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Run({} samples, {} columns, {} stack changes, {}/{} claims met)",
+            self.series.len(),
+            self.series.columns().len(),
+            self.events.len(),
+            self.claims.iter().filter(|c| c.pass).count(),
+            self.claims.len()
+        )
+    }
+}
+
+/// A robot: a kinematic tree with its inertias, joints in the user's order (a URDF's file
+/// order, or a scenario's q order).
+#[pyclass(module = "ambidex", frozen)]
+struct Model {
+    model: ambidex::model::Model,
+    /// `order[k]`: the model joint of the user's k-th joint.
+    order: Vec<JointId>,
+}
+
+#[pymethods]
+impl Model {
+    /// Reads a URDF (fixed joints merged); joints in the order the movable joints appear in
+    /// the file.
+    #[staticmethod]
+    fn from_urdf(path: PathBuf) -> PyResult<Self> {
+        let urdf = model_from_urdf_file(Path::new(&path)).map_err(value_error)?;
+        Ok(Self {
+            model: urdf.model,
+            order: urdf.file_order,
+        })
+    }
+
+    /// The joint names, in the order of q.
+    #[getter]
+    fn joint_names(&self) -> Vec<String> {
+        self.order
+            .iter()
+            .map(|id| self.model.joint(*id).name.clone())
+            .collect()
+    }
+
+    /// The frame names (a URDF's links, a scenario's palms and tips).
+    #[getter]
+    fn frame_names(&self) -> Vec<String> {
+        self.model.frames.iter().map(|f| f.name.clone()).collect()
+    }
+
+    /// The number of joints.
+    #[getter]
+    fn nq(&self) -> usize {
+        self.model.nq()
+    }
+
+    /// The same robot with each joint's armature (reflected actuator inertia, kg m² or kg,
+    /// each ≥ 0) added to M's diagonal and as armature · q̈ to the inverse dynamics.
+    fn with_armature(&self, armature: Vec<f64>) -> PyResult<Model> {
+        let values = self.to_model_order("armature", &armature)?;
+        let mut builder = ModelBuilder::from_model(self.model.clone());
+        for (i, a) in values.iter().enumerate() {
+            builder.set_armature(JointId(i), *a).map_err(value_error)?;
+        }
+        Ok(Model {
+            model: builder.build(),
+            order: self.order.clone(),
+        })
+    }
+
+    /// Forward kinematics: for each frame (default: all), a dict with `position` (3), `rotation`
+    /// (3 x 3) and `jacobian` (6 x n: linear then angular velocity, root-frame axes).
+    #[pyo3(signature = (q, frames = None))]
+    fn fk<'py>(
+        &self,
+        py: Python<'py>,
+        q: Vec<f64>,
+        frames: Option<Vec<String>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let model = &self.model;
+        let q = self.to_model_order("q", &q)?;
+        let ids: Vec<FrameId> = match frames {
+            None => (0..model.frames.len()).map(FrameId).collect(),
+            Some(names) => names
+                .iter()
+                .map(|n| {
+                    model
+                        .frame_id(n)
+                        .map_err(|e| PyKeyError::new_err(e.to_string()))
+                })
+                .collect::<PyResult<_>>()?,
+        };
+        let mut data = KinematicsData::new(model);
+        forward_kinematics(model, &mut data, &q).map_err(value_error)?;
+        let mut jac = Matrix6xX::zeros(model.nq());
+        let out = PyDict::new(py);
+        for f in ids {
+            frame_jacobian(model, &data, f, &mut jac);
+            let placement = &data.frame_placements[f.0];
+            let r = placement.rotation.matrix();
+            let entry = PyDict::new(py);
+            entry.set_item("position", placement.translation.vector.as_slice().to_vec())?;
+            entry.set_item(
+                "rotation",
+                (0..3)
+                    .map(|i| (0..3).map(|j| r[(i, j)]).collect())
+                    .collect::<Vec<Vec<f64>>>(),
+            )?;
+            entry.set_item(
+                "jacobian",
+                (0..6)
+                    .map(|row| self.order.iter().map(|id| jac[(row, id.0)]).collect())
+                    .collect::<Vec<Vec<f64>>>(),
+            )?;
+            out.set_item(&model.frame(f).name, entry)?;
+        }
+        Ok(out)
+    }
+
+    /// The joint-space mass matrix M(q) (CRBA), n x n.
+    fn mass_matrix(&self, q: Vec<f64>) -> PyResult<Vec<Vec<f64>>> {
+        let q = self.to_model_order("q", &q)?;
+        let mut data = DynamicsData::new(&self.model);
+        crba(&self.model, &mut data, &q).map_err(value_error)?;
+        Ok(self
+            .order
+            .iter()
+            .map(|r| {
+                self.order
+                    .iter()
+                    .map(|c| data.mass_matrix[(r.0, c.0)])
+                    .collect()
+            })
+            .collect())
+    }
+
+    /// Inverse dynamics (RNEA): τ = M(q) a + C(q, v) v + g(q), gravity (m/s²) in the root
+    /// frame.
+    #[pyo3(signature = (q, v, a, gravity = DEFAULT_GRAVITY))]
+    fn rnea(&self, q: Vec<f64>, v: Vec<f64>, a: Vec<f64>, gravity: [f64; 3]) -> PyResult<Vec<f64>> {
+        let (q, v) = (self.to_model_order("q", &q)?, self.to_model_order("v", &v)?);
+        let a = self.to_model_order("a", &a)?;
+        let mut data = DynamicsData::new(&self.model);
+        rnea(&self.model, &mut data, &q, &v, &a, &Vector3::from(gravity)).map_err(value_error)?;
+        Ok(self.to_user_order(&data.tau))
+    }
+
+    /// The bias b = C(q, v) v + g(q).
+    #[pyo3(signature = (q, v, gravity = DEFAULT_GRAVITY))]
+    fn bias(&self, q: Vec<f64>, v: Vec<f64>, gravity: [f64; 3]) -> PyResult<Vec<f64>> {
+        let (q, v) = (self.to_model_order("q", &q)?, self.to_model_order("v", &v)?);
+        let mut data = DynamicsData::new(&self.model);
+        bias(&self.model, &mut data, &q, &v, &Vector3::from(gravity)).map_err(value_error)?;
+        Ok(self.to_user_order(&data.bias))
+    }
+
+    /// The gravity torques g(q) of (40).
+    #[pyo3(signature = (q, gravity = DEFAULT_GRAVITY))]
+    fn gravity_torques(&self, q: Vec<f64>, gravity: [f64; 3]) -> PyResult<Vec<f64>> {
+        let q = self.to_model_order("q", &q)?;
+        let mut data = DynamicsData::new(&self.model);
+        ambidex::dynamics::gravity(&self.model, &mut data, &q, &Vector3::from(gravity))
+            .map_err(value_error)?;
+        Ok(self.to_user_order(&data.gravity))
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Model({:?}, {} joints, {} frames)",
+            self.model.name,
+            self.model.nq(),
+            self.model.frames.len()
+        )
+    }
+}
+
+impl Model {
+    /// Per-joint values given in the user's order, in model order; an error naming `what` and
+    /// the joints on a wrong length or a non-finite value.
+    fn to_model_order(&self, what: &str, values: &[f64]) -> PyResult<DVector<f64>> {
+        let n = self.model.nq();
+        if values.len() != n {
+            return Err(PyValueError::new_err(format!(
+                "{what} has {} values, the model has {n} joints ({})",
+                values.len(),
+                self.joint_names().join(", ")
+            )));
+        }
+        if let Some(k) = values.iter().position(|x| !x.is_finite()) {
+            return Err(PyValueError::new_err(format!(
+                "{what}[{k}] (joint '{}') = {} is not finite",
+                self.model.joint(self.order[k]).name,
+                values[k]
+            )));
+        }
+        let mut out = DVector::zeros(n);
+        for (k, id) in self.order.iter().enumerate() {
+            out[id.0] = values[k];
+        }
+        Ok(out)
+    }
+
+    fn to_user_order(&self, x: &DVector<f64>) -> Vec<f64> {
+        self.order.iter().map(|id| x[id.0]).collect()
+    }
+}
+
+/// ambidex: planning and parallel force/position control of redundant dual-arm/hand
+/// manipulation (Caccavale et al., Robotica 2013).
+#[pymodule]
+#[pyo3(name = "ambidex")]
+fn ambidex_py(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_class::<Scenario>()?;
+    m.add_class::<Run>()?;
+    m.add_class::<Model>()?;
+    Ok(())
+}

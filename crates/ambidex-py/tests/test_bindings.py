@@ -1,0 +1,203 @@
+"""Tests of the Python bindings (run by crates/ambidex-py/test.sh, which builds and installs them).
+
+AMBIDEX_BIN, when set, is the `ambidex` binary: the bindings' plan must then write the same
+timeseries.csv as `ambidex run --planner-only`, byte for byte.
+"""
+
+import math
+import os
+import subprocess
+import tempfile
+import threading
+import unittest
+from pathlib import Path
+
+import ambidex
+
+REPO = Path(__file__).resolve().parents[3]
+FIXTURES = REPO / "tools" / "crosscheck" / "fixtures"
+BAD_FIXTURES = REPO / "crates" / "ambidex" / "tests" / "fixtures"
+PAPER_TOML = REPO / "scenarios" / "paper.toml"
+
+
+class PlannerRun(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.scenario = ambidex.Scenario.paper()
+        cls.plan = cls.scenario.plan()
+
+    def test_the_case_study_plan_meets_the_planner_claims_it_meets_in_rust(self):
+        claims = {c["figure"]: c for c in self.plan.claims}
+        for figure in ("Fig. 5", "Fig. 6(a)", "Fig. 6(b)", "Fig. 6(d)", "Fig. 6(e)", "Fig. 6(f)",
+                       "no violation"):
+            self.assertTrue(claims[figure]["pass"], claims[figure])
+        # The one the reconstruction does not give (README, "The reconstructed case study").
+        self.assertFalse(claims["Fig. 6(c)"]["pass"])
+        kinds = [(e["task"], e["kind"]) for e in self.plan.events]
+        self.assertEqual(sorted(kinds), [(2, "insertion"), (2, "removal"),
+                                         (4, "insertion"), (4, "removal")])
+
+    def test_columns_are_the_readme_columns_one_value_per_sample(self):
+        p = self.plan
+        self.assertEqual(len(p), 4001)
+        for name in ["t", "obj_err_pos_1", "stack_2", "rho_4", "cost_joint_limits",
+                     "cost_collision", "eps_m", "sigma_s3", "w_4", "q_14", "min_finger_distance"]:
+            self.assertIn(name, p.columns)
+            self.assertIn(name, p)
+            self.assertEqual(len(p[name]), len(p))
+        self.assertAlmostEqual(p["t"][-1], 4.0, places=9)
+        self.assertLess(max(p["obj_err_pos_1"][-1], p["obj_err_ori_4"][-1]), 1e-6)
+        with self.assertRaisesRegex(KeyError, 'no column "q_99".*q_14'):
+            p["q_99"]
+
+    def test_the_plan_is_the_cli_plan_byte_for_byte(self):
+        binary = os.environ.get("AMBIDEX_BIN")
+        if not binary:
+            self.skipTest("AMBIDEX_BIN is not set (test.sh sets it)")
+        with tempfile.TemporaryDirectory() as tmp:
+            out = Path(tmp) / "cli"
+            subprocess.run([binary, "run", "--planner-only", "--quiet", "--out", str(out)],
+                           check=True)
+            mine = Path(tmp) / "py.csv"
+            self.plan.write_csv(mine)
+            self.assertEqual(mine.read_bytes(), (out / "timeseries.csv").read_bytes())
+
+    def test_runs_in_threads_give_the_sequential_results(self):
+        # The runs release the GIL; each is deterministic, whatever runs beside it.
+        results = [None, None]
+
+        def work(k):
+            results[k] = self.scenario.plan(duration=0.3)
+
+        threads = [threading.Thread(target=work, args=(k,)) for k in range(2)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        alone = self.scenario.plan(duration=0.3)
+        for r in results:
+            for name in ("q_9", "eta_finger3.u", "cost_collision"):
+                self.assertEqual(r[name], alone[name])
+
+
+class ClosedLoopRun(unittest.TestCase):
+    def test_a_short_closed_loop_run_keeps_its_contacts_and_is_deterministic(self):
+        s = ambidex.Scenario.paper()
+        a, b = s.run(duration=0.2), s.run(duration=0.2)
+        self.assertEqual(a.contact_breaks, [])
+        self.assertAlmostEqual(a["t"][-1], 0.2, places=9)
+        for name in ("f_n_1", "f_n_4", "tau_9", "q_sim_12", "obj_sim_err_pos"):
+            self.assertEqual(a[name], b[name])
+        self.assertGreater(min(a["f_n_1"][1:]), 1.0)  # tip 1 holds the box with ~2 N
+        figures = [c["figure"] for c in a.claims]
+        self.assertIn("Fig. 8", figures)
+        self.assertIn("Fig. 5", figures)  # the online plan's claims come first
+
+    def test_object_feedback_changes_the_plan(self):
+        s = ambidex.Scenario.paper()
+        plain, fed = s.run(duration=0.1), s.run(duration=0.1, object_feedback=True)
+        self.assertNotEqual(plain["q_1"], fed["q_1"])
+
+
+class ScenarioErrors(unittest.TestCase):
+    def test_a_missing_file_names_it(self):
+        with self.assertRaisesRegex(ValueError, "no_such.toml.*cannot read the scenario"):
+            ambidex.Scenario.from_file("no_such.toml")
+
+    def test_a_misspelled_field_names_line_and_the_valid_name(self):
+        text = PAPER_TOML.read_text().replace("stiffness = 1000.0", "stifness = 1000.0", 1)
+        with self.assertRaisesRegex(ValueError, r"mine.toml:\d+:\d+.*stiffness"):
+            ambidex.Scenario.from_toml(text, name="mine.toml")
+
+    def test_an_indeterminate_grasp_is_refused_by_plan_and_run(self):
+        text = PAPER_TOML.read_text().replace('free = ["theta2"]', 'free = ["u", "theta2"]')
+        s = ambidex.Scenario.from_toml(text, name="sliding.toml")
+        self.assertEqual(s.indeterminate_dim(), 1)
+        for call in (s.plan, s.run):
+            with self.assertRaisesRegex(ValueError, "sliding.toml.*indeterminate"):
+                call()
+
+    def test_a_bad_duration_is_refused(self):
+        s = ambidex.Scenario.paper()
+        for d in (0.0, -1.0, math.nan, math.inf):
+            with self.assertRaisesRegex(ValueError, "duration"):
+                s.plan(duration=d)
+            with self.assertRaisesRegex(ValueError, "duration"):
+                s.run(duration=d)
+
+
+class ModelKinematicsAndDynamics(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.model = ambidex.Model.from_urdf(str(FIXTURES / "mixed_joints.urdf"))
+
+    def sample(self, k):
+        n = self.model.nq
+        return [0.3 * math.sin(1.7 * (i + 1) + k) for i in range(n)]
+
+    def test_joint_order_is_the_urdf_file_order(self):
+        self.assertEqual(self.model.joint_names,
+                         ["z_slide", "m_spin", "b_tilt", "a_side", "y_roll", "c_lift"])
+
+    def test_frame_jacobians_match_central_differences(self):
+        q, h = self.sample(0), 1e-6
+        frames = self.model.fk(q)
+        for k in range(self.model.nq):
+            plus, minus = list(q), list(q)
+            plus[k] += h
+            minus[k] -= h
+            fp, fm = self.model.fk(plus), self.model.fk(minus)
+            for name, f in frames.items():
+                for row in range(3):
+                    fd = (fp[name]["position"][row] - fm[name]["position"][row]) / (2 * h)
+                    self.assertAlmostEqual(f["jacobian"][row][k], fd, delta=1e-7, msg=name)
+
+    def test_rnea_is_mass_matrix_times_a_plus_bias_and_bias_at_rest_is_gravity(self):
+        q, v, a = self.sample(1), self.sample(2), self.sample(3)
+        g = (0.0, -9.81, 0.0)
+        m, b = self.model.mass_matrix(q), self.model.bias(q, v, g)
+        tau = self.model.rnea(q, v, a, g)
+        for i in range(self.model.nq):
+            self.assertAlmostEqual(tau[i], sum(m[i][j] * a[j] for j in range(len(a))) + b[i],
+                                   delta=1e-12)
+        rest = self.model.bias(q, [0.0] * self.model.nq, g)
+        self.assertEqual(rest, self.model.gravity_torques(q, g))
+
+    def test_armature_adds_to_the_diagonal_only(self):
+        q, v, a = self.sample(4), self.sample(5), self.sample(6)
+        arm = [0.01 * (i + 1) for i in range(self.model.nq)]
+        armed = self.model.with_armature(arm)
+        m0, m1 = self.model.mass_matrix(q), armed.mass_matrix(q)
+        for i in range(self.model.nq):
+            for j in range(self.model.nq):
+                self.assertAlmostEqual(m1[i][j] - m0[i][j], arm[i] if i == j else 0.0,
+                                       delta=1e-15)
+        tau0, tau1 = self.model.rnea(q, v, a), armed.rnea(q, v, a)
+        for i in range(self.model.nq):
+            self.assertAlmostEqual(tau1[i] - tau0[i], arm[i] * a[i], delta=1e-12)
+        with self.assertRaisesRegex(ValueError, "armature = -1 is invalid"):
+            self.model.with_armature([-1.0] + arm[1:])
+
+    def test_bad_inputs_raise_named_errors(self):
+        n = self.model.nq
+        with self.assertRaisesRegex(ValueError, r"q has 2 values, the model has 6 joints \(z_slide"):
+            self.model.mass_matrix([0.0, 0.0])
+        with self.assertRaisesRegex(ValueError, r"v\[1\] \(joint 'm_spin'\) = NaN is not finite"):
+            self.model.bias([0.0] * n, [0.0, math.nan] + [0.0] * (n - 2))
+        with self.assertRaisesRegex(KeyError, "no_frame"):
+            self.model.fk([0.0] * n, frames=["no_frame"])
+        with self.assertRaisesRegex(ValueError, "cycle.urdf"):
+            ambidex.Model.from_urdf(str(BAD_FIXTURES / "cycle.urdf"))
+
+    def test_the_scenario_model_is_in_q_order(self):
+        s = ambidex.Scenario.paper()
+        m = s.model()
+        self.assertEqual(m.joint_names, s.joint_names)
+        tips = m.fk(s.initial_q, frames=["tip1", "tip3"])
+        self.assertEqual(sorted(tips), ["tip1", "tip3"])
+        # Tip 1 presses on the box's top face (y = 0.1 + 0.0143 m) through its 24.5 mm pad.
+        self.assertAlmostEqual(tips["tip1"]["position"][0], -0.03, delta=1e-9)
+
+
+if __name__ == "__main__":
+    unittest.main()
