@@ -215,3 +215,107 @@ fn succeeding<S: AsRef<OsStr>>(args: impl IntoIterator<Item = S>) -> std::proces
     );
     out
 }
+
+// ---------------------------------------------------------------------------------------------
+// ambidex sweep: the runs of `ambidex run` over a grid of field overrides.
+
+#[test]
+fn a_sweep_point_that_sets_a_field_to_its_value_is_the_plain_run_byte_for_byte() {
+    // The override rewrites the TOML (comments gone, tables reordered): the scenario must not
+    // change with it.
+    let (sweep, plain) = (out_dir("sweep_same"), out_dir("sweep_same_plain"));
+    succeeding([
+        OsStr::new("sweep"),
+        OsStr::new("--planner-only"),
+        OsStr::new("--set"),
+        OsStr::new("planner.period=0.001"),
+        OsStr::new("--out"),
+        sweep.as_os_str(),
+    ]);
+    succeeding([
+        OsStr::new("run"),
+        OsStr::new("--planner-only"),
+        OsStr::new("--quiet"),
+        OsStr::new("--out"),
+        plain.as_os_str(),
+    ]);
+    let read = |p: PathBuf| std::fs::read(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    assert!(
+        read(sweep.join("run_0/timeseries.csv")) == read(plain.join("timeseries.csv")),
+        "the swept plan differs from the plain one"
+    );
+    assert!(sweep.join("sweep.md").is_file() && sweep.join("run_0/report.html").is_file());
+}
+
+#[test]
+fn a_sweep_runs_every_combination_in_grid_order_whatever_the_thread_count() {
+    let table = |threads: &str| {
+        let out = succeeding([
+            "sweep",
+            "--duration",
+            "0.05",
+            "--set",
+            "controller.kp=2e4,5e4",
+            "--set",
+            "contacts[2].pad.stiffness=800,1000",
+            "--threads",
+            threads,
+        ]);
+        let text = String::from_utf8_lossy(&out.stdout).into_owned();
+        // The rows without their wall-time cell.
+        text.lines()
+            .skip(2)
+            .filter(|l| l.starts_with('|'))
+            .map(|l| l.rsplitn(3, '|').nth(2).unwrap_or("").to_string())
+            .collect::<Vec<_>>()
+    };
+    let rows = table("2");
+    assert_eq!(rows.len(), 4, "{rows:#?}");
+    for (row, (kp, k)) in rows.iter().zip([
+        ("2e4", "800"),
+        ("2e4", "1000"),
+        ("5e4", "800"),
+        ("5e4", "1000"),
+    ]) {
+        assert!(row.contains(&format!(" {kp} | {k} |")), "{row}");
+        assert!(row.contains(" mm, ") && row.contains(" N m "), "{row}");
+    }
+    // The stiffer controller tracks differently: its results (the cells after run, kp and k)
+    // are not the softer one's.
+    let results = |row: &str| row.split('|').skip(4).collect::<Vec<_>>().join("|");
+    assert_ne!(results(&rows[0]), results(&rows[2]), "{rows:#?}");
+    assert_eq!(rows, table("1"));
+}
+
+#[test]
+fn a_bad_sweep_names_the_field_and_the_fix() {
+    for (set, parts) in [
+        (
+            "controller.kq=1",
+            &["with controller.kq = 1", "did you mean `kp`"][..],
+        ),
+        (
+            "contacts[2].pad.stiffness=-5",
+            &["contacts[2].pad.stiffness = -5 is invalid", "> 0"][..],
+        ),
+        (
+            "contacts[9].pad.stiffness=5",
+            &["an index below 4", "4 [[contacts]]"][..],
+        ),
+        ("planer.period=1", &["no table planer"][..]),
+        ("controller.kp=1,,2", &["an empty value"][..]),
+        ("controller.kp", &["PATH=VALUE"][..]),
+        ("controller.kp=fast", &["a TOML value"][..]),
+    ] {
+        let out = Command::new(env!("CARGO_BIN_EXE_ambidex"))
+            .args(["sweep", "--planner-only", "--set", set])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{set}: {err}");
+        assert!(out.stdout.is_empty(), "{set}: ran anyway");
+        for p in parts {
+            assert!(err.contains(p), "{set}: {p:?} missing from {err}");
+        }
+    }
+}

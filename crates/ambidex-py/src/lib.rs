@@ -20,6 +20,7 @@ use ambidex::kinematics::{forward_kinematics, frame_jacobian, KinematicsData};
 use ambidex::model::{model_from_urdf_file, FrameId, JointId, ModelBuilder};
 use ambidex::planner::{plan, StackEvent};
 use ambidex::record::TimeSeries;
+use ambidex::scenario::{FieldOverride, PAPER_SCENARIO};
 use ambidex::sim::closed_loop::{self, ClosedLoopOptions, OBJECT_FEEDBACK_GAIN};
 use nalgebra::{DVector, Matrix6xX, Vector3};
 use pyo3::exceptions::{PyKeyError, PyValueError};
@@ -42,31 +43,46 @@ struct Scenario {
 
 #[pymethods]
 impl Scenario {
-    /// The built-in case study (`scenarios/paper.toml`).
+    /// The built-in case study (`scenarios/paper.toml`), with the fields in `set` overridden
+    /// (`{"controller.kp": 2e4, "contacts[2].pad.stiffness": 800}`, as `ambidex sweep --set`).
     #[staticmethod]
-    fn paper() -> PyResult<Self> {
-        ambidex::scenario::Scenario::paper()
-            .map(|inner| Self { inner })
-            .map_err(value_error)
+    #[pyo3(signature = (set = None))]
+    fn paper(set: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        Self::build(
+            PAPER_SCENARIO,
+            "scenarios/paper.toml (built in)",
+            Path::new("."),
+            set,
+        )
     }
 
-    /// Reads a scenario file (relative paths in it, a URDF, resolve against its folder).
+    /// Reads a scenario file (relative paths in it, a URDF, resolve against its folder), with
+    /// the fields in `set` overridden.
     #[staticmethod]
-    fn from_file(path: PathBuf) -> PyResult<Self> {
-        ambidex::scenario::Scenario::from_path(&path)
-            .map(|inner| Self { inner })
-            .map_err(value_error)
+    #[pyo3(signature = (path, set = None))]
+    fn from_file(path: PathBuf, set: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(&path).map_err(|e| {
+            value_error(format!(
+                "{name}: cannot read the scenario: {e} (expected a readable UTF-8 TOML file; check the path)"
+            ))
+        })?;
+        let base = path.parent().unwrap_or(Path::new("."));
+        Self::build(&text, &name, base, set)
     }
 
-    /// Builds a scenario from TOML text; `name` names it in messages and `base_dir` resolves
-    /// relative paths (default: the current folder).
+    /// Builds a scenario from TOML text; `name` names it in messages, `base_dir` resolves
+    /// relative paths (default: the current folder) and the fields in `set` are overridden.
     #[staticmethod]
-    #[pyo3(signature = (text, name = "scenario.toml", base_dir = None))]
-    fn from_toml(text: &str, name: &str, base_dir: Option<PathBuf>) -> PyResult<Self> {
+    #[pyo3(signature = (text, name = "scenario.toml", base_dir = None, set = None))]
+    fn from_toml(
+        text: &str,
+        name: &str,
+        base_dir: Option<PathBuf>,
+        set: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
         let base = base_dir.unwrap_or_else(|| PathBuf::from("."));
-        ambidex::scenario::Scenario::from_toml(text, name, &base)
-            .map(|inner| Self { inner })
-            .map_err(value_error)
+        Self::build(text, name, &base, set)
     }
 
     /// The scenario's name (its `name` field).
@@ -184,6 +200,50 @@ impl Scenario {
             self.inner.grasp.fingers.len()
         )
     }
+}
+
+impl Scenario {
+    fn build(
+        text: &str,
+        name: &str,
+        base: &Path,
+        set: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        let overrides = match set {
+            Some(d) => d
+                .iter()
+                .map(|(k, v)| {
+                    Ok(FieldOverride {
+                        path: k.extract()?,
+                        value: toml_text(&v)?,
+                    })
+                })
+                .collect::<PyResult<Vec<_>>>()?,
+            None => Vec::new(),
+        };
+        ambidex::scenario::Scenario::from_toml_with(text, name, base, &overrides)
+            .map(|inner| Self { inner })
+            .map_err(value_error)
+    }
+}
+
+/// A Python value as TOML text: bool, int and float as TOML writes them, a str as TOML text
+/// itself (so a TOML string needs its quotes: `'"stop"'`).
+fn toml_text(v: &Bound<'_, PyAny>) -> PyResult<String> {
+    if let Ok(b) = v.extract::<bool>() {
+        return Ok(b.to_string());
+    }
+    if let Ok(i) = v.extract::<i64>() {
+        return Ok(i.to_string());
+    }
+    if let Ok(x) = v.extract::<f64>() {
+        return Ok(format!("{x:?}"));
+    }
+    v.extract::<String>().map_err(|_| {
+        PyValueError::new_err(format!(
+            "override value {v}: expected a bool, an int, a float or TOML text in a str"
+        ))
+    })
 }
 
 fn checked_duration(d: f64) -> PyResult<f64> {

@@ -117,6 +117,21 @@ class ScenarioErrors(unittest.TestCase):
             with self.assertRaisesRegex(ValueError, "sliding.toml.*indeterminate"):
                 call()
 
+    def test_overrides_change_the_scenario_and_name_bad_fields(self):
+        base = ambidex.Scenario.paper()
+        same = ambidex.Scenario.paper(set={"planner.period": 0.001, "simulation.record_every": 5})
+        self.assertEqual(same.plan(duration=0.1)["q_9"], base.plan(duration=0.1)["q_9"])
+        soft = ambidex.Scenario.paper(set={"planner.tasks[1].gain": 20.0})
+        self.assertNotEqual(soft.plan(duration=0.1)["q_9"], base.plan(duration=0.1)["q_9"])
+        stop = ambidex.Scenario.paper(set={"hazards.singular_step": '"stop"'})
+        self.assertEqual(stop.plan(duration=0.01)["q_1"], base.plan(duration=0.01)["q_1"])
+        with self.assertRaisesRegex(ValueError, "with controller.kq = 1.*did you mean `kp`"):
+            ambidex.Scenario.paper(set={"controller.kq": 1})
+        with self.assertRaisesRegex(ValueError, r"contacts\[2\].pad.stiffness = -5 is invalid"):
+            ambidex.Scenario.from_file(str(PAPER_TOML), set={"contacts[2].pad.stiffness": -5})
+        with self.assertRaisesRegex(ValueError, "expected a bool, an int, a float or TOML text"):
+            ambidex.Scenario.paper(set={"controller.kp": [1, 2]})
+
     def test_a_bad_duration_is_refused(self):
         s = ambidex.Scenario.paper()
         for d in (0.0, -1.0, math.nan, math.inf):

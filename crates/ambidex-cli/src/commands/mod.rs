@@ -8,6 +8,7 @@ mod report_files;
 mod robustness;
 mod run;
 mod scenario;
+mod sweep;
 
 use std::process::ExitCode;
 
@@ -32,6 +33,8 @@ pub enum Command {
     Robustness(robustness::RobustnessArgs),
     /// Inspects a scenario: validate, show the resolved file, export the robot as URDF.
     Scenario(scenario::ScenarioArgs),
+    /// Runs a scenario over a grid of field values (each --set one axis), as a table.
+    Sweep(sweep::SweepArgs),
 }
 
 /// Runs a command (`None`: the default job).
@@ -44,6 +47,7 @@ pub fn run(command: Option<Command>) -> Result<ExitCode, CliError> {
         Some(Command::Run(args)) => run::run(&args),
         Some(Command::Robustness(args)) => robustness::run(&args),
         Some(Command::Scenario(args)) => scenario::run(&args),
+        Some(Command::Sweep(args)) => sweep::run(&args),
         None => run::run(&run::RunArgs::default()),
     }
 }

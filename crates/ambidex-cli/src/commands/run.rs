@@ -49,97 +49,42 @@ pub struct RunArgs {
 /// Runs `ambidex run`.
 pub fn run(args: &RunArgs) -> Result<ExitCode, CliError> {
     let scenario = load_scenario(args.scenario.as_ref())?;
-    scenario.require_determinate()?;
     let out = args
         .out
         .clone()
         .unwrap_or_else(|| Path::new("out").join(&scenario.file.name));
-    let mut planner = scenario.planner()?;
-    if let Some(d) = args.duration {
-        if !(d.is_finite() && d > 0.0) {
-            return Err(CliError::input(anyhow::anyhow!(
-                "--duration {d} is invalid: expected a positive number of seconds"
-            )));
-        }
-        planner.duration = d;
-    }
-    fs::create_dir_all(&out)
-        .with_context(|| format!("cannot create the output folder {}", out.display()))
-        .map_err(CliError::input)?;
-    let settings = ClaimSettings::paper();
-    let run = if args.planner_only {
-        let started = Instant::now();
-        let record = plan(
-            &scenario.model,
-            &scenario.grasp,
-            &planner,
-            &scenario.initial_state,
-            1,
-        )
-        .map_err(|e| CliError::check(anyhow::anyhow!("{}: planner: {e}", scenario.name)))?;
-        let wall = started.elapsed().as_secs_f64();
-        let claims = planner_claims(&record.series, &record.events, &settings);
-        let summary = run_summary(
-            &scenario,
-            &record.series,
-            &record.events,
-            &record.hazards,
-            wall,
-        );
-        RunOutcome {
-            series: record.series,
-            events: record.events,
-            claims,
-            summary,
-            wall,
-        }
-    } else {
-        let options = ClosedLoopOptions {
-            object_feedback: args.object_feedback.then_some(OBJECT_FEEDBACK_GAIN),
-            duration: args.duration,
-            ..ClosedLoopOptions::default()
-        };
-        let duration = args.duration.unwrap_or(planner.duration);
-        let bar = progress_bar(args.quiet, duration);
-        let result = closed_loop::run_reporting(&scenario, &options, &mut |t| {
-            if let Some(b) = &bar {
-                b.set_position((t * 1000.0).round() as u64);
-                b.set_message(format!("t = {t:.3} s of {duration} s"));
-            }
-        });
-        if let Some(b) = bar {
-            b.finish_and_clear();
-        }
-        let cl = result
-            .map_err(|e| CliError::check(anyhow::anyhow!("{}: closed loop: {e}", scenario.name)))?;
-        // The online planner's columns and stack changes are the run's (with object feedback,
-        // they differ from an off-line plan's).
-        let claims = run_claims(&cl, &settings);
-        let wall = cl.wall_time.as_secs_f64();
-        let mut summary = run_summary(&scenario, &cl.series, &cl.stack_events, &cl.hazards, wall);
-        summary["closed_loop"] = closed_loop_summary(&cl);
-        RunOutcome {
-            series: cl.series,
-            events: cl.stack_events,
-            claims,
-            summary,
-            wall,
-        }
+    let how = How {
+        planner_only: args.planner_only,
+        object_feedback: args.object_feedback,
+        duration: args.duration,
     };
+    let duration = match args.duration {
+        Some(d) => d,
+        None => scenario.planner()?.duration,
+    };
+    let bar = if args.planner_only {
+        None
+    } else {
+        progress_bar(args.quiet, duration)
+    };
+    let run = execute(&scenario, &how, &mut |t| {
+        if let Some(b) = &bar {
+            b.set_position((t * 1000.0).round() as u64);
+            b.set_message(format!("t = {t:.3} s of {duration} s"));
+        }
+    });
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    let run = run?;
+    let files = write_outcome(&scenario, &run, &out)?;
     let RunOutcome {
         series,
         events,
         claims,
-        mut summary,
+        summary,
         wall,
     } = run;
-    summary["claims"] = claims_json(&claims);
-    write_csv(&series, &out.join("timeseries.csv"))?;
-    let text = serde_json::to_string_pretty(&summary).map_err(CliError::input)?;
-    fs::write(out.join("summary.json"), text + "\n")
-        .with_context(|| format!("cannot write {}", out.join("summary.json").display()))
-        .map_err(CliError::input)?;
-    let files = report_files::write(&scenario, &series, &events, &claims, &summary, &out)?;
     if !args.quiet {
         let label = if args.planner_only {
             "planner"
@@ -167,6 +112,117 @@ pub fn run(args: &RunArgs) -> Result<ExitCode, CliError> {
         }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// What a run does: the planner alone or the closed loop, with or without object feedback,
+/// for the task or `duration` s.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct How {
+    /// The planner alone (Figs. 5-6), no simulation.
+    pub planner_only: bool,
+    /// Close the planner's loop on the simulated object pose.
+    pub object_feedback: bool,
+    /// The task duration (s), overriding the scenario's.
+    pub duration: Option<f64>,
+}
+
+/// Runs a scenario as `how` says; `progress` gets the simulated time of a closed loop.
+pub fn execute(
+    scenario: &Scenario,
+    how: &How,
+    progress: &mut dyn FnMut(f64),
+) -> Result<RunOutcome, CliError> {
+    scenario.require_determinate()?;
+    let mut planner = scenario.planner()?;
+    if let Some(d) = how.duration {
+        if !(d.is_finite() && d > 0.0) {
+            return Err(CliError::input(anyhow::anyhow!(
+                "--duration {d} is invalid: expected a positive number of seconds"
+            )));
+        }
+        planner.duration = d;
+    }
+    let settings = ClaimSettings::paper();
+    Ok(if how.planner_only {
+        let started = Instant::now();
+        let record = plan(
+            &scenario.model,
+            &scenario.grasp,
+            &planner,
+            &scenario.initial_state,
+            1,
+        )
+        .map_err(|e| CliError::check(anyhow::anyhow!("{}: planner: {e}", scenario.name)))?;
+        let wall = started.elapsed().as_secs_f64();
+        let claims = planner_claims(&record.series, &record.events, &settings);
+        let summary = run_summary(
+            scenario,
+            &record.series,
+            &record.events,
+            &record.hazards,
+            &claims,
+            wall,
+        );
+        RunOutcome {
+            series: record.series,
+            events: record.events,
+            claims,
+            summary,
+            wall,
+        }
+    } else {
+        let options = ClosedLoopOptions {
+            object_feedback: how.object_feedback.then_some(OBJECT_FEEDBACK_GAIN),
+            duration: how.duration,
+            ..ClosedLoopOptions::default()
+        };
+        let cl = closed_loop::run_reporting(scenario, &options, progress)
+            .map_err(|e| CliError::check(anyhow::anyhow!("{}: closed loop: {e}", scenario.name)))?;
+        // The online planner's columns and stack changes are the run's (with object feedback,
+        // they differ from an off-line plan's).
+        let claims = run_claims(&cl, &settings);
+        let wall = cl.wall_time.as_secs_f64();
+        let mut summary = run_summary(
+            scenario,
+            &cl.series,
+            &cl.stack_events,
+            &cl.hazards,
+            &claims,
+            wall,
+        );
+        summary["closed_loop"] = closed_loop_summary(&cl);
+        RunOutcome {
+            series: cl.series,
+            events: cl.stack_events,
+            claims,
+            summary,
+            wall,
+        }
+    })
+}
+
+/// Writes a run's files into `out`: timeseries.csv, summary.json, the figures and the report.
+pub fn write_outcome(
+    scenario: &Scenario,
+    run: &RunOutcome,
+    out: &Path,
+) -> Result<report_files::ReportFiles, CliError> {
+    fs::create_dir_all(out)
+        .with_context(|| format!("cannot create the output folder {}", out.display()))
+        .map_err(CliError::input)?;
+    write_csv(&run.series, &out.join("timeseries.csv"))?;
+    let text = serde_json::to_string_pretty(&run.summary).map_err(CliError::input)?;
+    fs::write(out.join("summary.json"), text + "\n")
+        .with_context(|| format!("cannot write {}", out.join("summary.json").display()))
+        .map_err(CliError::input)?;
+    report_files::write(
+        scenario,
+        &run.series,
+        &run.events,
+        &run.claims,
+        &run.summary,
+        out,
+    )
 }
 
 /// The closed loop's part of `summary.json`.
@@ -212,13 +268,17 @@ fn write_csv(series: &TimeSeries, path: &Path) -> Result<(), CliError> {
 }
 
 /// What a run leaves for its files and its text summary.
-struct RunOutcome {
-    series: TimeSeries,
-    events: Vec<StackEvent>,
-    claims: Vec<Claim>,
-    summary: Value,
+pub struct RunOutcome {
+    /// The time histories.
+    pub series: TimeSeries,
+    /// The stack changes.
+    pub events: Vec<StackEvent>,
+    /// The case study's claims on the run.
+    pub claims: Vec<Claim>,
+    /// `summary.json`, claims included.
+    pub summary: Value,
     /// The run's wall time (s).
-    wall: f64,
+    pub wall: f64,
 }
 
 /// The top level of `summary.json`: the stack events, the hazards (the planner's, and in a
@@ -228,6 +288,7 @@ fn run_summary(
     series: &TimeSeries,
     events: &[StackEvent],
     hazards: &HazardLog,
+    claims: &[Claim],
     wall: f64,
 ) -> Value {
     let mut finals = Map::new();
@@ -249,6 +310,7 @@ fn run_summary(
         "hazards": hazards_json(hazards),
         "final": Value::Object(finals),
         "wall_time_s": wall,
+        "claims": claims_json(claims),
     })
 }
 

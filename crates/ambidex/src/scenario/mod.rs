@@ -6,6 +6,7 @@ mod build;
 mod controller;
 mod error;
 pub mod file;
+mod overrides;
 mod planner;
 mod syntax;
 
@@ -16,6 +17,7 @@ use nalgebra::Vector3;
 pub use build::origin_placement;
 pub use error::ScenarioError;
 pub use file::ScenarioFile;
+pub use overrides::{apply_overrides, FieldOverride};
 
 use crate::grasp::{classify, Grasp, GraspClass, GraspKinematics, GraspSetupError, GraspState};
 use crate::model::Model;
@@ -55,6 +57,26 @@ impl Scenario {
     pub fn from_toml(text: &str, name: &str, base_dir: &Path) -> Result<Self, ScenarioError> {
         let file: ScenarioFile = syntax::parse_toml(text, name)?;
         build::build(file, name, base_dir)
+    }
+
+    /// [`Self::from_toml`] with fields overridden first (see [`FieldOverride`]); messages name
+    /// the scenario `name (with path = value, ...)`.
+    pub fn from_toml_with(
+        text: &str,
+        name: &str,
+        base_dir: &Path,
+        overrides: &[FieldOverride],
+    ) -> Result<Self, ScenarioError> {
+        if overrides.is_empty() {
+            return Self::from_toml(text, name, base_dir);
+        }
+        let text = apply_overrides(text, name, overrides)?;
+        let list: Vec<String> = overrides.iter().map(ToString::to_string).collect();
+        Self::from_toml(
+            &text,
+            &format!("{name} (with {})", list.join(", ")),
+            base_dir,
+        )
     }
 
     /// Reads and builds a scenario file.

@@ -1,0 +1,291 @@
+//! `ambidex sweep`: a scenario run over a grid of field values (each `--set` one axis of the
+//! grid), the runs spread over the cores, one table row per run.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use ambidex::scenario::{FieldOverride, Scenario, PAPER_SCENARIO};
+use anyhow::Context;
+use clap::Args;
+use rayon::prelude::*;
+
+use super::run::{execute, write_outcome, How, RunOutcome};
+use crate::cli_error::CliError;
+
+/// Arguments of `ambidex sweep`.
+#[derive(Debug, Args)]
+#[command(
+    after_help = "Each --set FIELD=V1,V2,... is one axis of the grid (FIELD a dotted TOML \
+path, [k] for the k-th table of an array: contacts[2].pad.stiffness; the values TOML, commas \
+inside [...] or \"...\" kept). Every combination runs. The table has one row per run: the values, \
+the claims met, the unmet ones, and for a closed loop the final object error, the largest |tau| \
+and the contact breaks. Exit code 1 if a run fails.\n\nExamples:\n  ambidex sweep --set \
+controller.kp=2e4,5e4,1e5 --set controller.kd=10,15\n  ambidex sweep --planner-only --set \
+planner.supervisor.transition_rate=10,20,40 --out out/mu"
+)]
+pub struct SweepArgs {
+    /// A scenario file (default: the built-in case study).
+    scenario: Option<PathBuf>,
+    /// FIELD=V1,V2,...: one axis of the grid.
+    #[arg(long = "set", required = true)]
+    set: Vec<String>,
+    /// Run the planner only (Figs. 5-6), no simulation.
+    #[arg(long)]
+    planner_only: bool,
+    /// Close the planner's loop on the simulated object pose.
+    #[arg(long)]
+    object_feedback: bool,
+    /// Override the task duration (s).
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Also write every run's files into DIR/run_K/ (as `ambidex run --out`) and the table as
+    /// DIR/sweep.md.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Worker threads (default: one per core). The table does not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
+}
+
+/// One axis of the grid: a field and its values.
+#[derive(Debug)]
+struct Axis {
+    path: String,
+    values: Vec<String>,
+}
+
+/// Runs `ambidex sweep`.
+pub fn run(args: &SweepArgs) -> Result<ExitCode, CliError> {
+    let (text, name, base) = scenario_text(args.scenario.as_deref())?;
+    let axes = args
+        .set
+        .iter()
+        .map(|s| axis(s, &name))
+        .collect::<Result<Vec<_>, _>>()?;
+    // Every point's scenario is built (and so checked) before any run starts.
+    let points: Vec<Vec<FieldOverride>> = grid(&axes);
+    let scenarios = points
+        .iter()
+        .map(|o| Scenario::from_toml_with(&text, &name, &base, o))
+        .collect::<Result<Vec<_>, _>>()?;
+    if args.threads == Some(0) {
+        return Err(CliError::input(anyhow::anyhow!(
+            "--threads 0 is invalid: expected at least one thread"
+        )));
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads.unwrap_or(0))
+        .build()
+        .map_err(|e| CliError::input(anyhow::anyhow!("cannot start the worker threads: {e}")))?;
+    let how = How {
+        planner_only: args.planner_only,
+        object_feedback: args.object_feedback,
+        duration: args.duration,
+    };
+    // Each run is independent and deterministic; `collect` keeps the grid's order.
+    let outcomes: Vec<Result<RunOutcome, CliError>> = pool.install(|| {
+        scenarios
+            .par_iter()
+            .map(|s| execute(s, &how, &mut |_| {}))
+            .collect()
+    });
+    let table = table(&axes, &points, &outcomes);
+    println!("{table}");
+    if let Some(out) = &args.out {
+        for (k, (scenario, outcome)) in scenarios.iter().zip(&outcomes).enumerate() {
+            if let Ok(run) = outcome {
+                write_outcome(scenario, run, &out.join(format!("run_{k}")))?;
+            }
+        }
+        std::fs::write(out.join("sweep.md"), table + "\n")
+            .with_context(|| format!("cannot write {}", out.join("sweep.md").display()))
+            .map_err(CliError::input)?;
+    }
+    Ok(if outcomes.iter().all(Result::is_ok) {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
+
+/// The scenario's text, its name for messages and the folder its relative paths start from.
+fn scenario_text(path: Option<&Path>) -> Result<(String, String, PathBuf), CliError> {
+    Ok(match path {
+        None => (
+            PAPER_SCENARIO.to_string(),
+            "scenarios/paper.toml (built in)".to_string(),
+            PathBuf::from("."),
+        ),
+        Some(p) => {
+            let name = p.display().to_string();
+            let text = std::fs::read_to_string(p).map_err(|e| {
+                CliError::input(anyhow::anyhow!(
+                    "{name}: cannot read the scenario: {e} (expected a readable UTF-8 TOML file; check the path)"
+                ))
+            })?;
+            let base = p.parent().unwrap_or(Path::new(".")).to_path_buf();
+            (text, name, base)
+        }
+    })
+}
+
+/// Parses `FIELD=V1,V2,...` (commas inside brackets or quotes belong to a value).
+fn axis(text: &str, file: &str) -> Result<Axis, CliError> {
+    let whole = FieldOverride::parse(text, file)?;
+    let values = split_values(&whole.value);
+    if values.iter().any(|v| v.is_empty()) {
+        return Err(CliError::input(anyhow::anyhow!(
+            "--set {text}: an empty value; expected FIELD=V1,V2,... with a TOML value between every two commas"
+        )));
+    }
+    Ok(Axis {
+        path: whole.path,
+        values,
+    })
+}
+
+/// The top-level comma-separated items of `text`.
+fn split_values(text: &str) -> Vec<String> {
+    let (mut out, mut current, mut depth, mut quoted) = (Vec::new(), String::new(), 0i32, false);
+    for c in text.chars() {
+        match c {
+            '"' => quoted = !quoted,
+            '[' | '{' if !quoted => depth += 1,
+            ']' | '}' if !quoted => depth -= 1,
+            ',' if !quoted && depth == 0 => {
+                out.push(current.trim().to_string());
+                current.clear();
+                continue;
+            }
+            _ => {}
+        }
+        current.push(c);
+    }
+    out.push(current.trim().to_string());
+    out
+}
+
+/// Every combination of the axes' values, the last axis varying fastest.
+fn grid(axes: &[Axis]) -> Vec<Vec<FieldOverride>> {
+    axes.iter().fold(vec![Vec::new()], |points, axis| {
+        points
+            .iter()
+            .flat_map(|p| {
+                axis.values.iter().map(move |v| {
+                    let mut q = p.clone();
+                    q.push(FieldOverride {
+                        path: axis.path.clone(),
+                        value: v.clone(),
+                    });
+                    q
+                })
+            })
+            .collect()
+    })
+}
+
+/// The table, Markdown: one row per run.
+fn table(
+    axes: &[Axis],
+    points: &[Vec<FieldOverride>],
+    outcomes: &[Result<RunOutcome, CliError>],
+) -> String {
+    let mut header: Vec<String> = vec!["run".into()];
+    header.extend(axes.iter().map(|a| a.path.clone()));
+    header.extend(
+        [
+            "claims met",
+            "claims not met",
+            "final object error",
+            "largest torque",
+            "contact breaks",
+            "wall",
+        ]
+        .map(String::from),
+    );
+    let mut out = format!(
+        "| {} |\n|{}\n",
+        header.join(" | "),
+        " --- |".repeat(header.len())
+    );
+    for (k, (point, outcome)) in points.iter().zip(outcomes).enumerate() {
+        let mut row = vec![k.to_string()];
+        row.extend(point.iter().map(|o| o.value.clone()));
+        match outcome {
+            Ok(run) => row.extend(result_cells(run)),
+            Err(e) => {
+                row.push("-".into());
+                row.push(format!("run failed: {e}").replace('|', "/"));
+                row.extend(["-", "-", "-", "-"].map(String::from));
+            }
+        }
+        out += &format!("| {} |\n", row.join(" | "));
+    }
+    out
+}
+
+/// A finished run's cells: claims met, the unmet figures, and for a closed loop the final
+/// object error, the largest |τ| and the contact breaks; the wall time.
+fn result_cells(run: &RunOutcome) -> Vec<String> {
+    let met = run.claims.iter().filter(|c| c.pass).count();
+    let unmet: Vec<&str> = run
+        .claims
+        .iter()
+        .filter(|c| !c.pass)
+        .map(|c| c.figure)
+        .collect();
+    let cl = run.summary.get("closed_loop");
+    let number = |key: &str| cl.and_then(|c| c[key].as_f64());
+    vec![
+        format!("{met}/{}", run.claims.len()),
+        if unmet.is_empty() {
+            "-".into()
+        } else {
+            unmet.join(", ")
+        },
+        match (
+            number("final_object_error_pos"),
+            number("final_object_error_ori"),
+        ) {
+            (Some(p), Some(o)) => format!("{:.3} mm, {:.3} mrad", 1e3 * p, 1e3 * o),
+            _ => "-".into(),
+        },
+        number("max_abs_tau_overall").map_or("-".into(), |t| format!("{t:.3} N m")),
+        cl.and_then(|c| c["contact_breaks"].as_array())
+            .map_or("-".into(), |b| b.len().to_string()),
+        format!("{:.3} s", run.wall),
+    ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn values_split_at_top_level_commas_only() {
+        assert_eq!(split_values("1,2e4, 3"), ["1", "2e4", "3"]);
+        assert_eq!(
+            split_values("[0.0, 0.1], [1, 2],\"a,b\""),
+            ["[0.0, 0.1]", "[1, 2]", "\"a,b\""]
+        );
+    }
+
+    #[test]
+    fn the_grid_is_every_combination_last_axis_fastest() {
+        let axes = [
+            Axis {
+                path: "a".into(),
+                values: vec!["1".into(), "2".into()],
+            },
+            Axis {
+                path: "b".into(),
+                values: vec!["x".into(), "y".into(), "z".into()],
+            },
+        ];
+        let points: Vec<String> = grid(&axes)
+            .iter()
+            .map(|p| p.iter().map(|o| o.value.as_str()).collect())
+            .collect();
+        assert_eq!(points, ["1x", "1y", "1z", "2x", "2y", "2z"]);
+    }
+}
