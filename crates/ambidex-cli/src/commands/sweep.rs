@@ -66,7 +66,7 @@ pub fn run(args: &SweepArgs) -> Result<ExitCode, CliError> {
     let points: Vec<Vec<FieldOverride>> = grid(&axes);
     let scenarios = points
         .iter()
-        .map(|o| Scenario::from_toml_with(&text, &name, &base, o))
+        .map(|o| Scenario::from_toml_with(&text, &name, &base, o).map_err(CliError::from))
         .collect::<Result<Vec<_>, _>>()?;
     if args.threads == Some(0) {
         return Err(CliError::input(anyhow::anyhow!(
