@@ -306,6 +306,11 @@ fn a_bad_sweep_names_the_field_and_the_fix() {
         ("controller.kp=1,,2", &["an empty value"][..]),
         ("controller.kp", &["PATH=VALUE"][..]),
         ("controller.kp=fast", &["a TOML value"][..]),
+        (
+            "planner.supervisor.transition_profile=\"smooth\"",
+            &["transition_profile = \"smooth\" is invalid"][..],
+        ),
+        ("simulation.step=-1", &["simulation.step = -1"][..]),
     ] {
         let out = Command::new(env!("CARGO_BIN_EXE_ambidex"))
             .args(["sweep", "--planner-only", "--set", set])

@@ -4,6 +4,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+use std::path::Path;
 use std::sync::OnceLock;
 
 mod common;
@@ -11,7 +12,7 @@ mod common;
 use ambidex::control::sampled_stability::sampled_stability;
 use ambidex::control::{Measurement, Reference, TipForce};
 use ambidex::planner::{plan, PlanRecord};
-use ambidex::scenario::Scenario;
+use ambidex::scenario::{FieldOverride, Scenario, PAPER_SCENARIO};
 use ambidex::sim::closed_loop::{run, ClosedLoopOptions, ClosedLoopRecord};
 use ambidex::sim::{forward, SimData, SimState};
 use common::allocations_in;
@@ -167,7 +168,7 @@ fn every_contact_holds() {
 }
 
 #[test]
-#[ignore = "the plan's start, not the controller: the sliding task (71) and the manipulability task (73) enter with rho(t) = 1 - exp(-mu t) of (38), whose slope at t = 0 is mu = 20/s, so the planned tip acceleration steps at once to mu times the tasks' full-gain rate (for tip 4: 73.5/s x 18 mm x 20/s = 26 m/s^2); finger 4's pad, compressed by only 0.2 mm (f_d = 0.2 N), is unloaded by the fingers' lag: f_n4 = 0 from t = 4 to 12 ms while the pad still touches (no ContactLost). Either task alone does it, the frictionless-equilibrium task and the constraint term alone do not (checked). After 20 ms every f_n stays above 0.075 N (next test)."]
+#[ignore = "the plan's start, not the controller: the sliding task (71) and the manipulability task (73) enter with rho(t) = 1 - exp(-mu t) of (38), whose slope at t = 0 is mu = 20/s, so the planned tip acceleration steps at once to mu times the tasks' full-gain rate (for tip 4: 73.5/s x 18 mm x 20/s = 26 m/s^2); finger 4's pad, compressed by only 0.2 mm (f_d = 0.2 N), is unloaded by the fingers' lag: f_n4 = 0 from t = 4 to 12 ms while the pad still touches (no ContactLost). Either task alone does it, the frictionless-equilibrium task and the constraint term alone do not (checked). After 20 ms every f_n stays above 0.075 N (next tests); the critically damped transition profile removes the step (the next test), but the case study keeps the paper's (38)."]
 fn no_normal_force_ever_vanishes() {
     let r = runs();
     for (name, rec) in [
@@ -184,6 +185,38 @@ fn no_normal_force_ever_vanishes() {
             );
         }
     }
+}
+
+#[test]
+fn with_critically_damped_transitions_no_normal_force_ever_vanishes() {
+    // The previous test's cause removed: ρ_h critically damped (ρ̇ continuous, 0 at t = 0), so
+    // the planned accelerations rise from zero instead of stepping, and no pad is unloaded.
+    let profile = FieldOverride {
+        path: "planner.supervisor.transition_profile".into(),
+        value: "\"critically_damped\"".into(),
+    };
+    let s = Scenario::from_toml_with(PAPER_SCENARIO, "paper", Path::new("."), &[profile]).unwrap();
+    let rec = run(&s, &ClosedLoopOptions::default()).unwrap();
+    assert!(rec.contact_breaks.is_empty(), "{:?}", rec.contact_breaks);
+    for i in 1..=4 {
+        let least = column(&rec, &format!("f_n_{i}"))
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min);
+        assert!(least > 0.02, "finger {i}'s normal force reached {least}");
+    }
+    // The largest planned joint acceleration over the first planner step, against the
+    // paper's profile (both recorded at the planner's 1 kHz).
+    let first_step = |series: &ambidex::record::TimeSeries| {
+        (1..=14)
+            .map(|j| {
+                let v = series.column(&format!("qdot_{j}")).unwrap();
+                (v[1] - v[0]).abs() / 1e-3
+            })
+            .fold(0.0, f64::max)
+    };
+    let (smooth, paper) = (first_step(&rec.series), first_step(&runs().offline.series));
+    assert!(smooth < 0.02 * paper, "{smooth} vs (38)'s {paper} rad/s²");
 }
 
 #[test]

@@ -16,6 +16,7 @@ use ambidex::model::Model;
 use ambidex::planner::tasks::{SecondaryTask, TaskContext};
 use ambidex::planner::{
     plan, ObjectTrajectory, Planner, PlannerError, PriorityScheme, SupervisorSettings,
+    TransitionProfile,
 };
 use ambidex::scenario::{Scenario, PAPER_SCENARIO};
 use ambidex::sim::closed_loop::{run, run_with, ClosedLoopError, ClosedLoopOptions, LoopParts};
@@ -255,6 +256,7 @@ fn cartesian_pair() -> (Model, Grasp, GraspState, Planner) {
             remove_threshold: 1.0,
             insert_threshold: 0.1,
             transition_rate: 20.0,
+            transition_profile: TransitionProfile::Exponential,
         },
         tasks: Vec::new(),
         constraints: Vec::new(),

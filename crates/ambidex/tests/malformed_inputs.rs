@@ -831,3 +831,36 @@ fn tiny_and_huge_numbers_are_printed_short() {
     let text = paper_with("stiffness = 1000.0", "stiffness = -1e300");
     scenario_message(&text, &["contacts[0].pad.stiffness = -1e300 is invalid"]);
 }
+
+#[test]
+fn planner_scheme_names_are_checked() {
+    // The planner's tables are checked when the planner is built.
+    let planner_message = |text: &str, parts: &[&str]| {
+        let s = match Scenario::from_toml(text, "bad.toml", &fixtures()) {
+            Ok(s) => s,
+            Err(e) => panic!("{e}"),
+        };
+        let msg = match s.planner() {
+            Ok(_) => panic!("the planner was built"),
+            Err(e) => e.to_string(),
+        };
+        for p in parts {
+            assert!(msg.contains(p), "{p:?} missing from: {msg}");
+        }
+    };
+    planner_message(
+        &paper_with(
+            "transition_rate = 20.0",
+            "transition_rate = 20.0\ntransition_profile = \"smooth\"",
+        ),
+        &[
+            "bad.toml",
+            "planner.supervisor.transition_profile = \"smooth\"",
+            "\"critically_damped\"",
+        ],
+    );
+    planner_message(
+        &paper_with("priority = \"successive\"", "priority = \"nested\""),
+        &["bad.toml", "planner.priority = \"nested\"", "\"augmented\""],
+    );
+}

@@ -97,7 +97,11 @@ fn phases(s: &Scenario, p: &Planner, st: &PlannerState) -> String {
     let mut tasks = st.tasks.clone();
     let (a, _) = allocations(|| {
         for t in &mut tasks {
-            t.advance(p.supervisor.transition_rate, p.period);
+            t.advance(
+                p.supervisor.transition_rate,
+                p.supervisor.transition_profile,
+                p.period,
+            );
         }
     });
     out.push(format!("TaskStatus::advance: {a}"));

@@ -25,7 +25,7 @@ use ambidex::planner::tasks::{
 };
 use ambidex::planner::{
     plan, MainTaskQr, ObjectTrajectory, Planner, PlannerState, PlannerWorkspace, PriorityScheme,
-    RowSpace, StepReport, SupervisorSettings, RANK_TOLERANCE,
+    RowSpace, StepReport, SupervisorSettings, TransitionProfile, RANK_TOLERANCE,
 };
 use ambidex::scenario::Scenario;
 use ambidex::spatial::Placement;
@@ -1298,6 +1298,7 @@ fn priority_planner(
         remove_threshold: f64::INFINITY,
         insert_threshold: -1.0,
         transition_rate: 10.0,
+        transition_profile: TransitionProfile::Exponential,
     };
     p.tasks = vec![
         Box::new(FrictionlessEquilibrium::new(false, true, 30.0 * scale[0])),
@@ -1668,6 +1669,7 @@ fn pinch_planner(
             remove_threshold: 1e-3,
             insert_threshold: 1e-4,
             transition_rate: mu,
+            transition_profile: TransitionProfile::Exponential,
         },
         tasks: vec![
             Box::new(JointTask {

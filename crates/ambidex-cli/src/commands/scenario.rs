@@ -54,9 +54,7 @@ pub fn run(args: &ScenarioArgs) -> Result<ExitCode, CliError> {
     match &args.command {
         ScenarioCommand::Validate { file } => {
             let s = load_scenario(Some(file))?;
-            if s.file.planner.is_some() {
-                s.planner()?;
-            }
+            s.validate()?;
             println!(
                 "{}: ok ({} joints, {} fingers, {} free contact variables)",
                 file.display(),

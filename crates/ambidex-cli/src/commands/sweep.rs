@@ -66,8 +66,12 @@ pub fn run(args: &SweepArgs) -> Result<ExitCode, CliError> {
     let points: Vec<Vec<FieldOverride>> = grid(&axes);
     let scenarios = points
         .iter()
-        .map(|o| Scenario::from_toml_with(&text, &name, &base, o).map_err(CliError::from))
-        .collect::<Result<Vec<_>, _>>()?;
+        .map(|o| {
+            let s = Scenario::from_toml_with(&text, &name, &base, o)?;
+            s.validate()?;
+            Ok(s)
+        })
+        .collect::<Result<Vec<_>, CliError>>()?;
     if args.threads == Some(0) {
         return Err(CliError::input(anyhow::anyhow!(
             "--threads 0 is invalid: expected at least one thread"

@@ -10,7 +10,7 @@ use super::main_task_qr::MainTaskQr;
 use super::row_space::RowSpace;
 use super::tasks::{SecondaryTask, TaskContext};
 use super::trajectory::ObjectTrajectory;
-use super::transition::TaskStatus;
+use super::transition::{TaskStatus, TransitionProfile};
 use crate::grasp::{Grasp, GraspKinematics, GraspState};
 use crate::hazards::{HazardPolicy, HazardStop, OnHazard};
 use crate::kinematics::MotionSpace;
@@ -47,6 +47,8 @@ pub struct SupervisorSettings {
     pub insert_threshold: f64,
     /// μ of (38) (1/s); 0: instant switching.
     pub transition_rate: f64,
+    /// The shape of ρ_h: the paper's exponential (38) or critically damped.
+    pub transition_profile: TransitionProfile,
 }
 
 /// How a secondary task is placed below the tasks above it.
@@ -381,7 +383,11 @@ impl Planner {
             }
         }
         for s in &mut st.tasks {
-            s.advance(self.supervisor.transition_rate, self.period);
+            s.advance(
+                self.supervisor.transition_rate,
+                self.supervisor.transition_profile,
+                self.period,
+            );
         }
         st.t += self.period;
         Ok(report)

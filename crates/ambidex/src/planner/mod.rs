@@ -21,4 +21,4 @@ pub use main_task_qr::MainTaskQr;
 pub use plan::{log_step_hazards, plan, plan_columns, PlanRecord, PlanRow};
 pub use row_space::RowSpace;
 pub use trajectory::ObjectTrajectory;
-pub use transition::TaskStatus;
+pub use transition::{TaskStatus, TransitionProfile};

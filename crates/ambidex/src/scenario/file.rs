@@ -324,7 +324,7 @@ fn one() -> f64 {
 }
 
 /// The task supervisor.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SupervisorSection {
     /// C̄ of (33): remove a task when the predicted cost reaches it.
@@ -333,6 +333,14 @@ pub struct SupervisorSection {
     pub insert_threshold: f64,
     /// μ of (38) (1/s); 0 switches instantly.
     pub transition_rate: f64,
+    /// "exponential" (the paper's (38), the default) or "critically_damped" (ρ̇ continuous
+    /// too).
+    #[serde(default = "exponential")]
+    pub transition_profile: String,
+}
+
+fn exponential() -> String {
+    "exponential".to_string()
 }
 
 /// A secondary task.

@@ -99,6 +99,23 @@ impl Scenario {
         )
     }
 
+    /// Builds the parts of every table the file has (the planner; the controller; the
+    /// simulated world and its timing), so each is checked: the first error found. A file
+    /// without `[planner]` (or `[controller]`, `[simulation]`) is valid for what needs only
+    /// the grasp (`ambidex classify`); a run asks for the missing table itself.
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        if self.file.planner.is_some() {
+            self.planner()?;
+        }
+        if self.file.controller.is_some() {
+            self.controller()?;
+        }
+        if self.file.simulation.is_some() {
+            self.world()?;
+        }
+        Ok(())
+    }
+
     /// The kinematic classification of the initial grasp (Section II-C).
     pub fn initial_class(&self) -> Result<GraspClass, ScenarioError> {
         let mut gk = GraspKinematics::new(&self.model, &self.grasp);

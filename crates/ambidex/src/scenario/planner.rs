@@ -9,7 +9,9 @@ use crate::planner::constraints::{Constraint, FingerCollision, FingerPoints, Joi
 use crate::planner::tasks::{
     FrictionlessEquilibrium, Manipulability, ManipulabilityIndex, SecondaryTask, SymmetricPlacement,
 };
-use crate::planner::{ObjectTrajectory, Planner, PriorityScheme, SupervisorSettings};
+use crate::planner::{
+    ObjectTrajectory, Planner, PriorityScheme, SupervisorSettings, TransitionProfile,
+};
 
 impl Scenario {
     /// The planner (39) the scenario describes, every value checked.
@@ -90,6 +92,17 @@ impl Scenario {
                 ))
             }
         };
+        let transition_profile = match s.transition_profile.as_str() {
+            "exponential" => TransitionProfile::Exponential,
+            "critically_damped" => TransitionProfile::CriticallyDamped,
+            other => {
+                return Err(c.invalid(
+                    "planner.supervisor.transition_profile",
+                    format!("\"{other}\""),
+                    "\"exponential\" (the paper's (38)) or \"critically_damped\"",
+                ))
+            }
+        };
         Ok(Planner {
             priority,
             period: p.period,
@@ -103,6 +116,7 @@ impl Scenario {
                 remove_threshold: s.remove_threshold,
                 insert_threshold: s.insert_threshold,
                 transition_rate: s.transition_rate,
+                transition_profile,
             },
             tasks,
             constraints,
