@@ -864,3 +864,49 @@ fn planner_scheme_names_are_checked() {
         &["bad.toml", "planner.priority = \"nested\"", "\"augmented\""],
     );
 }
+
+#[test]
+fn joint_limit_ranges_are_one_range_or_a_margin() {
+    let planner_error = |text: &str| match Scenario::from_toml(text, "bad.toml", &fixtures()) {
+        Ok(s) => match s.planner() {
+            Ok(_) => panic!("the planner was built"),
+            Err(e) => e.to_string(),
+        },
+        Err(e) => panic!("{e}"),
+    };
+    let both = planner_error(&paper_with(
+        "lower = -1.6\n",
+        "lower = -1.6\nmargin = 0.1\n",
+    ));
+    assert!(
+        both.contains("margin = 0.1") && both.contains("either lower and upper"),
+        "{both}"
+    );
+    let neither = planner_error(&paper_with("lower = -1.6\nupper = 1.6\n", ""));
+    assert!(neither.contains("lower = (none)"), "{neither}");
+    let wide = planner_error(&paper_with("lower = -1.6\nupper = 1.6\n", "margin = 2.0\n"));
+    assert!(
+        wide.contains("less than half of joint 'j1''s range [-1.74, 1.74]"),
+        "{wide}"
+    );
+    // A margin gives each joint its own safe range: 0.14 rad inside ±1.74 is the paper's ±1.6,
+    // so the first 0.1 s of the plan (the joint-limit cost rises at 20 ms) is the same.
+    let cost = |text: &str| {
+        let s = Scenario::from_toml(text, "margin.toml", &fixtures()).unwrap();
+        let mut p = s.planner().unwrap();
+        p.duration = 0.1;
+        let r = ambidex::planner::plan(&s.model, &s.grasp, &p, &s.initial_state, 1).unwrap();
+        r.series.column("cost_joint_limits").unwrap()
+    };
+    let (paper, margin) = (
+        cost(PAPER_SCENARIO),
+        cost(&paper_with(
+            "lower = -1.6\nupper = 1.6\n",
+            "margin = 0.14\n",
+        )),
+    );
+    assert!(paper.iter().copied().fold(0.0, f64::max) > 1e-3);
+    for (a, b) in paper.iter().zip(&margin) {
+        assert!((a - b).abs() < 1e-9, "{a} vs {b}");
+    }
+}

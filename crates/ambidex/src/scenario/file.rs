@@ -386,10 +386,18 @@ pub enum TaskSection {
 pub enum ConstraintSection {
     /// Joint limits (75).
     JointLimits {
-        /// Safe lower bound q̲ (rad), all joints.
-        lower: f64,
+        /// Safe lower bound q̲ (rad), all joints (the paper's); with `upper`, instead of
+        /// `margin`.
+        #[serde(default)]
+        lower: Option<f64>,
         /// Safe upper bound q̄ (rad), all joints.
-        upper: f64,
+        #[serde(default)]
+        upper: Option<f64>,
+        /// Instead of `lower` and `upper`: each joint's safe range is its own mechanical range
+        /// shrunk by this margin at both ends (rad, or m for a prismatic joint), for robots
+        /// whose joints have different limits.
+        #[serde(default)]
+        margin: Option<f64>,
         /// δ of (75).
         delta: f64,
         /// k_j of (75).

@@ -292,6 +292,64 @@ impl Scenario {
         })
     }
 
+    /// The safe ranges [q̲_j, q̄_j] of (75) per joint: the paper's `lower`/`upper` for every
+    /// joint, or each joint's mechanical range shrunk by `margin` at both ends.
+    fn safe_ranges(
+        &self,
+        c: &Check,
+        field: &str,
+        lower: Option<f64>,
+        upper: Option<f64>,
+        margin: Option<f64>,
+    ) -> Result<(Vec<f64>, Vec<f64>), ScenarioError> {
+        let n = self.model.nq();
+        match (lower, upper, margin) {
+            (Some(lower), Some(upper), None) => {
+                c.finite(format!("{field}.lower"), lower)?;
+                c.finite(format!("{field}.upper"), upper)?;
+                if lower >= upper {
+                    return Err(c.invalid(
+                        format!("{field}.lower"),
+                        lower,
+                        format!("a value below upper = {upper}"),
+                    ));
+                }
+                Ok((vec![lower; n], vec![upper; n]))
+            }
+            (None, None, Some(margin)) => {
+                c.positive(format!("{field}.margin"), margin)?;
+                let mut ranges = (Vec::with_capacity(n), Vec::with_capacity(n));
+                for j in &self.model.joints {
+                    let l = &j.limits;
+                    if l.upper - l.lower <= 2.0 * margin {
+                        return Err(c.invalid(
+                            format!("{field}.margin"),
+                            margin,
+                            format!(
+                                "less than half of joint '{}''s range [{}, {}]",
+                                j.name, l.lower, l.upper
+                            ),
+                        ));
+                    }
+                    ranges.0.push(l.lower + margin);
+                    ranges.1.push(l.upper - margin);
+                }
+                Ok(ranges)
+            }
+            _ => Err(c.invalid(
+                field,
+                format!(
+                    "lower = {}, upper = {}, margin = {}",
+                    opt(lower),
+                    opt(upper),
+                    opt(margin)
+                ),
+                "either lower and upper (one safe range for every joint, the paper's) or \
+                 margin (each joint's own limits shrunk by it)",
+            )),
+        }
+    }
+
     fn constraint(
         &self,
         c: &Check,
@@ -303,26 +361,18 @@ impl Scenario {
             ConstraintSection::JointLimits {
                 lower,
                 upper,
+                margin,
                 delta,
                 k: kj,
                 weight,
             } => {
-                c.finite(format!("{field}.lower"), *lower)?;
-                c.finite(format!("{field}.upper"), *upper)?;
-                if lower >= upper {
-                    return Err(c.invalid(
-                        format!("{field}.lower"),
-                        lower,
-                        format!("a value below upper = {upper}"),
-                    ));
-                }
                 c.positive(format!("{field}.delta"), *delta)?;
                 c.positive(format!("{field}.k"), *kj)?;
                 c.positive(format!("{field}.weight"), *weight)?;
-                let n = self.model.nq();
+                let (lower, upper) = self.safe_ranges(c, &field, *lower, *upper, *margin)?;
                 Box::new(JointLimitCost {
-                    lower: vec![*lower; n],
-                    upper: vec![*upper; n],
+                    lower,
+                    upper,
                     delta: *delta,
                     k: *kj,
                     weight: *weight,
@@ -366,4 +416,9 @@ fn joint_names(s: &Scenario) -> String {
         .map(|j| j.name.as_str())
         .collect::<Vec<_>>()
         .join(", ")
+}
+
+/// An optional number for a message ("(none)" when absent).
+fn opt(x: Option<f64>) -> String {
+    x.map_or("(none)".into(), |v| v.to_string())
 }
