@@ -892,11 +892,15 @@ fn joint_limit_ranges_are_one_range_or_a_margin() {
     // A margin gives each joint its own safe range: 0.14 rad inside ±1.74 is the paper's ±1.6,
     // so the first 0.1 s of the plan (the joint-limit cost rises at 20 ms) is the same.
     let cost = |text: &str| {
-        let s = Scenario::from_toml(text, "margin.toml", &fixtures()).unwrap();
-        let mut p = s.planner().unwrap();
+        let s =
+            Scenario::from_toml(text, "margin.toml", &fixtures()).unwrap_or_else(|e| panic!("{e}"));
+        let mut p = s.planner().unwrap_or_else(|e| panic!("{e}"));
         p.duration = 0.1;
-        let r = ambidex::planner::plan(&s.model, &s.grasp, &p, &s.initial_state, 1).unwrap();
-        r.series.column("cost_joint_limits").unwrap()
+        let r = ambidex::planner::plan(&s.model, &s.grasp, &p, &s.initial_state, 1)
+            .unwrap_or_else(|e| panic!("{e}"));
+        r.series
+            .column("cost_joint_limits")
+            .unwrap_or_else(|| panic!("no cost column"))
     };
     let (paper, margin) = (
         cost(PAPER_SCENARIO),
