@@ -363,49 +363,103 @@ fn numbers(doc: &Value, key: &str) -> Vec<f64> {
     }
 }
 
+/// The rows of a JSON matrix.
+fn matrix(doc: &Value, key: &str) -> Vec<Vec<f64>> {
+    match doc[key].as_array() {
+        Some(rows) => rows
+            .iter()
+            .map(|r| match r.as_array() {
+                Some(row) => row.iter().filter_map(Value::as_f64).collect(),
+                None => panic!("{key}: a row is not an array: {doc}"),
+            })
+            .collect(),
+        None => panic!("no matrix {key:?} in {doc}"),
+    }
+}
+
 #[test]
 fn dynamics_inverse_dynamics_and_armature() {
-    let urdf = fixture("two_link.urdf");
+    // mixed_joints.urdf with its <joint> elements in reverse order: children come before
+    // their parents in the file, so the file order (the user's) is not the model's (parents
+    // first) and a mapping mistake permutes the per-joint values below.
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../tools/crosscheck/fixtures/mixed_joints.urdf"),
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let (head, rest) = text.split_at(text.find("<joint").unwrap_or(0));
+    let (joints, others): (Vec<&str>, Vec<&str>) = rest
+        .split_inclusive("</joint>")
+        .partition(|part| part.contains("<joint"));
+    let reversed: String = joints
+        .iter()
+        .rev()
+        .map(|j| format!("{}\n", j.trim()))
+        .collect();
+    let urdf = write_file(
+        "dynamics_armature",
+        "reversed.urdf",
+        format!("{head}{reversed}{}", others.concat()).as_bytes(),
+    );
+    let names = json_output(&["fk", "--urdf", s(&urdf), "--q=0,0,0,0,0,0"])["joints"].clone();
+    assert_eq!(
+        names,
+        serde_json::json!(["c_lift", "y_roll", "a_side", "b_tilt", "m_spin", "z_slide"])
+    );
     let base = [
         "dynamics",
         "--urdf",
         s(&urdf),
-        "--q=0.3,-0.7",
-        "--v=0.4,-1.1",
+        "--q=0.3,-0.7,0.2,0.05,1.1,-0.4",
+        "--v=0.4,-1.1,0.3,0.2,-0.6,0.9",
     ];
+    let a = [1.5, -2.0, 0.7, -0.3, 2.2, 1.1];
+    let armature = [0.01, 0.02, 0.03, 0.04, 0.05, 0.06];
+    let a_arg = "--a=1.5,-2.0,0.7,-0.3,2.2,1.1";
     let with = |extra: &[&str]| json_output(&[&base[..], extra].concat());
-    let plain = with(&["--a=1.5,-2.0"]);
-    let armed = with(&["--a=1.5,-2.0", "--armature=0.25,0.5"]);
+    let plain = with(&[a_arg]);
+    let armed = with(&[a_arg, "--armature=0.01,0.02,0.03,0.04,0.05,0.06"]);
     assert!(with(&[]).get("tau").is_none(), "tau without --a");
-    let a = [1.5, -2.0];
-    for (doc, armature) in [(&plain, [0.0, 0.0]), (&armed, [0.25, 0.5])] {
-        let m: Vec<Vec<f64>> = (0..2)
-            .map(|r| match doc["mass_matrix"][r].as_array() {
-                Some(row) => row.iter().filter_map(Value::as_f64).collect(),
-                None => panic!("mass_matrix row {r}: {doc}"),
-            })
-            .collect();
-        let (bias, tau) = (numbers(doc, "bias"), numbers(doc, "tau"));
-        for i in 0..2 {
-            // τ = M a + b, M carrying the armature on its diagonal.
-            let ma: f64 = (0..2).map(|k| m[i][k] * a[k]).sum();
+    let (m0, tau0) = (matrix(&plain, "mass_matrix"), numbers(&plain, "tau"));
+    for doc in [&plain, &armed] {
+        let (m, bias, tau) = (
+            matrix(doc, "mass_matrix"),
+            numbers(doc, "bias"),
+            numbers(doc, "tau"),
+        );
+        for i in 0..6 {
+            // τ = M a + b.
+            let ma: f64 = (0..6).map(|k| m[i][k] * a[k]).sum();
             assert!((tau[i] - ma - bias[i]).abs() < 1e-12, "{doc}");
-            let m0 = plain["mass_matrix"][i][i].as_f64().unwrap_or(f64::NAN);
-            assert!((m[i][i] - m0 - armature[i]).abs() < 1e-15, "{doc}");
         }
         assert_eq!(bias, numbers(&plain, "bias"), "armature changed the bias");
-        assert_eq!(
-            m[0][1],
-            plain["mass_matrix"][0][1].as_f64().unwrap_or(f64::NAN)
+    }
+    // Joint k's armature (file order) on M's k-th diagonal entry and in τ_k only.
+    let (m1, tau1) = (matrix(&armed, "mass_matrix"), numbers(&armed, "tau"));
+    for i in 0..6 {
+        for k in 0..6 {
+            let expected = if i == k { armature[i] } else { 0.0 };
+            assert!(
+                (m1[i][k] - m0[i][k] - expected).abs() < 1e-15,
+                "M[{i}][{k}]"
+            );
+        }
+        assert!(
+            (tau1[i] - tau0[i] - armature[i] * a[i]).abs() < 1e-12,
+            "tau[{i}]"
         );
     }
     bad_input(
-        &[&base[..], &["--armature=0.1,-0.2"]].concat(),
-        &["--armature", "joint 'j2'", "armature = -0.2", ">= 0"],
+        &[&base[..], &["--armature=0.1,-0.2,0,0,0,0"]].concat(),
+        &["--armature", "joint 'y_roll'", "armature = -0.2", ">= 0"],
+    );
+    bad_input(
+        &[&base[..], &["--armature", "-0.1,0,0,0,0,0"]].concat(),
+        &["--armature", "joint 'c_lift'", ">= 0"],
     );
     bad_input(
         &[&base[..], &["--armature=0.1"]].concat(),
-        &["--armature has 1 values", "2 movable joints"],
+        &["--armature has 1 values", "6 movable joints"],
     );
     bad_input(&[&base[..], &["--a=1,2,3"]].concat(), &["--a has 3 values"]);
 }

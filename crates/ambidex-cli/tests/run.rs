@@ -284,6 +284,8 @@ fn a_sweep_runs_every_combination_in_grid_order_whatever_the_thread_count() {
     // are not the softer one's.
     let results = |row: &str| row.split('|').skip(4).collect::<Vec<_>>().join("|");
     assert_ne!(results(&rows[0]), results(&rows[2]), "{rows:#?}");
+    // ... and so does the pad stiffness of the second axis.
+    assert_ne!(results(&rows[0]), results(&rows[1]), "{rows:#?}");
     assert_eq!(rows, table("1"));
 }
 
@@ -305,7 +307,7 @@ fn a_bad_sweep_names_the_field_and_the_fix() {
         ("planer.period=1", &["no table planer"][..]),
         ("controller.kp=1,,2", &["an empty value"][..]),
         ("controller.kp", &["PATH=VALUE"][..]),
-        ("controller.kp=fast", &["a TOML value"][..]),
+        ("controller.kp=fast", &["one TOML value"][..]),
         (
             "planner.supervisor.transition_profile=\"smooth\"",
             &["transition_profile = \"smooth\" is invalid"][..],

@@ -17,11 +17,11 @@ use std::path::{Path, PathBuf};
 use ambidex::claims::{planner_claims, run_claims, Claim, ClaimSettings};
 use ambidex::dynamics::{bias, crba, rnea, DynamicsData};
 use ambidex::kinematics::{forward_kinematics, frame_jacobian, KinematicsData};
-use ambidex::model::{model_from_urdf_file, FrameId, JointId, ModelBuilder};
+use ambidex::model::{model_from_urdf_file, FrameId, UrdfModel};
 use ambidex::planner::{plan, StackEvent};
 use ambidex::record::TimeSeries;
-use ambidex::scenario::{FieldOverride, PAPER_SCENARIO};
-use ambidex::sim::closed_loop::{self, ClosedLoopOptions, OBJECT_FEEDBACK_GAIN};
+use ambidex::scenario::{FieldOverride, Scenario as RsScenario};
+use ambidex::sim::closed_loop::{self, ClosedLoopError, ClosedLoopOptions, OBJECT_FEEDBACK_GAIN};
 use nalgebra::{DVector, Matrix6xX, Vector3};
 use pyo3::exceptions::{PyKeyError, PyValueError};
 use pyo3::prelude::*;
@@ -38,7 +38,7 @@ fn value_error(e: impl std::fmt::Display) -> PyErr {
 /// the planner, controller and simulation settings (the TOML format of the README).
 #[pyclass(module = "ambidex", frozen)]
 struct Scenario {
-    inner: ambidex::scenario::Scenario,
+    inner: RsScenario,
 }
 
 #[pymethods]
@@ -48,12 +48,10 @@ impl Scenario {
     #[staticmethod]
     #[pyo3(signature = (set = None))]
     fn paper(set: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
-        Self::build(
-            PAPER_SCENARIO,
-            "scenarios/paper.toml (built in)",
-            Path::new("."),
-            set,
-        )
+        let overrides = overrides(set)?;
+        RsScenario::paper_with(&overrides)
+            .map(|inner| Self { inner })
+            .map_err(value_error)
     }
 
     /// Reads a scenario file (relative paths in it, a URDF, resolve against its folder), with
@@ -61,14 +59,10 @@ impl Scenario {
     #[staticmethod]
     #[pyo3(signature = (path, set = None))]
     fn from_file(path: PathBuf, set: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
-        let name = path.display().to_string();
-        let text = std::fs::read_to_string(&path).map_err(|e| {
-            value_error(format!(
-                "{name}: cannot read the scenario: {e} (expected a readable UTF-8 TOML file; check the path)"
-            ))
-        })?;
-        let base = path.parent().unwrap_or(Path::new("."));
-        Self::build(&text, &name, base, set)
+        let overrides = overrides(set)?;
+        RsScenario::from_path_with(&path, &overrides)
+            .map(|inner| Self { inner })
+            .map_err(value_error)
     }
 
     /// Builds a scenario from TOML text; `name` names it in messages, `base_dir` resolves
@@ -82,7 +76,9 @@ impl Scenario {
         set: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let base = base_dir.unwrap_or_else(|| PathBuf::from("."));
-        Self::build(text, name, &base, set)
+        RsScenario::from_toml_with(text, name, &base, &overrides(set)?)
+            .map(|inner| Self { inner })
+            .map_err(value_error)
     }
 
     /// The scenario's name (its `name` field).
@@ -126,9 +122,9 @@ impl Scenario {
 
     /// The scenario's robot (joints in the order of q).
     fn model(&self) -> Model {
-        let model = self.inner.model.clone();
-        let order = (0..model.nq()).map(JointId).collect();
-        Model { model, order }
+        Model {
+            urdf: UrdfModel::in_model_order(self.inner.model.clone()),
+        }
     }
 
     /// The planner alone (Figs. 5-6): integrates q̃_d over the task (or `duration` s) at the
@@ -137,10 +133,7 @@ impl Scenario {
     fn plan(&self, py: Python<'_>, duration: Option<f64>) -> PyResult<Run> {
         let scenario = &self.inner;
         scenario.require_determinate().map_err(value_error)?;
-        let mut planner = scenario.planner().map_err(value_error)?;
-        if let Some(d) = duration {
-            planner.duration = checked_duration(d)?;
-        }
+        let planner = scenario.planner_for(duration).map_err(value_error)?;
         let started = std::time::Instant::now();
         let record = py
             .detach(|| {
@@ -169,15 +162,19 @@ impl Scenario {
     #[pyo3(signature = (duration = None, object_feedback = false))]
     fn run(&self, py: Python<'_>, duration: Option<f64>, object_feedback: bool) -> PyResult<Run> {
         let scenario = &self.inner;
-        scenario.require_determinate().map_err(value_error)?;
+        // The closed loop checks the grasp's determinacy and the duration itself.
         let options = ClosedLoopOptions {
             object_feedback: object_feedback.then_some(OBJECT_FEEDBACK_GAIN),
-            duration: duration.map(checked_duration).transpose()?,
+            duration,
             ..ClosedLoopOptions::default()
         };
         let record = py
             .detach(|| closed_loop::run(scenario, &options))
-            .map_err(|e| value_error(format!("{}: closed loop: {e}", scenario.name)))?;
+            .map_err(|e| match e {
+                // A scenario's error names the file itself.
+                ClosedLoopError::Scenario(e) => value_error(e),
+                e => value_error(format!("{}: closed loop: {e}", scenario.name)),
+            })?;
         let claims = run_claims(&record, &ClaimSettings::paper());
         Ok(Run {
             contact_breaks: record
@@ -202,29 +199,19 @@ impl Scenario {
     }
 }
 
-impl Scenario {
-    fn build(
-        text: &str,
-        name: &str,
-        base: &Path,
-        set: Option<&Bound<'_, PyDict>>,
-    ) -> PyResult<Self> {
-        let overrides = match set {
-            Some(d) => d
-                .iter()
-                .map(|(k, v)| {
-                    Ok(FieldOverride {
-                        path: k.extract()?,
-                        value: toml_text(&v)?,
-                    })
-                })
-                .collect::<PyResult<Vec<_>>>()?,
-            None => Vec::new(),
-        };
-        ambidex::scenario::Scenario::from_toml_with(text, name, base, &overrides)
-            .map(|inner| Self { inner })
-            .map_err(value_error)
-    }
+/// The overrides of a `set` dict: field path to value.
+fn overrides(set: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<FieldOverride>> {
+    let Some(d) = set else {
+        return Ok(Vec::new());
+    };
+    d.iter()
+        .map(|(k, v)| {
+            Ok(FieldOverride {
+                path: k.extract()?,
+                value: toml_text(&v)?,
+            })
+        })
+        .collect()
 }
 
 /// A Python value as TOML text: bool, int and float as TOML writes them, a str as TOML text
@@ -237,23 +224,18 @@ fn toml_text(v: &Bound<'_, PyAny>) -> PyResult<String> {
         return Ok(i.to_string());
     }
     if let Ok(x) = v.extract::<f64>() {
-        return Ok(format!("{x:?}"));
+        // TOML spells the non-finite values nan, inf and -inf.
+        return Ok(if x.is_nan() {
+            "nan".into()
+        } else {
+            format!("{x:?}")
+        });
     }
     v.extract::<String>().map_err(|_| {
         PyValueError::new_err(format!(
             "override value {v}: expected a bool, an int, a float or TOML text in a str"
         ))
     })
-}
-
-fn checked_duration(d: f64) -> PyResult<f64> {
-    if d.is_finite() && d > 0.0 {
-        Ok(d)
-    } else {
-        Err(PyValueError::new_err(format!(
-            "duration {d} is invalid: expected a positive number of seconds"
-        )))
-    }
 }
 
 /// A finished run: its time histories by column, its stack changes and the case study's claims.
@@ -362,9 +344,7 @@ impl Run {
 /// order, or a scenario's q order).
 #[pyclass(module = "ambidex", frozen)]
 struct Model {
-    model: ambidex::model::Model,
-    /// `order[k]`: the model joint of the user's k-th joint.
-    order: Vec<JointId>,
+    urdf: UrdfModel,
 }
 
 #[pymethods]
@@ -374,45 +354,38 @@ impl Model {
     #[staticmethod]
     fn from_urdf(path: PathBuf) -> PyResult<Self> {
         let urdf = model_from_urdf_file(Path::new(&path)).map_err(value_error)?;
-        Ok(Self {
-            model: urdf.model,
-            order: urdf.file_order,
-        })
+        Ok(Self { urdf })
     }
 
     /// The joint names, in the order of q.
     #[getter]
     fn joint_names(&self) -> Vec<String> {
-        self.order
-            .iter()
-            .map(|id| self.model.joint(*id).name.clone())
-            .collect()
+        self.urdf.joint_names()
     }
 
     /// The frame names (a URDF's links, a scenario's palms and tips).
     #[getter]
     fn frame_names(&self) -> Vec<String> {
-        self.model.frames.iter().map(|f| f.name.clone()).collect()
+        self.urdf
+            .model
+            .frames
+            .iter()
+            .map(|f| f.name.clone())
+            .collect()
     }
 
     /// The number of joints.
     #[getter]
     fn nq(&self) -> usize {
-        self.model.nq()
+        self.urdf.model.nq()
     }
 
     /// The same robot with each joint's armature (reflected actuator inertia, kg m² or kg,
     /// each ≥ 0) added to M's diagonal and as armature · q̈ to the inverse dynamics.
     fn with_armature(&self, armature: Vec<f64>) -> PyResult<Model> {
         let values = self.to_model_order("armature", &armature)?;
-        let mut builder = ModelBuilder::from_model(self.model.clone());
-        for (i, a) in values.iter().enumerate() {
-            builder.set_armature(JointId(i), *a).map_err(value_error)?;
-        }
-        Ok(Model {
-            model: builder.build(),
-            order: self.order.clone(),
-        })
+        let urdf = self.urdf.with_armature(&values).map_err(value_error)?;
+        Ok(Model { urdf })
     }
 
     /// Forward kinematics: for each frame (default: all), a dict with `position` (3), `rotation`
@@ -424,7 +397,7 @@ impl Model {
         q: Vec<f64>,
         frames: Option<Vec<String>>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let model = &self.model;
+        let model = &self.urdf.model;
         let q = self.to_model_order("q", &q)?;
         let ids: Vec<FrameId> = match frames {
             None => (0..model.frames.len()).map(FrameId).collect(),
@@ -456,7 +429,13 @@ impl Model {
             entry.set_item(
                 "jacobian",
                 (0..6)
-                    .map(|row| self.order.iter().map(|id| jac[(row, id.0)]).collect())
+                    .map(|row| {
+                        self.urdf
+                            .file_order
+                            .iter()
+                            .map(|id| jac[(row, id.0)])
+                            .collect()
+                    })
                     .collect::<Vec<Vec<f64>>>(),
             )?;
             out.set_item(&model.frame(f).name, entry)?;
@@ -467,18 +446,9 @@ impl Model {
     /// The joint-space mass matrix M(q) (CRBA), n x n.
     fn mass_matrix(&self, q: Vec<f64>) -> PyResult<Vec<Vec<f64>>> {
         let q = self.to_model_order("q", &q)?;
-        let mut data = DynamicsData::new(&self.model);
-        crba(&self.model, &mut data, &q).map_err(value_error)?;
-        Ok(self
-            .order
-            .iter()
-            .map(|r| {
-                self.order
-                    .iter()
-                    .map(|c| data.mass_matrix[(r.0, c.0)])
-                    .collect()
-            })
-            .collect())
+        let mut data = DynamicsData::new(&self.urdf.model);
+        crba(&self.urdf.model, &mut data, &q).map_err(value_error)?;
+        Ok(self.urdf.matrix_to_file_order(&data.mass_matrix))
     }
 
     /// Inverse dynamics (RNEA): τ = M(q) a + C(q, v) v + g(q), gravity (m/s²) in the root
@@ -487,36 +457,40 @@ impl Model {
     fn rnea(&self, q: Vec<f64>, v: Vec<f64>, a: Vec<f64>, gravity: [f64; 3]) -> PyResult<Vec<f64>> {
         let (q, v) = (self.to_model_order("q", &q)?, self.to_model_order("v", &v)?);
         let a = self.to_model_order("a", &a)?;
-        let mut data = DynamicsData::new(&self.model);
-        rnea(&self.model, &mut data, &q, &v, &a, &Vector3::from(gravity)).map_err(value_error)?;
-        Ok(self.to_user_order(&data.tau))
+        let model = &self.urdf.model;
+        let mut data = DynamicsData::new(model);
+        rnea(model, &mut data, &q, &v, &a, &Vector3::from(gravity)).map_err(value_error)?;
+        Ok(self.urdf.to_file_order(&data.tau))
     }
 
     /// The bias b = C(q, v) v + g(q).
     #[pyo3(signature = (q, v, gravity = DEFAULT_GRAVITY))]
     fn bias(&self, q: Vec<f64>, v: Vec<f64>, gravity: [f64; 3]) -> PyResult<Vec<f64>> {
         let (q, v) = (self.to_model_order("q", &q)?, self.to_model_order("v", &v)?);
-        let mut data = DynamicsData::new(&self.model);
-        bias(&self.model, &mut data, &q, &v, &Vector3::from(gravity)).map_err(value_error)?;
-        Ok(self.to_user_order(&data.bias))
+        let model = &self.urdf.model;
+        let mut data = DynamicsData::new(model);
+        bias(model, &mut data, &q, &v, &Vector3::from(gravity)).map_err(value_error)?;
+        Ok(self.urdf.to_file_order(&data.bias))
     }
 
     /// The gravity torques g(q) of (40).
     #[pyo3(signature = (q, gravity = DEFAULT_GRAVITY))]
     fn gravity_torques(&self, q: Vec<f64>, gravity: [f64; 3]) -> PyResult<Vec<f64>> {
         let q = self.to_model_order("q", &q)?;
-        let mut data = DynamicsData::new(&self.model);
-        ambidex::dynamics::gravity(&self.model, &mut data, &q, &Vector3::from(gravity))
+        let model = &self.urdf.model;
+        let mut data = DynamicsData::new(model);
+        ambidex::dynamics::gravity(model, &mut data, &q, &Vector3::from(gravity))
             .map_err(value_error)?;
-        Ok(self.to_user_order(&data.gravity))
+        Ok(self.urdf.to_file_order(&data.gravity))
     }
 
     fn __repr__(&self) -> String {
+        let model = &self.urdf.model;
         format!(
             "Model({:?}, {} joints, {} frames)",
-            self.model.name,
-            self.model.nq(),
-            self.model.frames.len()
+            model.name,
+            model.nq(),
+            model.frames.len()
         )
     }
 }
@@ -525,30 +499,21 @@ impl Model {
     /// Per-joint values given in the user's order, in model order; an error naming `what` and
     /// the joints on a wrong length or a non-finite value.
     fn to_model_order(&self, what: &str, values: &[f64]) -> PyResult<DVector<f64>> {
-        let n = self.model.nq();
-        if values.len() != n {
-            return Err(PyValueError::new_err(format!(
-                "{what} has {} values, the model has {n} joints ({})",
-                values.len(),
-                self.joint_names().join(", ")
-            )));
-        }
         if let Some(k) = values.iter().position(|x| !x.is_finite()) {
+            let joint = self.joint_names().get(k).cloned().unwrap_or_default();
             return Err(PyValueError::new_err(format!(
-                "{what}[{k}] (joint '{}') = {} is not finite",
-                self.model.joint(self.order[k]).name,
+                "{what}[{k}] (joint '{joint}') = {} is not finite",
                 values[k]
             )));
         }
-        let mut out = DVector::zeros(n);
-        for (k, id) in self.order.iter().enumerate() {
-            out[id.0] = values[k];
-        }
-        Ok(out)
-    }
-
-    fn to_user_order(&self, x: &DVector<f64>) -> Vec<f64> {
-        self.order.iter().map(|id| x[id.0]).collect()
+        self.urdf.to_model_order(values).ok_or_else(|| {
+            PyValueError::new_err(format!(
+                "{what} has {} values, the model has {} joints ({})",
+                values.len(),
+                self.urdf.model.nq(),
+                self.joint_names().join(", ")
+            ))
+        })
     }
 }
 

@@ -125,6 +125,13 @@ class ScenarioErrors(unittest.TestCase):
         self.assertNotEqual(soft.plan(duration=0.1)["q_9"], base.plan(duration=0.1)["q_9"])
         stop = ambidex.Scenario.paper(set={"hazards.singular_step": '"stop"'})
         self.assertEqual(stop.plan(duration=0.01)["q_1"], base.plan(duration=0.01)["q_1"])
+        # The string override reaches the file: a value the field does not take is refused.
+        with self.assertRaisesRegex(ValueError, "hazards.singular_step"):
+            ambidex.Scenario.paper(set={"hazards.singular_step": '"bogus"'})
+        with self.assertRaisesRegex(ValueError, r"^scenarios/paper.toml \(built in\) \(with "
+                                                r"controller.kp = nan\): controller.kp = NaN is "
+                                                r"invalid: expected a finite number > 0$"):
+            ambidex.Scenario.paper(set={"controller.kp": math.nan}).run(duration=0.01)
         with self.assertRaisesRegex(ValueError, "with controller.kq = 1.*did you mean `kp`"):
             ambidex.Scenario.paper(set={"controller.kq": 1})
         with self.assertRaisesRegex(ValueError, r"contacts\[2\].pad.stiffness = -5 is invalid"):

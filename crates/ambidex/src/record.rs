@@ -72,7 +72,8 @@ impl TimeSeries {
 
     /// Writes the series as CSV: a header of column names, then one line per row. Numbers use
     /// Rust's shortest round-trip formatting (with an exponent for small and large values),
-    /// so the same data always give the same bytes and parse back to the same numbers.
+    /// so the same data always give the same bytes and parse back to the same numbers. Flushes
+    /// `w` at the end, so a buffered writer's last error is returned too.
     pub fn write_csv<W: Write>(&self, mut w: W) -> io::Result<()> {
         writeln!(w, "{}", self.columns.join(","))?;
         for r in 0..self.len() {
@@ -85,7 +86,7 @@ impl TimeSeries {
             }
             w.write_all(b"\n")?;
         }
-        Ok(())
+        w.flush()
     }
 }
 

@@ -5,12 +5,12 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use ambidex::dynamics::{bias, crba, gravity, rnea, DynamicsData};
-use ambidex::model::{model_from_urdf_file, JointId, ModelBuilder, UrdfModel};
+use ambidex::model::{model_from_urdf_file, UrdfModel};
 use clap::Args;
-use nalgebra::{DMatrix, DVector, Vector3};
+use nalgebra::Vector3;
 use serde_json::json;
 
-use super::fk::{joint_names, joint_values};
+use super::fk::joint_values;
 use crate::cli_error::CliError;
 use crate::parse;
 
@@ -44,7 +44,7 @@ pub struct DynamicsArgs {
     #[arg(long, allow_hyphen_values = true)]
     a: Option<String>,
     /// Joint armatures (kg m², or kg for a prismatic joint; each >= 0), same order as --q.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     armature: Option<String>,
 }
 
@@ -67,7 +67,7 @@ pub fn run(args: &DynamicsArgs) -> Result<ExitCode, CliError> {
         None => None,
     };
     let urdf = match &args.armature {
-        Some(text) => with_armature(urdf, text)?,
+        Some(text) => with_armature(&urdf, text)?,
         None => urdf,
     };
     let model = &urdf.model;
@@ -77,42 +77,22 @@ pub fn run(args: &DynamicsArgs) -> Result<ExitCode, CliError> {
     bias(model, &mut data, &q, &v, &g)?;
     gravity(model, &mut data, &q, &g)?;
     let mut doc = json!({
-        "joints": joint_names(&urdf),
-        "mass_matrix": matrix_in_file_order(&urdf, &m),
-        "bias": vector_in_file_order(&urdf, &data.bias),
-        "gravity": vector_in_file_order(&urdf, &data.gravity),
+        "joints": urdf.joint_names(),
+        "mass_matrix": urdf.matrix_to_file_order(&m),
+        "bias": urdf.to_file_order(&data.bias),
+        "gravity": urdf.to_file_order(&data.gravity),
     });
     if let Some(a) = a {
         rnea(model, &mut data, &q, &v, &a, &g)?;
-        doc["tau"] = json!(vector_in_file_order(&urdf, &data.tau));
+        doc["tau"] = json!(urdf.to_file_order(&data.tau));
     }
     println!("{}", serde_json::to_string(&doc).map_err(CliError::input)?);
     Ok(ExitCode::SUCCESS)
 }
 
 /// The URDF's model with each joint's armature set from `--armature` (URDF file order).
-fn with_armature(urdf: UrdfModel, text: &str) -> Result<UrdfModel, CliError> {
-    let armature = joint_values(&urdf, "armature", text)?;
-    let UrdfModel { model, file_order } = urdf;
-    let mut builder = ModelBuilder::from_model(model);
-    for (i, value) in armature.iter().enumerate() {
-        builder
-            .set_armature(JointId(i), *value)
-            .map_err(|e| CliError::input(anyhow::anyhow!("--armature: {e}")))?;
-    }
-    Ok(UrdfModel {
-        model: builder.build(),
-        file_order,
-    })
-}
-
-fn vector_in_file_order(urdf: &UrdfModel, x: &DVector<f64>) -> Vec<f64> {
-    urdf.file_order.iter().map(|id| x[id.0]).collect()
-}
-
-fn matrix_in_file_order(urdf: &UrdfModel, m: &DMatrix<f64>) -> Vec<Vec<f64>> {
-    urdf.file_order
-        .iter()
-        .map(|r| urdf.file_order.iter().map(|c| m[(r.0, c.0)]).collect())
-        .collect()
+fn with_armature(urdf: &UrdfModel, text: &str) -> Result<UrdfModel, CliError> {
+    let armature = joint_values(urdf, "armature", text)?;
+    urdf.with_armature(&armature)
+        .map_err(|e| CliError::input(anyhow::anyhow!("--armature: {e}")))
 }

@@ -34,27 +34,14 @@ pub struct FkArgs {
 /// URDF file order, in model order.
 pub fn joint_values(urdf: &UrdfModel, option: &str, text: &str) -> Result<DVector<f64>, CliError> {
     let values = parse::numbers(option, text).map_err(CliError::input)?;
-    let n = urdf.model.nq();
-    if values.len() != n {
-        return Err(CliError::input(anyhow::anyhow!(
-            "--{option} has {} values, the URDF has {n} movable joints ({})",
+    urdf.to_model_order(&values).ok_or_else(|| {
+        CliError::input(anyhow::anyhow!(
+            "--{option} has {} values, the URDF has {} movable joints ({})",
             values.len(),
-            joint_names(urdf).join(", ")
-        )));
-    }
-    let mut out = DVector::zeros(n);
-    for (k, id) in urdf.file_order.iter().enumerate() {
-        out[id.0] = values[k];
-    }
-    Ok(out)
-}
-
-/// The movable joints' names in URDF file order.
-pub fn joint_names(urdf: &UrdfModel) -> Vec<String> {
-    urdf.file_order
-        .iter()
-        .map(|id| urdf.model.joint(*id).name.clone())
-        .collect()
+            urdf.model.nq(),
+            urdf.joint_names().join(", ")
+        ))
+    })
 }
 
 /// Runs `ambidex fk`.
@@ -91,7 +78,7 @@ pub fn run(args: &FkArgs) -> Result<ExitCode, CliError> {
             }),
         );
     }
-    let doc = json!({ "joints": joint_names(&urdf), "frames": Value::Object(out) });
+    let doc = json!({ "joints": urdf.joint_names(), "frames": Value::Object(out) });
     println!("{}", serde_json::to_string(&doc).map_err(CliError::input)?);
     Ok(ExitCode::SUCCESS)
 }

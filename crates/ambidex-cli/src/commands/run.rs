@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use ambidex::hazards::HazardLog;
-use ambidex::planner::{plan, StackEvent};
+use ambidex::planner::{plan, Planner, StackEvent};
 use ambidex::record::TimeSeries;
 use ambidex::scenario::Scenario;
 use anyhow::Context;
@@ -58,10 +58,12 @@ pub fn run(args: &RunArgs) -> Result<ExitCode, CliError> {
         object_feedback: args.object_feedback,
         duration: args.duration,
     };
-    let duration = match args.duration {
-        Some(d) => d,
-        None => scenario.planner()?.duration,
-    };
+    // Every input checked, and the output folder made, before a long run starts.
+    let planner = check_runnable(&scenario, &how)?;
+    fs::create_dir_all(&out)
+        .with_context(|| format!("cannot create the output folder {}", out.display()))
+        .map_err(CliError::input)?;
+    let duration = planner.duration;
     let bar = if args.planner_only {
         None
     } else {
@@ -126,22 +128,26 @@ pub struct How {
     pub duration: Option<f64>,
 }
 
+/// Checks everything a run as `how` says needs, in the order a user fixes them: the planner's
+/// precondition (a determinate grasp), the planner (with the duration), and for a closed loop
+/// the controller and the simulated world. Input errors (exit code 2); the planner to run.
+pub fn check_runnable(scenario: &Scenario, how: &How) -> Result<Planner, CliError> {
+    scenario.require_determinate()?;
+    let planner = scenario.planner_for(how.duration)?;
+    if !how.planner_only {
+        scenario.controller()?;
+        scenario.world()?;
+    }
+    Ok(planner)
+}
+
 /// Runs a scenario as `how` says; `progress` gets the simulated time of a closed loop.
 pub fn execute(
     scenario: &Scenario,
     how: &How,
     progress: &mut dyn FnMut(f64),
 ) -> Result<RunOutcome, CliError> {
-    scenario.require_determinate()?;
-    let mut planner = scenario.planner()?;
-    if let Some(d) = how.duration {
-        if !(d.is_finite() && d > 0.0) {
-            return Err(CliError::input(anyhow::anyhow!(
-                "--duration {d} is invalid: expected a positive number of seconds"
-            )));
-        }
-        planner.duration = d;
-    }
+    let planner = check_runnable(scenario, how)?;
     let settings = ClaimSettings::paper();
     Ok(if how.planner_only {
         let started = Instant::now();

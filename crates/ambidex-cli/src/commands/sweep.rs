@@ -1,15 +1,15 @@
 //! `ambidex sweep`: a scenario run over a grid of field values (each `--set` one axis of the
 //! grid), the runs spread over the cores, one table row per run.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
-use ambidex::scenario::{FieldOverride, Scenario, PAPER_SCENARIO};
+use ambidex::scenario::{FieldOverride, Scenario, PAPER_SCENARIO_NAME};
 use anyhow::Context;
 use clap::Args;
 use rayon::prelude::*;
 
-use super::run::{execute, write_outcome, How, RunOutcome};
+use super::run::{check_runnable, execute, write_outcome, How, RunOutcome};
 use crate::cli_error::CliError;
 
 /// Arguments of `ambidex sweep`.
@@ -56,19 +56,31 @@ struct Axis {
 
 /// Runs `ambidex sweep`.
 pub fn run(args: &SweepArgs) -> Result<ExitCode, CliError> {
-    let (text, name, base) = scenario_text(args.scenario.as_deref())?;
+    let name = args
+        .scenario
+        .as_ref()
+        .map_or(PAPER_SCENARIO_NAME.into(), |p| p.display().to_string());
     let axes = args
         .set
         .iter()
         .map(|s| axis(s, &name))
         .collect::<Result<Vec<_>, _>>()?;
-    // Every point's scenario is built (and so checked) before any run starts.
+    let how = How {
+        planner_only: args.planner_only,
+        object_feedback: args.object_feedback,
+        duration: args.duration,
+    };
+    // Every point's scenario is built and checked before any run starts.
     let points: Vec<Vec<FieldOverride>> = grid(&axes);
     let scenarios = points
         .iter()
         .map(|o| {
-            let s = Scenario::from_toml_with(&text, &name, &base, o)?;
+            let s = match &args.scenario {
+                Some(path) => Scenario::from_path_with(path, o)?,
+                None => Scenario::paper_with(o)?,
+            };
             s.validate()?;
+            check_runnable(&s, &how)?;
             Ok(s)
         })
         .collect::<Result<Vec<_>, CliError>>()?;
@@ -81,11 +93,6 @@ pub fn run(args: &SweepArgs) -> Result<ExitCode, CliError> {
         .num_threads(args.threads.unwrap_or(0))
         .build()
         .map_err(|e| CliError::input(anyhow::anyhow!("cannot start the worker threads: {e}")))?;
-    let how = How {
-        planner_only: args.planner_only,
-        object_feedback: args.object_feedback,
-        duration: args.duration,
-    };
     // Each run is independent and deterministic; `collect` keeps the grid's order.
     let outcomes: Vec<Result<RunOutcome, CliError>> = pool.install(|| {
         scenarios
@@ -96,6 +103,9 @@ pub fn run(args: &SweepArgs) -> Result<ExitCode, CliError> {
     let table = table(&axes, &points, &outcomes);
     println!("{table}");
     if let Some(out) = &args.out {
+        std::fs::create_dir_all(out)
+            .with_context(|| format!("cannot create the output folder {}", out.display()))
+            .map_err(CliError::input)?;
         for (k, (scenario, outcome)) in scenarios.iter().zip(&outcomes).enumerate() {
             if let Ok(run) = outcome {
                 write_outcome(scenario, run, &out.join(format!("run_{k}")))?;
@@ -109,27 +119,6 @@ pub fn run(args: &SweepArgs) -> Result<ExitCode, CliError> {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(1)
-    })
-}
-
-/// The scenario's text, its name for messages and the folder its relative paths start from.
-fn scenario_text(path: Option<&Path>) -> Result<(String, String, PathBuf), CliError> {
-    Ok(match path {
-        None => (
-            PAPER_SCENARIO.to_string(),
-            "scenarios/paper.toml (built in)".to_string(),
-            PathBuf::from("."),
-        ),
-        Some(p) => {
-            let name = p.display().to_string();
-            let text = std::fs::read_to_string(p).map_err(|e| {
-                CliError::input(anyhow::anyhow!(
-                    "{name}: cannot read the scenario: {e} (expected a readable UTF-8 TOML file; check the path)"
-                ))
-            })?;
-            let base = p.parent().unwrap_or(Path::new(".")).to_path_buf();
-            (text, name, base)
-        }
     })
 }
 
@@ -214,18 +203,23 @@ fn table(
     );
     for (k, (point, outcome)) in points.iter().zip(outcomes).enumerate() {
         let mut row = vec![k.to_string()];
-        row.extend(point.iter().map(|o| o.value.clone()));
+        row.extend(point.iter().map(|o| cell(&o.value)));
         match outcome {
             Ok(run) => row.extend(result_cells(run)),
             Err(e) => {
                 row.push("-".into());
-                row.push(format!("run failed: {e}").replace('|', "/"));
+                row.push(cell(&format!("run failed: {e}")));
                 row.extend(["-", "-", "-", "-"].map(String::from));
             }
         }
         out += &format!("| {} |\n", row.join(" | "));
     }
     out
+}
+
+/// Text as one Markdown table cell: `|` escaped, line breaks as spaces.
+fn cell(text: &str) -> String {
+    text.replace('|', "\\|").replace(['\n', '\r'], " ")
 }
 
 /// A finished run's cells: claims met, the unmet figures, and for a closed loop the final

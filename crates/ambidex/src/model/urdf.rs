@@ -8,7 +8,7 @@
 use std::collections::{HashMap, HashSet};
 use std::path::Path;
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 use super::{Inertia, JointId, JointKind, JointLimits, Model, ModelBuilder, ModelError};
 use crate::spatial::{euler_xyz, placement, Placement};
@@ -21,6 +21,61 @@ pub struct UrdfModel {
     /// The movable joints in the order they appear in the URDF file: the q order users of
     /// other tools expect. `file_order[k]` is the model joint of the k-th movable joint.
     pub file_order: Vec<JointId>,
+}
+
+impl UrdfModel {
+    /// A model whose own joint order is the users' (a scenario's robot: q in model order).
+    pub fn in_model_order(model: Model) -> Self {
+        let file_order = (0..model.nq()).map(JointId).collect();
+        Self { model, file_order }
+    }
+
+    /// The movable joints' names in file order.
+    pub fn joint_names(&self) -> Vec<String> {
+        self.file_order
+            .iter()
+            .map(|id| self.model.joint(*id).name.clone())
+            .collect()
+    }
+
+    /// Per-joint values given in file order, in model order; `None` unless there is one value
+    /// per joint.
+    pub fn to_model_order(&self, values: &[f64]) -> Option<DVector<f64>> {
+        if values.len() != self.model.nq() {
+            return None;
+        }
+        let mut out = DVector::zeros(values.len());
+        for (k, id) in self.file_order.iter().enumerate() {
+            out[id.0] = values[k];
+        }
+        Some(out)
+    }
+
+    /// A per-joint vector in model order, in file order.
+    pub fn to_file_order(&self, x: &DVector<f64>) -> Vec<f64> {
+        self.file_order.iter().map(|id| x[id.0]).collect()
+    }
+
+    /// A joint-space matrix (M(q)) in model order, rows and columns in file order.
+    pub fn matrix_to_file_order(&self, m: &DMatrix<f64>) -> Vec<Vec<f64>> {
+        self.file_order
+            .iter()
+            .map(|r| self.file_order.iter().map(|c| m[(r.0, c.0)]).collect())
+            .collect()
+    }
+
+    /// The same robot with each joint's armature (see [`super::Joint::armature`]), one per
+    /// joint in model order (as [`Self::to_model_order`] gives them).
+    pub fn with_armature(&self, armature: &DVector<f64>) -> Result<Self, ModelError> {
+        let mut builder = ModelBuilder::from_model(self.model.clone());
+        for (i, a) in armature.iter().enumerate() {
+            builder.set_armature(JointId(i), *a)?;
+        }
+        Ok(Self {
+            model: builder.build(),
+            file_order: self.file_order.clone(),
+        })
+    }
 }
 
 /// Reads a URDF file.

@@ -12,7 +12,8 @@ pub enum TransitionProfile {
     Exponential,
     /// Critically damped second order, `ρ̈ = μ² (target − ρ) − 2 μ ρ̇`: from rest
     /// `ρ = 1 − (1 + μ t) e^{−μ t}` (insertion) or `(1 + μ t) e^{−μ t}` (removal). ρ and ρ̇ are
-    /// continuous, ρ never leaves [0, 1], and the rise takes about 1.7 times as long.
+    /// continuous, ρ never leaves [0, 1], and the rise is slower: 90 % at 3.9/μ instead of
+    /// (38)'s 2.3/μ.
     CriticallyDamped,
 }
 

@@ -26,6 +26,9 @@ use crate::spatial::Placement;
 /// The reconstructed case study of the paper, Section IV (`scenarios/paper.toml`).
 pub const PAPER_SCENARIO: &str = include_str!("../../../../scenarios/paper.toml");
 
+/// The name messages give the built-in case study.
+pub const PAPER_SCENARIO_NAME: &str = "scenarios/paper.toml (built in)";
+
 /// A scenario ready to run.
 #[derive(Debug, Clone)]
 pub struct Scenario {
@@ -81,21 +84,32 @@ impl Scenario {
 
     /// Reads and builds a scenario file.
     pub fn from_path(path: &Path) -> Result<Self, ScenarioError> {
+        Self::from_path_with(path, &[])
+    }
+
+    /// [`Self::from_path`] with fields overridden first (see [`FieldOverride`]).
+    pub fn from_path_with(path: &Path, overrides: &[FieldOverride]) -> Result<Self, ScenarioError> {
         let name = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
             file: name.clone(),
             message: e.to_string(),
         })?;
         let base = path.parent().unwrap_or(Path::new("."));
-        Self::from_toml(&text, &name, base)
+        Self::from_toml_with(&text, &name, base, overrides)
     }
 
     /// The built-in case study.
     pub fn paper() -> Result<Self, ScenarioError> {
-        Self::from_toml(
+        Self::paper_with(&[])
+    }
+
+    /// The built-in case study with fields overridden first (see [`FieldOverride`]).
+    pub fn paper_with(overrides: &[FieldOverride]) -> Result<Self, ScenarioError> {
+        Self::from_toml_with(
             PAPER_SCENARIO,
-            "scenarios/paper.toml (built in)",
+            PAPER_SCENARIO_NAME,
             Path::new("."),
+            overrides,
         )
     }
 

@@ -1,8 +1,10 @@
 //! Field overrides of a scenario file (`controller.kp=2e4`, `contacts[2].pad.stiffness=800`):
 //! applied to the TOML before it is validated, for parameter sweeps and batch runs. The
 //! scenario's own checks then judge the new values, with the override's path in the message.
+//! The file is edited in place (`toml_edit`): its layout and comments are kept, so a message's
+//! line and column still point into the file the user wrote.
 
-use toml::{Table, Value};
+use toml_edit::{DocumentMut, Item, TableLike, Value};
 
 use super::ScenarioError;
 
@@ -42,23 +44,24 @@ impl std::fmt::Display for FieldOverride {
     }
 }
 
-/// The scenario text with every override applied in order (the TOML re-written; comments are
-/// not kept). `file` names the scenario in errors: a path that leads nowhere, a value that is
-/// not TOML.
+/// The scenario text with every override applied in order (the rest of the file as it was).
+/// `file` names the scenario in errors: a path that leads nowhere, a value that is not one TOML
+/// value.
 pub fn apply_overrides(
     text: &str,
     file: &str,
     overrides: &[FieldOverride],
 ) -> Result<String, ScenarioError> {
-    let mut doc: Table = super::syntax::parse_toml(text, file)?;
+    // The scenario parser's messages (line, column, nearest name) for a malformed file.
+    super::syntax::parse_toml::<toml::Table>(text, file)?;
+    let mut doc: DocumentMut = text
+        .parse()
+        .map_err(|e: toml_edit::TomlError| invalid(file, "(the file)", "", &e.to_string()))?;
     for o in overrides {
         let value = parse_value(o, file)?;
-        set(&mut doc, o, value, file)?;
+        set(doc.as_table_mut(), o, value, file)?;
     }
-    toml::to_string(&doc).map_err(|e| {
-        let list: Vec<String> = overrides.iter().map(ToString::to_string).collect();
-        invalid(file, "overrides", &list.join(", "), &e.to_string())
-    })
+    Ok(doc.to_string())
 }
 
 fn invalid(file: &str, field: &str, value: &str, expected: &str) -> ScenarioError {
@@ -70,19 +73,16 @@ fn invalid(file: &str, field: &str, value: &str, expected: &str) -> ScenarioErro
     }
 }
 
-/// The override's value as a TOML value.
+/// The override's value: exactly one TOML value.
 fn parse_value(o: &FieldOverride, file: &str) -> Result<Value, ScenarioError> {
-    let mut wrapped: Table = toml::from_str(&format!("v = {}", o.value)).map_err(|_| {
+    o.value.parse::<Value>().map_err(|_| {
         invalid(
             file,
             &o.path,
             &o.value,
-            "a TOML value: a number (2e4), a string in quotes (\"stop\"), true/false or an array",
+            "one TOML value: a number (2e4), a string in quotes (\"stop\"), true/false or an array",
         )
-    })?;
-    wrapped
-        .remove("v")
-        .ok_or_else(|| invalid(file, &o.path, &o.value, "one TOML value"))
+    })
 }
 
 /// One step of a path: a key, and the array index after it if any.
@@ -100,69 +100,80 @@ fn steps(path: &str) -> Option<Vec<(&str, Option<usize>)>> {
 }
 
 /// Sets the field the override names: every table on the way must exist (the last key may
-/// be new: the scenario's parser rejects unknown names with the nearest valid one).
-fn set(doc: &mut Table, o: &FieldOverride, value: Value, file: &str) -> Result<(), ScenarioError> {
+/// be new: the scenario's parser rejects unknown names with the nearest valid one). A value
+/// replaced keeps its spacing and trailing comment.
+fn set(
+    doc: &mut dyn TableLike,
+    o: &FieldOverride,
+    value: Value,
+    file: &str,
+) -> Result<(), ScenarioError> {
+    let error = |expected: &str| invalid(file, &o.path, &o.value, expected);
     let path = steps(&o.path).ok_or_else(|| {
-        invalid(
-            file,
-            &o.path,
-            &o.value,
-            "a dotted path of field names, [k] after an array of tables: controller.kp, contacts[2].pad.stiffness",
-        )
+        error("a dotted path of field names, [k] after an array of tables: controller.kp, contacts[2].pad.stiffness")
     })?;
     let Some(((last, last_index), parents)) = path.split_last() else {
-        return Err(invalid(file, &o.path, &o.value, "a field path"));
+        return Err(error("a field path"));
     };
     let mut table = doc;
     let mut walked = String::new();
     for (key, index) in parents {
         walked += if walked.is_empty() { "" } else { "." };
         walked += key;
-        table = match (table.get_mut(*key), index) {
-            (Some(Value::Table(t)), None) => t,
-            (Some(Value::Array(items)), Some(k)) => {
-                let len = items.len();
-                walked += &format!("[{k}]");
-                match items.get_mut(*k) {
-                    Some(Value::Table(t)) => t,
-                    _ => {
-                        return Err(invalid(
-                            file,
-                            &o.path,
-                            &o.value,
-                            &format!(
-                                "an index below {len}: the scenario has {len} [[{key}]] table(s)"
-                            ),
-                        ))
+        let no_table = || {
+            error(&format!(
+                "a path through the scenario's tables: it has no table {walked}"
+            ))
+        };
+        let item = table.get_mut(key).ok_or_else(no_table)?;
+        table = match index {
+            None => item.as_table_like_mut().ok_or_else(no_table)?,
+            Some(k) => {
+                let Some(tables) = item.as_array_of_tables_mut() else {
+                    return Err(no_table());
+                };
+                let len = tables.len();
+                match tables.get_mut(*k) {
+                    Some(t) => t,
+                    None => {
+                        return Err(error(&format!(
+                            "an index below {len}: the scenario has {len} [[{key}]] table(s)"
+                        )))
                     }
                 }
             }
-            _ => {
-                return Err(invalid(
-                    file,
-                    &o.path,
-                    &o.value,
-                    &format!("a path through the scenario's tables: it has no table {walked}"),
-                ))
-            }
         };
     }
-    match last_index {
-        None => {
-            table.insert((*last).to_string(), value);
+    let slot: &mut Value = match (table.get_mut(last), last_index) {
+        (None, None) => {
+            table.insert(last, Item::Value(value));
+            return Ok(());
         }
-        Some(k) => match table.get_mut(*last) {
-            Some(Value::Array(items)) if *k < items.len() => items[*k] = value,
-            _ => {
-                return Err(invalid(
-                    file,
-                    &o.path,
-                    &o.value,
-                    &format!("an existing array element: {last} has no element {k}"),
-                ))
+        (Some(item), None) => match item.as_value_mut() {
+            Some(v) => v,
+            None => {
+                // A table replaced by a value: the parser says what the field must be.
+                *item = Item::Value(value);
+                return Ok(());
             }
         },
-    }
+        (Some(item), Some(k)) => match item.as_array_mut().and_then(|a| a.get_mut(*k)) {
+            Some(v) => v,
+            None => {
+                return Err(error(&format!(
+                    "an existing array element: {last} has no element {k}"
+                )))
+            }
+        },
+        (None, Some(k)) => {
+            return Err(error(&format!(
+                "an existing array element: {last} has no element {k}"
+            )))
+        }
+    };
+    let decor = slot.decor().clone();
+    *slot = value;
+    *slot.decor_mut() = decor;
     Ok(())
 }
 
@@ -179,7 +190,7 @@ mod tests {
 
     const TEXT: &str = "name = \"x\"\n[controller]\nkp = 5e4\n[[contacts]]\nxi = [0.1, 0.0]\n[[contacts]]\nxi = [0.2, 0.0]\n";
 
-    fn applied(overrides: &[FieldOverride]) -> Table {
+    fn applied(overrides: &[FieldOverride]) -> toml::Table {
         match apply_overrides(TEXT, "x.toml", overrides) {
             Ok(text) => match toml::from_str(&text) {
                 Ok(t) => t,
@@ -210,6 +221,19 @@ mod tests {
     }
 
     #[test]
+    fn the_rest_of_the_file_keeps_its_lines_and_comments() {
+        let text = "# head\n[controller]\nkp = 5e4 # the gain\nkd = 15.0\n";
+        let out = match apply_overrides(text, "x.toml", &[o("controller.kp", "2e4")]) {
+            Ok(t) => t,
+            Err(e) => panic!("{e}"),
+        };
+        assert_eq!(
+            out,
+            "# head\n[controller]\nkp = 2e4 # the gain\nkd = 15.0\n"
+        );
+    }
+
+    #[test]
     fn bad_paths_and_values_are_named() {
         let e = error(&[o("planner.period", "1")]);
         assert!(
@@ -220,9 +244,12 @@ mod tests {
         assert!(e.contains("an index below 2"), "{e}");
         let e = error(&[o("controller.kp", "fast")]);
         assert!(
-            e.contains("controller.kp = fast") && e.contains("a TOML value"),
+            e.contains("controller.kp = fast") && e.contains("one TOML value"),
             "{e}"
         );
+        // Anything after the value is refused, not silently added.
+        let e = error(&[o("controller.kp", "1\n[foo]\nbar = 1")]);
+        assert!(e.contains("one TOML value"), "{e}");
         let e = error(&[o("contacts[x].xi", "1")]);
         assert!(e.contains("a dotted path"), "{e}");
         let e = error(&[o("contacts[0].xi[5]", "1")]);

@@ -14,6 +14,16 @@ use crate::planner::{
 };
 
 impl Scenario {
+    /// [`Self::planner`] for a task of `duration` s instead of `planner.duration` (checked: a
+    /// finite number of seconds > 0).
+    pub fn planner_for(&self, duration: Option<f64>) -> Result<Planner, ScenarioError> {
+        let mut planner = self.planner()?;
+        if let Some(d) = duration {
+            planner.duration = Check { file: &self.name }.positive("duration", d)?;
+        }
+        Ok(planner)
+    }
+
     /// The planner (39) the scenario describes, every value checked.
     pub fn planner(&self) -> Result<Planner, ScenarioError> {
         let c = Check { file: &self.name };

@@ -296,6 +296,8 @@ pub fn run_with_progress(
     progress: &mut dyn FnMut(f64),
 ) -> Result<ClosedLoopRecord, ClosedLoopError> {
     check_options(options)?;
+    // The planner's precondition (Section III).
+    scenario.require_determinate()?;
     let LoopParts {
         mut planner,
         controller,
@@ -603,6 +605,11 @@ fn check_options(options: &ClosedLoopOptions) -> Result<(), ClosedLoopError> {
     if let Some(k) = options.object_feedback {
         if !(k.is_finite() && k > 0.0) {
             return bad("object_feedback", k, "a finite gain > 0 (1/s)");
+        }
+    }
+    if let Some(d) = options.duration {
+        if !(d.is_finite() && d > 0.0) {
+            return bad("duration", d, "a finite number of seconds > 0");
         }
     }
     Ok(())
