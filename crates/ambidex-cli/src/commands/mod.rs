@@ -37,6 +37,19 @@ pub enum Command {
     Sweep(sweep::SweepArgs),
 }
 
+/// The worker threads of a batch (`--threads N`; default one per core).
+fn worker_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, CliError> {
+    if threads == Some(0) {
+        return Err(CliError::input(anyhow::anyhow!(
+            "--threads 0 is invalid: expected at least one thread"
+        )));
+    }
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0))
+        .build()
+        .map_err(|e| CliError::input(anyhow::anyhow!("cannot start the worker threads: {e}")))
+}
+
 /// Runs a command (`None`: the default job).
 pub fn run(command: Option<Command>) -> Result<ExitCode, CliError> {
     match command {

@@ -30,15 +30,7 @@ pub struct RobustnessArgs {
 /// Runs `ambidex robustness`.
 pub fn run(args: &RobustnessArgs) -> Result<ExitCode, CliError> {
     let scenario = load_scenario(args.scenario.as_ref())?;
-    if args.threads == Some(0) {
-        return Err(CliError::input(anyhow::anyhow!(
-            "--threads 0 is invalid: expected at least one thread"
-        )));
-    }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.threads.unwrap_or(0))
-        .build()
-        .map_err(|e| CliError::input(anyhow::anyhow!("cannot start the worker threads: {e}")))?;
+    let pool = super::worker_pool(args.threads)?;
     // Each run is independent and deterministic, and `collect` keeps the faults' order: the
     // table does not depend on the number of threads.
     let outcomes: Vec<FaultOutcome> = pool.install(|| {

@@ -84,15 +84,7 @@ pub fn run(args: &SweepArgs) -> Result<ExitCode, CliError> {
             Ok(s)
         })
         .collect::<Result<Vec<_>, CliError>>()?;
-    if args.threads == Some(0) {
-        return Err(CliError::input(anyhow::anyhow!(
-            "--threads 0 is invalid: expected at least one thread"
-        )));
-    }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.threads.unwrap_or(0))
-        .build()
-        .map_err(|e| CliError::input(anyhow::anyhow!("cannot start the worker threads: {e}")))?;
+    let pool = super::worker_pool(args.threads)?;
     // Each run is independent and deterministic; `collect` keeps the grid's order.
     let outcomes: Vec<Result<RunOutcome, CliError>> = pool.install(|| {
         scenarios
