@@ -1,7 +1,8 @@
 //! Planner timings on the case study (`Scenario::paper()`): one CLIK step (39) with the
 //! supervisor, the grasp kinematics (25) it starts from, and the whole 4 s planner-only run
 //! (4001 steps, recorded). Target: 5 µs per step; measured 4.47-4.63 µs (median of each run,
-//! 2026-12-13, interleaved with ae86301's 4.97-5.31 µs: ratio 0.90). Run:
+//! 2026-12-13, interleaved with ae86301's 4.97-5.31 µs: ratio 0.90). And one step of the 3D
+//! scenario `scenarios/ball.toml` (24 main-task rows, 23 joints, 16 contact variables). Run:
 //! `cargo bench -p ambidex --bench planner -- --warm-up-time 1 --measurement-time 3`.
 
 // `criterion_group!` defines an undocumented public function.
@@ -10,7 +11,7 @@
 use std::hint::black_box;
 
 use ambidex::grasp::GraspKinematics;
-use ambidex::planner::{plan, PlannerWorkspace};
+use ambidex::planner::{plan, Planner, PlannerState, PlannerWorkspace};
 use ambidex::scenario::Scenario;
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 
@@ -18,11 +19,8 @@ use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 /// the case study's removals and reinsertions (25-80 ms).
 const WARM_UP_STEPS: usize = 100;
 
-fn bench_planner(c: &mut Criterion) {
-    let s = match Scenario::paper() {
-        Ok(s) => s,
-        Err(e) => panic!("{e}"),
-    };
+/// The scenario's planner, its workspace and its state after `WARM_UP_STEPS` steps.
+fn warmed(s: &Scenario) -> (Planner, PlannerWorkspace, PlannerState) {
     let planner = match s.planner() {
         Ok(p) => p,
         Err(e) => panic!("{e}"),
@@ -39,6 +37,23 @@ fn bench_planner(c: &mut Criterion) {
         warm.tasks.iter().all(|t| t.in_stack),
         "the warmed-up state should have every task in the stack"
     );
+    (planner, ws, warm)
+}
+
+fn bench_planner(c: &mut Criterion) {
+    let s = match Scenario::paper() {
+        Ok(s) => s,
+        Err(e) => panic!("{e}"),
+    };
+    let (model, grasp) = (&s.model, &s.grasp);
+    let (planner, mut ws, warm) = warmed(&s);
+    let ball_path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/ball.toml");
+    let ball = match Scenario::from_path(&ball_path) {
+        Ok(s) => s,
+        Err(e) => panic!("{e}"),
+    };
+    let (ball_planner, mut ball_ws, ball_warm) = warmed(&ball);
 
     let mut group = c.benchmark_group("planner");
     group.bench_function("clik_step", |b| {
@@ -46,6 +61,16 @@ fn bench_planner(c: &mut Criterion) {
             || warm.clone(),
             |mut st| {
                 let r = planner.step(model, grasp, &mut ws, &mut st);
+                (black_box(r), st)
+            },
+            BatchSize::SmallInput,
+        )
+    });
+    group.bench_function("clik_step_ball_3d", |b| {
+        b.iter_batched(
+            || ball_warm.clone(),
+            |mut st| {
+                let r = ball_planner.step(&ball.model, &ball.grasp, &mut ball_ws, &mut st);
                 (black_box(r), st)
             },
             BatchSize::SmallInput,
