@@ -2,7 +2,8 @@
 //! supervisor, the grasp kinematics (25) it starts from, and the whole 4 s planner-only run
 //! (4001 steps, recorded). Target: 5 µs per step; measured 4.47-4.63 µs (median of each run,
 //! 2026-12-13, interleaved with ae86301's 4.97-5.31 µs: ratio 0.90). And one step of the 3D
-//! scenario `scenarios/ball.toml` (24 main-task rows, 23 joints, 16 contact variables). Run:
+//! scenario `scenarios/ball.toml` (24 main-task rows, 23 joints, 16 contact variables): 11.1 µs
+//! (2026-12-14, with clik_step at 4.49 µs in the same run). Run:
 //! `cargo bench -p ambidex --bench planner -- --warm-up-time 1 --measurement-time 3`.
 
 // `criterion_group!` defines an undocumented public function.
