@@ -106,7 +106,14 @@ pub fn run(args: &RunArgs) -> Result<ExitCode, CliError> {
             files.figures.len(),
             files.animation.display()
         );
-        for c in claims.iter().filter(|c| !c.pass) {
+        let unmet: Vec<_> = claims.iter().filter(|c| !c.pass).collect();
+        if !unmet.is_empty() && scenario.file.name != "paper" {
+            println!(
+                "  (the claims are the paper's case study's, CASE-STUDY.md; scenario '{}' is another task)",
+                scenario.file.name
+            );
+        }
+        for c in unmet {
             println!(
                 "  claim not met: {}: {} (measured {})",
                 c.figure, c.statement, c.measured

@@ -129,15 +129,21 @@ fn axis(text: &str, file: &str) -> Result<Axis, CliError> {
     })
 }
 
-/// The top-level comma-separated items of `text`.
+/// The top-level comma-separated items of `text` (commas inside brackets, braces, "basic" or
+/// 'literal' strings belong to an item; `\"` does not end a basic string).
 fn split_values(text: &str) -> Vec<String> {
-    let (mut out, mut current, mut depth, mut quoted) = (Vec::new(), String::new(), 0i32, false);
+    let (mut out, mut current, mut depth) = (Vec::new(), String::new(), 0i32);
+    let (mut quote, mut escaped): (Option<char>, bool) = (None, false);
     for c in text.chars() {
+        let in_string = quote.is_some();
         match c {
-            '"' => quoted = !quoted,
-            '[' | '{' if !quoted => depth += 1,
-            ']' | '}' if !quoted => depth -= 1,
-            ',' if !quoted && depth == 0 => {
+            _ if escaped => escaped = false,
+            '\\' if quote == Some('"') => escaped = true,
+            '"' | '\'' if quote == Some(c) => quote = None,
+            '"' | '\'' if !in_string => quote = Some(c),
+            '[' | '{' if !in_string => depth += 1,
+            ']' | '}' if !in_string => depth -= 1,
+            ',' if !in_string && depth == 0 => {
                 out.push(current.trim().to_string());
                 current.clear();
                 continue;
@@ -258,6 +264,7 @@ mod tests {
             split_values("[0.0, 0.1], [1, 2],\"a,b\""),
             ["[0.0, 0.1]", "[1, 2]", "\"a,b\""]
         );
+        assert_eq!(split_values("'a,b', \"c\\\",d\""), ["'a,b'", "\"c\\\",d\""]);
     }
 
     #[test]
