@@ -510,13 +510,22 @@ fn an_indeterminate_grasp_is_classified_but_not_run() {
     assert_eq!(doc["indeterminate"], serde_json::json!(true), "{doc}");
     assert_eq!(doc["indeterminate_dim"], serde_json::json!(1), "{doc}");
     let out = path.with_file_name("out");
+    let parts = [
+        "sliding.toml",
+        "indeterminate: 1 object motion(s)",
+        "lock contact variables",
+    ];
     bad_input(
         &["run", "--planner-only", s(&path), "--out", s(&out)],
-        &[
-            "sliding.toml",
-            "indeterminate: 1 object motion(s)",
-            "lock contact variables",
-        ],
+        &parts,
+    );
+    // Every command that plans refuses it before it starts.
+    bad_input(&["run", s(&path), "--out", s(&out)], &parts);
+    bad_input(&["check-gains", s(&path)], &parts);
+    bad_input(&["robustness", s(&path)], &parts);
+    bad_input(
+        &["sweep", s(&path), "--set", "planner.period=0.001"],
+        &parts,
     );
 }
 

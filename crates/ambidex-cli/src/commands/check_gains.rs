@@ -78,6 +78,8 @@ pub fn run(args: &CheckGainsArgs) -> Result<ExitCode, CliError> {
         f.kd = args.kd.unwrap_or(f.kd);
         f.integral_gain = args.ki.unwrap_or(f.integral_gain);
     }
+    // The bounds are taken over the plan, which needs a determinate grasp (Section III).
+    scenario.require_determinate()?;
     let planner = scenario.planner()?;
     let record = plan(
         &scenario.model,
