@@ -9,7 +9,7 @@ use clap::Args;
 use rayon::prelude::*;
 
 use super::classify::load_scenario;
-use super::run::{check_runnable, How};
+use super::run::{prepare, How};
 use crate::cli_error::CliError;
 
 /// Arguments of `ambidex robustness`.
@@ -32,7 +32,7 @@ pub struct RobustnessArgs {
 pub fn run(args: &RobustnessArgs) -> Result<ExitCode, CliError> {
     let scenario = load_scenario(args.scenario.as_ref())?;
     // Refuse what no fault can make runnable before starting the batch.
-    check_runnable(&scenario, &How::default())?;
+    prepare(&scenario, &How::default())?;
     let pool = super::worker_pool(args.threads)?;
     // Each run is independent and deterministic, and `collect` keeps the faults' order: the
     // table does not depend on the number of threads.

@@ -18,7 +18,9 @@ use super::classify::load_scenario;
 use super::report_files;
 use crate::cli_error::CliError;
 use ambidex::claims::{planner_claims, run_claims, Claim, ClaimSettings};
-use ambidex::sim::closed_loop::{self, ClosedLoopOptions, ClosedLoopRecord, OBJECT_FEEDBACK_GAIN};
+use ambidex::sim::closed_loop::{
+    self, ClosedLoopOptions, ClosedLoopRecord, LoopParts, OBJECT_FEEDBACK_GAIN,
+};
 
 /// Arguments of `ambidex run`.
 #[derive(Debug, Args, Default)]
@@ -59,17 +61,17 @@ pub fn run(args: &RunArgs) -> Result<ExitCode, CliError> {
         duration: args.duration,
     };
     // Every input checked, and the output folder made, before a long run starts.
-    let planner = check_runnable(&scenario, &how)?;
+    let prepared = prepare(&scenario, &how)?;
     fs::create_dir_all(&out)
         .with_context(|| format!("cannot create the output folder {}", out.display()))
         .map_err(CliError::input)?;
-    let duration = planner.duration;
+    let duration = prepared.duration();
     let bar = if args.planner_only {
         None
     } else {
         progress_bar(args.quiet, duration)
     };
-    let run = execute(&scenario, &how, &mut |t| {
+    let run = execute(&scenario, prepared, &how, &mut |t| {
         if let Some(b) = &bar {
             b.set_position((t * 1000.0).round() as u64);
             b.set_message(format!("t = {t:.3} s of {duration} s"));
@@ -135,81 +137,108 @@ pub struct How {
     pub duration: Option<f64>,
 }
 
-/// Checks everything a run as `how` says needs, in the order a user fixes them: the planner's
-/// precondition (a determinate grasp), the planner (with the duration), and for a closed loop
-/// the controller and the simulated world. Input errors (exit code 2); the planner to run.
-pub fn check_runnable(scenario: &Scenario, how: &How) -> Result<Planner, CliError> {
-    scenario.require_determinate()?;
-    let planner = scenario.planner_for(how.duration)?;
-    if !how.planner_only {
-        scenario.controller()?;
-        scenario.world()?;
-    }
-    Ok(planner)
+/// What a run needs, built and checked: the planner, and for a closed loop every other part.
+pub enum Prepared {
+    /// The planner alone.
+    Plan(Box<Planner>),
+    /// The closed loop's parts.
+    ClosedLoop(Box<LoopParts>),
 }
 
-/// Runs a scenario as `how` says; `progress` gets the simulated time of a closed loop.
+impl Prepared {
+    /// The task duration the run will cover (s).
+    pub fn duration(&self) -> f64 {
+        match self {
+            Self::Plan(p) => p.duration,
+            Self::ClosedLoop(parts) => parts.planner.duration,
+        }
+    }
+}
+
+/// Builds and checks everything a run as `how` says needs, in the order a user fixes them:
+/// the planner's precondition (a determinate grasp), the planner (with the duration), and for
+/// a closed loop the controller, the simulated world and the timing. Input errors (exit code 2).
+pub fn prepare(scenario: &Scenario, how: &How) -> Result<Prepared, CliError> {
+    scenario.require_determinate()?;
+    let planner = scenario.planner_for(how.duration)?;
+    Ok(if how.planner_only {
+        Prepared::Plan(Box::new(planner))
+    } else {
+        Prepared::ClosedLoop(Box::new(LoopParts {
+            planner,
+            controller: scenario.controller()?,
+            world: scenario.world()?,
+            settings: scenario.simulation_settings()?,
+        }))
+    })
+}
+
+/// Runs a scenario as `how` says with the parts [`prepare`] made; `progress` gets the
+/// simulated time of a closed loop.
 pub fn execute(
     scenario: &Scenario,
+    prepared: Prepared,
     how: &How,
     progress: &mut dyn FnMut(f64),
 ) -> Result<RunOutcome, CliError> {
-    let planner = check_runnable(scenario, how)?;
     let settings = ClaimSettings::paper();
-    Ok(if how.planner_only {
-        let started = Instant::now();
-        let record = plan(
-            &scenario.model,
-            &scenario.grasp,
-            &planner,
-            &scenario.initial_state,
-            1,
-        )
-        .map_err(|e| CliError::check(anyhow::anyhow!("{}: planner: {e}", scenario.name)))?;
-        let wall = started.elapsed().as_secs_f64();
-        let claims = planner_claims(&record.series, &record.events, &settings);
-        let summary = run_summary(
-            scenario,
-            &record.series,
-            &record.events,
-            &record.hazards,
-            &claims,
-            wall,
-        );
-        RunOutcome {
-            series: record.series,
-            events: record.events,
-            claims,
-            summary,
-            wall,
+    Ok(match prepared {
+        Prepared::Plan(planner) => {
+            let started = Instant::now();
+            let record = plan(
+                &scenario.model,
+                &scenario.grasp,
+                &planner,
+                &scenario.initial_state,
+                1,
+            )
+            .map_err(|e| CliError::check(anyhow::anyhow!("{}: planner: {e}", scenario.name)))?;
+            let wall = started.elapsed().as_secs_f64();
+            let claims = planner_claims(&record.series, &record.events, &settings);
+            let summary = run_summary(
+                scenario,
+                &record.series,
+                &record.events,
+                &record.hazards,
+                &claims,
+                wall,
+            );
+            RunOutcome {
+                series: record.series,
+                events: record.events,
+                claims,
+                summary,
+                wall,
+            }
         }
-    } else {
-        let options = ClosedLoopOptions {
-            object_feedback: how.object_feedback.then_some(OBJECT_FEEDBACK_GAIN),
-            duration: how.duration,
-            ..ClosedLoopOptions::default()
-        };
-        let cl = closed_loop::run_reporting(scenario, &options, progress)
-            .map_err(|e| CliError::check(anyhow::anyhow!("{}: closed loop: {e}", scenario.name)))?;
-        // The online planner's columns and stack changes are the run's (with object feedback,
-        // they differ from an off-line plan's).
-        let claims = run_claims(&cl, &settings);
-        let wall = cl.wall_time.as_secs_f64();
-        let mut summary = run_summary(
-            scenario,
-            &cl.series,
-            &cl.stack_events,
-            &cl.hazards,
-            &claims,
-            wall,
-        );
-        summary["closed_loop"] = closed_loop_summary(&cl);
-        RunOutcome {
-            series: cl.series,
-            events: cl.stack_events,
-            claims,
-            summary,
-            wall,
+        Prepared::ClosedLoop(parts) => {
+            let options = ClosedLoopOptions {
+                object_feedback: how.object_feedback.then_some(OBJECT_FEEDBACK_GAIN),
+                ..ClosedLoopOptions::default()
+            };
+            let cl = closed_loop::run_with_progress(scenario, *parts, &options, progress).map_err(
+                |e| CliError::check(anyhow::anyhow!("{}: closed loop: {e}", scenario.name)),
+            )?;
+            // The online planner's columns and stack changes are the run's (with object feedback,
+            // they differ from an off-line plan's).
+            let claims = run_claims(&cl, &settings);
+            let wall = cl.wall_time.as_secs_f64();
+            let mut summary = run_summary(
+                scenario,
+                &cl.series,
+                &cl.stack_events,
+                &cl.hazards,
+                &claims,
+                wall,
+            );
+            summary["closed_loop"] = closed_loop_summary(&cl);
+            RunOutcome {
+                series: cl.series,
+                events: cl.stack_events,
+                claims,
+                summary,
+                wall,
+            }
         }
     })
 }

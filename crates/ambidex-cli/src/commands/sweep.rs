@@ -9,7 +9,7 @@ use anyhow::Context;
 use clap::Args;
 use rayon::prelude::*;
 
-use super::run::{check_runnable, execute, write_outcome, How, RunOutcome};
+use super::run::{execute, prepare, write_outcome, How, Prepared, RunOutcome};
 use crate::cli_error::CliError;
 
 /// Arguments of `ambidex sweep`.
@@ -72,7 +72,7 @@ pub fn run(args: &SweepArgs) -> Result<ExitCode, CliError> {
     };
     // Every point's scenario is built and checked before any run starts.
     let points: Vec<Vec<FieldOverride>> = grid(&axes);
-    let scenarios = points
+    let (scenarios, prepared): (Vec<Scenario>, Vec<Prepared>) = points
         .iter()
         .map(|o| {
             let s = match &args.scenario {
@@ -80,16 +80,19 @@ pub fn run(args: &SweepArgs) -> Result<ExitCode, CliError> {
                 None => Scenario::paper_with(o)?,
             };
             s.validate()?;
-            check_runnable(&s, &how)?;
-            Ok(s)
+            let p = prepare(&s, &how)?;
+            Ok((s, p))
         })
-        .collect::<Result<Vec<_>, CliError>>()?;
+        .collect::<Result<Vec<_>, CliError>>()?
+        .into_iter()
+        .unzip();
     let pool = super::worker_pool(args.threads)?;
     // Each run is independent and deterministic; `collect` keeps the grid's order.
     let outcomes: Vec<Result<RunOutcome, CliError>> = pool.install(|| {
         scenarios
             .par_iter()
-            .map(|s| execute(s, &how, &mut |_| {}))
+            .zip(prepared)
+            .map(|(s, p)| execute(s, p, &how, &mut |_| {}))
             .collect()
     });
     let table = table(&axes, &points, &outcomes);
