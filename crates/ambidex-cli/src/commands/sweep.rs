@@ -86,6 +86,11 @@ pub fn run(args: &SweepArgs) -> Result<ExitCode, CliError> {
         .collect::<Result<Vec<_>, CliError>>()?
         .into_iter()
         .unzip();
+    if let Some(out) = &args.out {
+        std::fs::create_dir_all(out)
+            .with_context(|| format!("cannot create the output folder {}", out.display()))
+            .map_err(CliError::input)?;
+    }
     let pool = super::worker_pool(args.threads)?;
     // Each run is independent and deterministic; `collect` keeps the grid's order.
     let outcomes: Vec<Result<RunOutcome, CliError>> = pool.install(|| {
@@ -98,9 +103,6 @@ pub fn run(args: &SweepArgs) -> Result<ExitCode, CliError> {
     let table = table(&axes, &points, &outcomes);
     println!("{table}");
     if let Some(out) = &args.out {
-        std::fs::create_dir_all(out)
-            .with_context(|| format!("cannot create the output folder {}", out.display()))
-            .map_err(CliError::input)?;
         for (k, (scenario, outcome)) in scenarios.iter().zip(&outcomes).enumerate() {
             if let Ok(run) = outcome {
                 write_outcome(scenario, run, &out.join(format!("run_{k}")))?;
