@@ -245,6 +245,20 @@ fn a_sweep_point_that_sets_a_field_to_its_value_is_the_plain_run_byte_for_byte()
         "the swept plan differs from the plain one"
     );
     assert!(sweep.join("sweep.md").is_file() && sweep.join("run_0/report.html").is_file());
+    // The rows as JSON: the overrides as written and the run's own claims.
+    let json = |p: PathBuf| -> serde_json::Value {
+        serde_json::from_slice(&read(p)).unwrap_or_else(|e| panic!("{e}"))
+    };
+    let rows = json(sweep.join("sweep.json"));
+    assert_eq!(
+        rows[0]["set"],
+        serde_json::json!({"planner.period": "0.001"})
+    );
+    assert_eq!(
+        rows[0]["claims"],
+        json(sweep.join("run_0/summary.json"))["claims"]
+    );
+    assert_eq!(rows.as_array().map(Vec::len), Some(1));
 }
 
 #[test]

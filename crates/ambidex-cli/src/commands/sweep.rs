@@ -8,6 +8,7 @@ use ambidex::scenario::{FieldOverride, Scenario, PAPER_SCENARIO_NAME};
 use anyhow::Context;
 use clap::Args;
 use rayon::prelude::*;
+use serde_json::{json, Value};
 
 use super::run::{execute, prepare, write_outcome, How, Prepared, RunOutcome};
 use crate::cli_error::CliError;
@@ -38,8 +39,8 @@ pub struct SweepArgs {
     /// Override the task duration (s).
     #[arg(long)]
     duration: Option<f64>,
-    /// Also write every run's files into DIR/run_K/ (as `ambidex run --out`) and the table as
-    /// DIR/sweep.md.
+    /// Also write every run's files into DIR/run_K/ (as `ambidex run --out`), the table as
+    /// DIR/sweep.md and its rows as DIR/sweep.json.
     #[arg(long)]
     out: Option<PathBuf>,
     /// Worker threads (default: one per core). The table does not depend on it.
@@ -108,9 +109,13 @@ pub fn run(args: &SweepArgs) -> Result<ExitCode, CliError> {
                 write_outcome(scenario, run, &out.join(format!("run_{k}")))?;
             }
         }
-        std::fs::write(out.join("sweep.md"), table + "\n")
-            .with_context(|| format!("cannot write {}", out.join("sweep.md").display()))
+        let json = serde_json::to_string_pretty(&rows_json(&points, &outcomes))
             .map_err(CliError::input)?;
+        for (file, text) in [("sweep.md", table), ("sweep.json", json)] {
+            std::fs::write(out.join(file), text + "\n")
+                .with_context(|| format!("cannot write {}", out.join(file).display()))
+                .map_err(CliError::input)?;
+        }
     }
     Ok(if outcomes.iter().all(Result::is_ok) {
         ExitCode::SUCCESS
@@ -218,6 +223,37 @@ fn table(
         out += &format!("| {} |\n", row.join(" | "));
     }
     out
+}
+
+/// The table as JSON, one object per run in grid order: `run`, `set` (field → value as
+/// written), and either `error` or the run's `claims` and, for a closed loop, its
+/// `closed_loop` summary (the `summary.json` parts).
+fn rows_json(points: &[Vec<FieldOverride>], outcomes: &[Result<RunOutcome, CliError>]) -> Value {
+    Value::Array(
+        points
+            .iter()
+            .zip(outcomes)
+            .enumerate()
+            .map(|(k, (point, outcome))| {
+                let set: serde_json::Map<String, Value> = point
+                    .iter()
+                    .map(|o| (o.path.clone(), json!(o.value)))
+                    .collect();
+                let mut row = json!({ "run": k, "set": set });
+                match outcome {
+                    Ok(run) => {
+                        for key in ["claims", "closed_loop", "wall_time_s"] {
+                            if let Some(v) = run.summary.get(key) {
+                                row[key] = v.clone();
+                            }
+                        }
+                    }
+                    Err(e) => row["error"] = json!(e.to_string()),
+                }
+                row
+            })
+            .collect(),
+    )
 }
 
 /// Text as one Markdown table cell: `|` escaped, line breaks as spaces.
