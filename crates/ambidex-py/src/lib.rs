@@ -110,14 +110,14 @@ impl Scenario {
         Ok(self.inner.planner().map_err(value_error)?.duration)
     }
 
-    /// The dimension of the object motions possible with every active joint locked: 0 for a
-    /// determinate grasp, which the planner needs (Section II-C).
-    fn indeterminate_dim(&self) -> PyResult<usize> {
-        Ok(self
-            .inner
-            .initial_class()
-            .map_err(value_error)?
-            .indeterminate_dim)
+    /// The kinematic classification of the initial grasp (Section II-C), as `ambidex classify
+    /// --json` gives it: `redundant`, `indeterminate`, `indeterminate_dim` (0 for a determinate
+    /// grasp, which the planner needs), `indeterminate_motions` and per finger `finger`,
+    /// `columns`, `rank`, `null_space_dim`, `redundant`, `j_eta_rank`.
+    fn classify<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let class = self.inner.initial_class().map_err(value_error)?;
+        let text = serde_json::to_string(&class).map_err(value_error)?;
+        py.import("json")?.call_method1("loads", (text,))
     }
 
     /// The scenario's robot (joints in the order of q).

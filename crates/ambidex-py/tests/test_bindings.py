@@ -112,7 +112,15 @@ class ScenarioErrors(unittest.TestCase):
     def test_an_indeterminate_grasp_is_refused_by_plan_and_run(self):
         text = PAPER_TOML.read_text().replace('free = ["theta2"]', 'free = ["u", "theta2"]')
         s = ambidex.Scenario.from_toml(text, name="sliding.toml")
-        self.assertEqual(s.indeterminate_dim(), 1)
+        c = s.classify()
+        self.assertTrue(c["indeterminate"])
+        self.assertEqual(c["indeterminate_dim"], 1)
+        self.assertEqual(len(c["indeterminate_motions"]), 1)
+        paper = ambidex.Scenario.paper().classify()
+        self.assertFalse(paper["indeterminate"])
+        self.assertEqual([f["finger"] for f in paper["fingers"]],
+                         ["finger1", "finger2", "finger3", "finger4"])
+        self.assertTrue(all(f["redundant"] for f in paper["fingers"]))
         for call in (s.plan, s.run):
             with self.assertRaisesRegex(ValueError, "sliding.toml.*indeterminate"):
                 call()

@@ -82,21 +82,8 @@ pub fn run(args: &ClassifyArgs) -> Result<ExitCode, CliError> {
     let s = load_scenario(args.scenario.as_ref())?;
     let class = s.initial_class()?;
     if args.json {
-        let doc = json!({
-            "scenario": s.file.name,
-            "redundant": class.redundant,
-            "indeterminate": class.indeterminate(),
-            "indeterminate_dim": class.indeterminate_dim,
-            "indeterminate_motions": class.indeterminate_motions.column_iter().map(|c| c.iter().copied().collect::<Vec<f64>>()).collect::<Vec<_>>(),
-            "fingers": class.fingers.iter().map(|f| json!({
-                "finger": f.finger,
-                "columns": f.columns,
-                "rank": f.rank,
-                "null_space_dim": f.null_space_dim,
-                "redundant": f.null_space_dim > 0,
-                "j_eta_rank": f.j_eta_rank,
-            })).collect::<Vec<_>>(),
-        });
+        let mut doc = serde_json::to_value(&class).map_err(CliError::input)?;
+        doc["scenario"] = json!(s.file.name);
         println!(
             "{}",
             serde_json::to_string_pretty(&doc).map_err(CliError::input)?

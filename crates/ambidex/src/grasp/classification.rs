@@ -40,6 +40,40 @@ impl GraspClass {
     }
 }
 
+/// As `ambidex classify --json` writes it: the fields, `redundant` per finger
+/// (`null_space_dim > 0`), `indeterminate`, and the motions as a list of columns.
+impl serde::Serialize for GraspClass {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct;
+        let motions: Vec<Vec<f64>> = self
+            .indeterminate_motions
+            .column_iter()
+            .map(|c| c.iter().copied().collect())
+            .collect();
+        let mut st = s.serialize_struct("GraspClass", 5)?;
+        st.serialize_field("redundant", &self.redundant)?;
+        st.serialize_field("indeterminate", &self.indeterminate())?;
+        st.serialize_field("indeterminate_dim", &self.indeterminate_dim)?;
+        st.serialize_field("indeterminate_motions", &motions)?;
+        st.serialize_field("fingers", &self.fingers)?;
+        st.end()
+    }
+}
+
+impl serde::Serialize for FingerRedundancy {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct;
+        let mut st = s.serialize_struct("FingerRedundancy", 6)?;
+        st.serialize_field("finger", &self.finger)?;
+        st.serialize_field("columns", &self.columns)?;
+        st.serialize_field("rank", &self.rank)?;
+        st.serialize_field("null_space_dim", &self.null_space_dim)?;
+        st.serialize_field("redundant", &(self.null_space_dim > 0))?;
+        st.serialize_field("j_eta_rank", &self.j_eta_rank)?;
+        st.end()
+    }
+}
+
 const RANK_TOL: f64 = 1e-9;
 
 fn rank(m: &DMatrix<f64>) -> usize {
