@@ -195,21 +195,14 @@ pub fn execute(
             .map_err(|e| CliError::check(anyhow::anyhow!("{}: planner: {e}", scenario.name)))?;
             let wall = started.elapsed().as_secs_f64();
             let claims = planner_claims(&record.series, &record.events, &settings);
-            let summary = run_summary(
+            RunOutcome::new(
                 scenario,
-                &record.series,
-                &record.events,
+                record.series,
+                record.events,
                 &record.hazards,
-                &claims,
-                wall,
-            );
-            RunOutcome {
-                series: record.series,
-                events: record.events,
                 claims,
-                summary,
                 wall,
-            }
+            )
         }
         Prepared::ClosedLoop(parts) => {
             let options = ClosedLoopOptions {
@@ -222,23 +215,17 @@ pub fn execute(
             // The online planner's columns and stack changes are the run's (with object feedback,
             // they differ from an off-line plan's).
             let claims = run_claims(&cl, &settings);
-            let wall = cl.wall_time.as_secs_f64();
-            let mut summary = run_summary(
+            let closed_loop = closed_loop_summary(&cl);
+            let mut run = RunOutcome::new(
                 scenario,
-                &cl.series,
-                &cl.stack_events,
+                cl.series,
+                cl.stack_events,
                 &cl.hazards,
-                &claims,
-                wall,
-            );
-            summary["closed_loop"] = closed_loop_summary(&cl);
-            RunOutcome {
-                series: cl.series,
-                events: cl.stack_events,
                 claims,
-                summary,
-                wall,
-            }
+                cl.wall_time.as_secs_f64(),
+            );
+            run.summary["closed_loop"] = closed_loop;
+            run
         }
     })
 }
@@ -321,6 +308,27 @@ pub struct RunOutcome {
     pub summary: Value,
     /// The run's wall time (s).
     pub wall: f64,
+}
+
+impl RunOutcome {
+    /// A run's outcome with its `summary.json` (the closed loop adds its own part).
+    fn new(
+        scenario: &Scenario,
+        series: TimeSeries,
+        events: Vec<StackEvent>,
+        hazards: &HazardLog,
+        claims: Vec<Claim>,
+        wall: f64,
+    ) -> Self {
+        let summary = run_summary(scenario, &series, &events, hazards, &claims, wall);
+        Self {
+            series,
+            events,
+            claims,
+            summary,
+            wall,
+        }
+    }
 }
 
 /// The top level of `summary.json`: the stack events, the hazards (the planner's, and in a

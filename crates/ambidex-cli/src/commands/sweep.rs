@@ -80,7 +80,10 @@ pub fn run(args: &SweepArgs) -> Result<ExitCode, CliError> {
                 Some(path) => Scenario::from_path_with(path, o)?,
                 None => Scenario::paper_with(o)?,
             };
-            s.validate()?;
+            // A closed loop's parts are every table; a plan alone still checks the others.
+            if how.planner_only {
+                s.validate()?;
+            }
             let p = prepare(&s, &how)?;
             Ok((s, p))
         })
