@@ -21,7 +21,9 @@ use ambidex::model::{model_from_urdf_file, FrameId, UrdfModel};
 use ambidex::planner::{plan, StackEvent};
 use ambidex::record::TimeSeries;
 use ambidex::scenario::{FieldOverride, Scenario as RsScenario};
-use ambidex::sim::closed_loop::{self, ClosedLoopError, ClosedLoopOptions, OBJECT_FEEDBACK_GAIN};
+use ambidex::sim::closed_loop::{
+    self, ClosedLoopError, ClosedLoopOptions, ContactBreak, OBJECT_FEEDBACK_GAIN,
+};
 use nalgebra::{DVector, Matrix6xX, Vector3};
 use pyo3::exceptions::{PyKeyError, PyValueError};
 use pyo3::prelude::*;
@@ -152,6 +154,7 @@ impl Scenario {
             events: record.events,
             claims,
             contact_breaks: Vec::new(),
+            releases: Vec::new(),
             wall_time: started.elapsed().as_secs_f64(),
         })
     }
@@ -175,13 +178,11 @@ impl Scenario {
                 ClosedLoopError::Scenario(e) => value_error(e),
                 e => value_error(format!("{}: closed loop: {e}", scenario.name)),
             })?;
-        let claims = run_claims(&record, &ClaimSettings::paper());
+        let claims = run_claims(&record, &ClaimSettings::for_scenario(scenario));
+        let pairs = |v: &[ContactBreak]| v.iter().map(|b| (b.finger.clone(), b.t)).collect();
         Ok(Run {
-            contact_breaks: record
-                .contact_breaks
-                .iter()
-                .map(|b| (b.finger.clone(), b.t))
-                .collect(),
+            contact_breaks: pairs(&record.contact_breaks),
+            releases: pairs(&record.releases),
             wall_time: record.wall_time.as_secs_f64(),
             series: record.series,
             events: record.stack_events,
@@ -245,6 +246,7 @@ struct Run {
     events: Vec<StackEvent>,
     claims: Vec<Claim>,
     contact_breaks: Vec<(String, f64)>,
+    releases: Vec<(String, f64)>,
     wall_time: f64,
 }
 
@@ -307,10 +309,17 @@ impl Run {
             .collect()
     }
 
-    /// The contacts that broke, as (finger, t) pairs (none in a planner-only run).
+    /// The contacts that broke, as (finger, t) pairs (none in a planner-only run); planned
+    /// releases are in `releases`.
     #[getter]
     fn contact_breaks(&self) -> Vec<(String, f64)> {
         self.contact_breaks.clone()
+    }
+
+    /// The contacts let go as planned (a hand-to-hand passing), as (finger, t) pairs.
+    #[getter]
+    fn releases(&self) -> Vec<(String, f64)> {
+        self.releases.clone()
     }
 
     /// The run's wall time (s).

@@ -93,6 +93,18 @@ class ClosedLoopRun(unittest.TestCase):
         self.assertIn("Fig. 8", figures)
         self.assertIn("Fig. 5", figures)  # the online plan's claims come first
 
+    def test_the_handover_releases_fingers_1_and_2_and_meets_the_passing_claims(self):
+        s = ambidex.Scenario.from_file(str(REPO / "scenarios" / "handover.toml"))
+        r = s.run()
+        self.assertEqual(r.contact_breaks, [])
+        self.assertEqual([f for f, _ in r.releases], ["finger1", "finger2"])
+        self.assertTrue(all(4.5 <= t < 5.5 for _, t in r.releases))
+        passing = [c for c in r.claims if c["figure"] == "Passing"]
+        self.assertEqual(len(passing), 4)
+        self.assertTrue(all(c["pass"] for c in passing), passing)
+        self.assertEqual(r["f_n_1"][-1], 0.0)
+        self.assertAlmostEqual(r["f_n_3"][-1], 2.0, delta=0.02)
+
     def test_object_feedback_changes_the_plan(self):
         s = ambidex.Scenario.paper()
         plain, fed = s.run(duration=0.1), s.run(duration=0.1, object_feedback=True)

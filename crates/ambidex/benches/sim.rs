@@ -58,7 +58,11 @@ fn benches(c: &mut Criterion) {
         .collect();
     let q_d = s.initial_state.q.clone();
     let v_d = DVector::zeros(s.model.nq());
-    let reference = Reference { q: &q_d, v: &v_d };
+    let reference = Reference {
+        q: &q_d,
+        v: &v_d,
+        forces: None,
+    };
     let measured_q = data.sensors.q.clone();
     let measured_v = data.sensors.v.clone();
     let measured = Measurement {

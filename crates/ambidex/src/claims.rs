@@ -4,7 +4,9 @@
 
 use crate::planner::StackEvent;
 use crate::record::TimeSeries;
+use crate::scenario::Scenario;
 use crate::sim::closed_loop::ClosedLoopRecord;
+use crate::sim::SimEvent;
 
 /// One claim of the paper, checked on a run.
 #[derive(Debug, Clone, PartialEq)]
@@ -32,6 +34,47 @@ pub struct ClaimSettings {
     pub desired_forces: Vec<f64>,
     /// Largest |τ| a servo delivers (N m).
     pub torque_limit: f64,
+    /// A hand-to-hand passing's schedule, if the scenario has one (then its claims are checked
+    /// too).
+    pub passing: Option<PassingSettings>,
+}
+
+/// What the claims of a hand-to-hand passing read from the scenario's pad references.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PassingSettings {
+    /// When the passing starts: the first knot of any force or stand-off schedule (s).
+    pub start: f64,
+    /// Per finger: its name, when it starts to let go (`None`: it holds on) and its final
+    /// |f_d| (N).
+    pub fingers: Vec<(String, Option<f64>, f64)>,
+}
+
+impl PassingSettings {
+    /// The passing of `scenario`, if any of its pad references changes over time.
+    pub fn of(scenario: &Scenario) -> Option<Self> {
+        let refs = &scenario.pad_references;
+        let start = refs
+            .iter()
+            .flat_map(|r| [r.force.first_time(), r.standoff.first_time()])
+            .flatten()
+            .fold(None, |m: Option<f64>, t| Some(m.map_or(t, |m| m.min(t))))?;
+        Some(Self {
+            start,
+            fingers: scenario
+                .grasp
+                .fingers
+                .iter()
+                .zip(refs)
+                .map(|(f, r)| {
+                    (
+                        f.name.clone(),
+                        r.release_time(),
+                        r.force.final_value().abs(),
+                    )
+                })
+                .collect(),
+        })
+    }
 }
 
 impl ClaimSettings {
@@ -43,6 +86,15 @@ impl ClaimSettings {
             clearance: 0.02,
             desired_forces: vec![2.0, -2.0, 0.2, -0.2],
             torque_limit: 1.5,
+            passing: None,
+        }
+    }
+
+    /// The case study's numbers, with the passing of `scenario` if it has one.
+    pub fn for_scenario(scenario: &Scenario) -> Self {
+        Self {
+            passing: PassingSettings::of(scenario),
+            ..Self::paper()
         }
     }
 }
@@ -219,7 +271,105 @@ pub fn run_claims(record: &ClosedLoopRecord, settings: &ClaimSettings) -> Vec<Cl
         record.contact_breaks.len(),
         settings,
     ));
+    if let Some(passing) = &settings.passing {
+        claims.extend(passing_claims(record, passing));
+    }
     claims
+}
+
+/// The claims of a hand-to-hand passing: the holding fingers keep their contacts and reach
+/// their forces, each releasing finger lets go as planned and stays off, and the object stays
+/// where it was when the passing began.
+pub fn passing_claims(record: &ClosedLoopRecord, passing: &PassingSettings) -> Vec<Claim> {
+    let c = Columns(&record.series);
+    let mut out = Vec::new();
+    out.push(claim(
+        "Passing",
+        "no contact is lost except the planned releases",
+        format!("{} unplanned contact breaks", record.contact_breaks.len()),
+        record.contact_breaks.is_empty(),
+    ));
+    let mut measured = Vec::new();
+    let mut pass = true;
+    for (i, (name, release, _)) in passing.fingers.iter().enumerate() {
+        let Some(release) = release else { continue };
+        let first_loss = record
+            .releases
+            .iter()
+            .find(|b| &b.finger == name)
+            .map(|b| b.t);
+        let touched_again = first_loss.is_some_and(|lost| {
+            record
+                .contact_events
+                .iter()
+                .any(|e| matches!(e, SimEvent::Made { finger, t } if *finger == i && *t > lost))
+        });
+        match first_loss {
+            Some(t) => measured.push(format!(
+                "{name} off at {t:.3} s (release from {release} s){}",
+                if touched_again { ", touched again" } else { "" }
+            )),
+            None => measured.push(format!("{name} never let go")),
+        }
+        pass &= first_loss.is_some() && !touched_again;
+    }
+    out.push(claim(
+        "Passing",
+        "each releasing finger lets go after its release starts and does not touch again",
+        measured.join("; "),
+        pass,
+    ));
+    let t = c.get("t").unwrap_or_default();
+    let t_end = t.last().copied().unwrap_or(0.0);
+    let window = |name: &str, from: f64| -> Vec<f64> {
+        c.get(name)
+            .unwrap_or_default()
+            .into_iter()
+            .zip(&t)
+            .filter(|(_, ti)| **ti >= from)
+            .map(|(x, _)| x)
+            .collect()
+    };
+    let errs: Vec<(f64, f64)> = passing
+        .fingers
+        .iter()
+        .enumerate()
+        .filter(|(_, (_, release, _))| release.is_none())
+        .map(|(i, (_, _, fd))| {
+            let worst = window(&format!("force_err_{}", i + 1), t_end - 0.5)
+                .iter()
+                .map(|x| x.abs())
+                .fold(0.0, f64::max);
+            (worst, *fd)
+        })
+        .collect();
+    out.push(claim(
+        "Passing",
+        "the holding fingers' normal-force errors over the last 0.5 s are below 5 % of their final |f_d|",
+        errs.iter()
+            .map(|(e, fd)| format!("{:.1}%", 100.0 * e / fd))
+            .collect::<Vec<_>>()
+            .join(", "),
+        !errs.is_empty() && errs.iter().all(|(e, fd)| *e < 0.05 * fd),
+    ));
+    let [x, y, z] = ["obj_sim_x", "obj_sim_y", "obj_sim_z"].map(|k| window(k, passing.start));
+    let ori = window("obj_sim_err_ori", passing.start);
+    if !x.is_empty() && !ori.is_empty() {
+        let moved = (0..x.len())
+            .map(|k| {
+                let d = [x[k] - x[0], y[k] - y[0], z[k] - z[0]];
+                (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+            })
+            .fold(0.0, f64::max);
+        let turned = ori.iter().map(|a| a - ori[0]).fold(0.0, f64::max);
+        out.push(claim(
+            "Passing",
+            "the object stays held: from the start of the passing it moves < 1 mm and its orientation error grows < 0.01 rad",
+            format!("moved {moved:.2e} m, orientation error +{turned:.2e} rad"),
+            moved < 1e-3 && turned < 0.01,
+        ));
+    }
+    out
 }
 
 /// The closed loop's claims (Figs. 7-9) on a closed-loop history.

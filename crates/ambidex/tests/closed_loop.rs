@@ -10,7 +10,7 @@ use std::sync::OnceLock;
 mod common;
 
 use ambidex::control::sampled_stability::sampled_stability;
-use ambidex::control::{Measurement, Reference, TipForce};
+use ambidex::control::{ControlError, Measurement, Reference, TipForce};
 use ambidex::planner::{plan, PlanRecord};
 use ambidex::scenario::{FieldOverride, Scenario, PAPER_SCENARIO};
 use ambidex::sim::closed_loop::{run, ClosedLoopOptions, ClosedLoopRecord};
@@ -440,6 +440,7 @@ fn control_steps_allocate_nothing() {
     let q_d = s.initial_state.q.clone();
     let v_d = DVector::from_element(s.model.nq(), 0.01);
     let mut tips = vec![TipForce::default(); 4];
+    let forces = [2.0, 2.0, 0.2, 0.2];
     let n = allocations_in(|| {
         for _ in 0..100 {
             for (tip, c) in tips.iter_mut().zip(&data.sensors.contacts) {
@@ -459,7 +460,11 @@ fn control_steps_allocate_nothing() {
                     &s.model,
                     &mut ws,
                     &mut cs,
-                    &Reference { q: &q_d, v: &v_d },
+                    &Reference {
+                        q: &q_d,
+                        v: &v_d,
+                        forces: Some(&forces),
+                    },
                     &measured,
                     &mut tau,
                 )
@@ -467,4 +472,66 @@ fn control_steps_allocate_nothing() {
         }
     });
     assert_eq!(n, 0, "{n} allocations in 100 control steps");
+}
+
+/// A force reference f_d(t) (hand-to-hand passing) replaces the laws' constant f_d: the same
+/// values give the same torques, another value on one finger changes that finger's joints only,
+/// and a reference of the wrong length or not finite is refused.
+#[test]
+fn a_force_reference_replaces_the_constant_desired_forces() {
+    let s = Scenario::paper().unwrap();
+    let controller = s.controller().unwrap();
+    let world = s.world().unwrap();
+    let mut data = SimData::new(&world);
+    let mut state = SimState::at_rest(&world, &s.initial_state.q, &s.object_pose);
+    forward(&world, &mut data, &mut state).unwrap();
+    let tips: Vec<TipForce> = data
+        .sensors
+        .contacts
+        .iter()
+        .map(|c| TipForce {
+            force: c.force,
+            normal: c.normal,
+            normal_force: c.normal_force,
+        })
+        .collect();
+    let q_d = s.initial_state.q.clone();
+    let v_d = DVector::zeros(s.model.nq());
+    let torques = |forces: Option<&[f64]>| {
+        let mut ws = controller.workspace(&s.model);
+        let mut cs = controller.initial_state();
+        let mut tau = DVector::zeros(s.model.nq());
+        let measured = Measurement {
+            q: &data.sensors.q,
+            v: &data.sensors.v,
+            tips: &tips,
+        };
+        let reference = Reference {
+            q: &q_d,
+            v: &v_d,
+            forces,
+        };
+        controller
+            .step(&s.model, &mut ws, &mut cs, &reference, &measured, &mut tau)
+            .map(|_| tau)
+    };
+    let constant = torques(None).unwrap();
+    assert_eq!(torques(Some(&[2.0, 2.0, 0.2, 0.2])).unwrap(), constant);
+    let loaded = torques(Some(&[2.0, 2.0, 2.0, 0.2])).unwrap();
+    // Finger 3's joints j9-j12 (its wrist j9 shared with finger 4) change; gripper 1's do not.
+    for j in 0..s.model.nq() {
+        let changed = loaded[j] != constant[j];
+        assert_eq!(changed, (8..12).contains(&j), "joint {}", j + 1);
+    }
+    assert!(matches!(
+        torques(Some(&[2.0, 2.0, 0.2])),
+        Err(ControlError::WrongForceCount {
+            got: 3,
+            expected: 4
+        })
+    ));
+    assert!(matches!(
+        torques(Some(&[2.0, f64::NAN, 0.2, 0.2])),
+        Err(ControlError::NonFinite { .. })
+    ));
 }

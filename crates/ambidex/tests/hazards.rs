@@ -8,7 +8,7 @@ mod fixtures;
 
 use std::path::Path;
 
-use ambidex::contact::{ContactMask, ContactVariable, ElasticPad, ExtendedFinger};
+use ambidex::contact::{ContactMask, ContactVariable, ElasticPad, ExtendedFinger, PadReference};
 use ambidex::grasp::{Grasp, GraspState};
 use ambidex::hazards::{Hazard, HazardPolicy, HazardStop, OnHazard};
 use ambidex::kinematics::MotionSpace;
@@ -264,7 +264,11 @@ fn cartesian_pair() -> (Model, Grasp, GraspState, Planner) {
             MotionSpace::Planar,
             &placement(Matrix3::identity(), Vector3::new(0.0, 0.01, 0.0)),
         ),
-        desired_compressions: vec![0.002; 2],
+        pad_references: grasp
+            .fingers
+            .iter()
+            .map(|f| PadReference::constant(f.pad, f.pad.stiffness * 0.002))
+            .collect(),
         hazards: HazardPolicy::default(),
     };
     (model, grasp, state, planner)

@@ -914,3 +914,196 @@ fn joint_limit_ranges_are_one_range_or_a_margin() {
         assert!((a - b).abs() < 1e-9, "{a} vs {b}");
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// Force and stand-off schedules (hand-to-hand passing) and files layered on a base.
+
+/// The paper with finger 2's contact given `schedules` after its desired force.
+fn finger2_with(schedules: &str) -> String {
+    paper_with(
+        "desired_force = -2.0",
+        &format!("desired_force = -2.0\n{schedules}"),
+    )
+}
+
+#[test]
+fn a_force_schedule_that_steps_reverses_or_overloads() {
+    // Its first force is not desired_force: a step at the first knot.
+    scenario_message(
+        &finger2_with("force_schedule = [[4.0, -1.0], [5.0, 0.0]]"),
+        &[
+            "contacts[1].force_schedule[0][1] = -1",
+            "desired_force (-2)",
+            "no step",
+        ],
+    );
+    // Knot times that do not increase.
+    scenario_message(
+        &finger2_with("force_schedule = [[4.0, -2.0], [4.0, 0.0]]"),
+        &[
+            "contacts[1].force_schedule[1][0] = 4",
+            "after the previous knot's 4",
+        ],
+    );
+    scenario_message(
+        &finger2_with("force_schedule = [[-1.0, -2.0]]"),
+        &["contacts[1].force_schedule[0][0] = -1", ">= 0"],
+    );
+    // The other side's sign: the finger would pull.
+    scenario_message(
+        &finger2_with("force_schedule = [[4.0, -2.0], [5.0, 1.0]]"),
+        &[
+            "contacts[1].force_schedule[1][1] = 1",
+            "desired_force's sign (-2) or 0",
+        ],
+    );
+    // A compression past the pad's rest length.
+    scenario_message(
+        &finger2_with("force_schedule = [[4.0, -2.0], [5.0, -30.0]]"),
+        &["contacts[1].force_schedule[1][1] = -30", "rest length"],
+    );
+    scenario_message(
+        &finger2_with("force_schedule = [[4.0, -2.0], [5.0, nan]]"),
+        &["contacts[1].force_schedule[1][1] = NaN", "finite"],
+    );
+}
+
+#[test]
+fn a_standoff_before_the_pad_is_unloaded_or_below_zero() {
+    // The force never reaches 0: the tip would back off while pressing.
+    scenario_message(
+        &finger2_with("standoff_schedule = [[5.0, 0.0], [5.5, 0.01]]"),
+        &[
+            "contacts[1].standoff_schedule[0][0] = 5",
+            "whose force must be 0",
+        ],
+    );
+    // It starts before the force's last knot.
+    scenario_message(
+        &finger2_with(
+            "force_schedule = [[4.0, -2.0], [5.0, 0.0]]\nstandoff_schedule = [[4.5, 0.0], [5.5, 0.01]]",
+        ),
+        &["contacts[1].standoff_schedule[0][0] = 4.5", "at or after the force schedule's last knot"],
+    );
+    scenario_message(
+        &finger2_with(
+            "force_schedule = [[4.0, -2.0], [5.0, 0.0]]\nstandoff_schedule = [[5.0, 0.0], [5.5, -0.01]]",
+        ),
+        &["contacts[1].standoff_schedule[1][1] = -0.01", ">= 0"],
+    );
+    scenario_message(
+        &finger2_with(
+            "force_schedule = [[4.0, -2.0], [5.0, 0.0]]\nstandoff_schedule = [[5.0, 0.01]]",
+        ),
+        &["contacts[1].standoff_schedule[0][1] = 0.01", "0 (0)"],
+    );
+    // The valid form loads.
+    let text = finger2_with(
+        "force_schedule = [[4.0, -2.0], [5.0, 0.0]]\nstandoff_schedule = [[5.0, 0.0], [5.5, 0.01]]",
+    );
+    let s = Scenario::from_toml(&text, "good.toml", &fixtures()).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s.pad_references[1].release_time(), Some(4.0));
+}
+
+/// A file layered on the paper (written into a temporary folder beside a copy of it), loaded;
+/// the error as its message.
+fn layered(name: &str, text: &str) -> Result<Scenario, String> {
+    let dir = std::env::temp_dir().join(format!("ambidex-layered-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("{e}"));
+    std::fs::write(dir.join("paper.toml"), PAPER_SCENARIO).unwrap_or_else(|e| panic!("{e}"));
+    let path = dir.join(format!("{name}.toml"));
+    std::fs::write(&path, text).unwrap_or_else(|e| panic!("{e}"));
+    Scenario::from_path(&path).map_err(|e| e.to_string())
+}
+
+fn layered_message(name: &str, text: &str, parts: &[&str]) -> String {
+    let msg = match layered(name, text) {
+        Ok(_) => panic!("the layered scenario was accepted"),
+        Err(e) => e,
+    };
+    assert!(
+        msg.contains(&format!("{name}.toml")),
+        "no file name in: {msg}"
+    );
+    for p in parts {
+        assert!(msg.contains(p), "{p:?} missing from: {msg}");
+    }
+    msg
+}
+
+#[test]
+fn a_layered_file_is_its_base_with_the_overrides() {
+    let s = layered(
+        "good",
+        "base = \"paper.toml\"\n[overrides]\n\"planner.duration\" = 6.0\n\"contacts[2].pad.stiffness\" = 800.0\n",
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s.file.planner.as_ref().map(|p| p.duration), Some(6.0));
+    assert_eq!(s.grasp.fingers[2].pad.stiffness, 800.0);
+    assert_eq!(s.grasp.fingers[1].pad.stiffness, 1000.0);
+    assert!(
+        s.name.contains("good.toml (on ") && s.name.contains("paper.toml)"),
+        "{}",
+        s.name
+    );
+    // A base that is layered itself.
+    let dir = std::env::temp_dir().join(format!("ambidex-layered-{}-good", std::process::id()));
+    std::fs::write(
+        dir.join("top.toml"),
+        "base = \"good.toml\"\n[overrides]\n\"planner.period\" = 0.002\n",
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let top = Scenario::from_path(&dir.join("top.toml")).unwrap_or_else(|e| panic!("{e}"));
+    let p = top
+        .file
+        .planner
+        .as_ref()
+        .unwrap_or_else(|| panic!("no planner"));
+    assert_eq!((p.duration, p.period), (6.0, 0.002));
+}
+
+#[test]
+fn a_layered_file_with_a_bad_base_or_overrides() {
+    layered_message(
+        "nobase",
+        "base = \"missing.toml\"\n",
+        &["missing.toml (the base of", "not a readable scenario file"],
+    );
+    layered_message(
+        "device",
+        "base = \"/dev/zero\"\n",
+        &["/dev/zero (the base of", "not a readable scenario file"],
+    );
+    layered_message("notstring", "base = 3\n", &["base = 3", "in quotes"]);
+    layered_message(
+        "beside",
+        "base = \"paper.toml\"\nname = \"x\"\n",
+        &[
+            "name",
+            "only base and [overrides]",
+            "\"name\" = ... in [overrides]",
+        ],
+    );
+    layered_message(
+        "table",
+        "base = \"paper.toml\"\n[overrides.planner]\nduration = 6.0\n",
+        &["overrides.planner", "its whole path in quotes"],
+    );
+    // An override the base refuses names the field and the layered file.
+    layered_message(
+        "badvalue",
+        "base = \"paper.toml\"\n[overrides]\n\"contacts[2].pad.stiffness\" = -1.0\n",
+        &["contacts[2].pad.stiffness = -1"],
+    );
+    layered_message(
+        "nopath",
+        "base = \"paper.toml\"\n[overrides]\n\"planner.nothing.here\" = 1.0\n",
+        &["planner.nothing.here", "no table planner.nothing"],
+    );
+    // A file that is its own base.
+    layered_message(
+        "cycle",
+        "base = \"cycle.toml\"\n",
+        &["a chain of at most 8 base files"],
+    );
+}

@@ -14,7 +14,7 @@ mod fixtures;
 
 use std::sync::OnceLock;
 
-use ambidex::contact::{ContactMask, ContactVariable, ElasticPad, ExtendedFinger};
+use ambidex::contact::{ContactMask, ContactVariable, ElasticPad, ExtendedFinger, PadReference};
 use ambidex::grasp::{Grasp, GraspKinematics, GraspState};
 use ambidex::kinematics::MotionSpace;
 use ambidex::model::{FrameId, JointId, Model};
@@ -1690,7 +1690,12 @@ fn pinch_planner(
             gate: gate.then_some(Z1),
         })],
         trajectory: ObjectTrajectory::hold(MotionSpace::Planar, &Placement::identity()),
-        desired_compressions: state.delta_l.clone(),
+        pad_references: grasp
+            .fingers
+            .iter()
+            .zip(&state.delta_l)
+            .map(|(f, dl)| PadReference::constant(f.pad, f.pad.stiffness * dl))
+            .collect(),
         hazards: ambidex::hazards::HazardPolicy::default(),
     }
 }

@@ -181,7 +181,7 @@ pub fn execute(
     how: &How,
     progress: &mut dyn FnMut(f64),
 ) -> Result<RunOutcome, CliError> {
-    let settings = ClaimSettings::paper();
+    let settings = ClaimSettings::for_scenario(scenario);
     Ok(match prepared {
         Prepared::Plan(planner) => {
             let started = Instant::now();
@@ -258,6 +258,7 @@ pub fn write_outcome(
 fn closed_loop_summary(cl: &ClosedLoopRecord) -> Value {
     json!({
         "contact_breaks": cl.contact_breaks.iter().map(|b| json!({"finger": b.finger, "t": b.t})).collect::<Vec<_>>(),
+        "releases": cl.releases.iter().map(|b| json!({"finger": b.finger, "t": b.t})).collect::<Vec<_>>(),
         "max_abs_tau": cl.max_abs_tau,
         "max_abs_tau_overall": cl.max_abs_tau.iter().copied().fold(0.0, f64::max),
         "saturated_steps": cl.saturated_steps,

@@ -4,8 +4,10 @@
 
 mod elastic_pad;
 mod extended_finger;
+mod pad_reference;
 mod variables;
 
 pub use elastic_pad::ElasticPad;
 pub use extended_finger::{ExtendedFinger, ExtendedFingerKinematics};
+pub use pad_reference::{PadReference, Schedule};
 pub use variables::{ContactMask, ContactVariable, ETA_DIM};

@@ -39,6 +39,9 @@ pub struct Reference<'a> {
     pub q: &'a DVector<f64>,
     /// q̇_d.
     pub v: &'a DVector<f64>,
+    /// |f_d(t)| per finger (N), for a force reference that changes (a hand-to-hand passing);
+    /// `None`: each law's constant `desired_force`.
+    pub forces: Option<&'a [f64]>,
 }
 
 /// The measurements of one control step.
@@ -176,6 +179,19 @@ impl Controller {
                 expected: self.fingers.len(),
             });
         }
+        if let Some(forces) = reference.forces {
+            if forces.len() != self.fingers.len() {
+                return Err(ControlError::WrongForceCount {
+                    got: forces.len(),
+                    expected: self.fingers.len(),
+                });
+            }
+            if !forces.iter().all(|f| f.is_finite()) {
+                return Err(ControlError::NonFinite {
+                    field: "desired force f_d",
+                });
+            }
+        }
         forward_kinematics(model, &mut ws.kinematics, measured.q)?;
         forward_kinematics(model, &mut ws.reference_kinematics, reference.q)?;
         gravity_torques(
@@ -207,7 +223,8 @@ impl Controller {
                 None => tip.normal_force,
             };
             state.filtered_forces[i] = Some(f_n);
-            let error = law.desired_force - f_n;
+            let desired_force = reference.forces.map_or(law.desired_force, |f| f[i]);
+            let error = desired_force - f_n;
             state.force_integrals[i] += error * self.period;
             let inputs = FingerInputs {
                 model,
@@ -216,6 +233,7 @@ impl Controller {
                 kin_d: &ws.reference_kinematics,
                 v: measured.v,
                 v_d: reference.v,
+                desired_force,
                 normal_force: f_n,
                 normal: tip.normal,
                 force_integral: state.force_integrals[i],

@@ -64,7 +64,7 @@ pub struct ParallelForcePosition {
     pub force_gain: f64,
     /// k_I (1/s).
     pub integral_gain: f64,
-    /// |f_d| (N).
+    /// |f_d| (N), unless the reference supplies f_d(t).
     pub desired_force: f64,
     /// The orientation length L of x̄ (m).
     pub orientation_length: f64,
@@ -110,6 +110,8 @@ pub(crate) struct FingerInputs<'a> {
     pub kin_d: &'a KinematicsData,
     pub v: &'a DVector<f64>,
     pub v_d: &'a DVector<f64>,
+    /// |f_d| at this step (N).
+    pub desired_force: f64,
     /// Measured f_n and outward normal n̂ (Σ_b).
     pub normal_force: f64,
     pub normal: Vector3<f64>,
@@ -152,8 +154,8 @@ impl ParallelForcePosition {
 
         // Force terms along the measured normal, in Σ_h's axes.
         let inward = -(self.reference_rotation(inp.kin).transpose() * inp.normal);
-        let force_error = self.desired_force - inp.normal_force;
-        let push = self.desired_force
+        let force_error = inp.desired_force - inp.normal_force;
+        let push = inp.desired_force
             + self.force_gain * force_error
             + self.integral_gain * inp.force_integral;
 

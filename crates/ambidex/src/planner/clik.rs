@@ -11,6 +11,7 @@ use super::row_space::RowSpace;
 use super::tasks::{SecondaryTask, TaskContext};
 use super::trajectory::ObjectTrajectory;
 use super::transition::{TaskStatus, TransitionProfile};
+use crate::contact::PadReference;
 use crate::grasp::{Grasp, GraspKinematics, GraspState};
 use crate::hazards::{HazardPolicy, HazardStop, OnHazard};
 use crate::kinematics::MotionSpace;
@@ -95,8 +96,9 @@ pub struct Planner {
     pub constraints: Vec<Box<dyn Constraint>>,
     /// The desired object motion.
     pub trajectory: ObjectTrajectory,
-    /// Δl_d = f_d / k per finger (m).
-    pub desired_compressions: Vec<f64>,
+    /// Each finger's pad reference: Δl_d(t) = |f_d(t)| / k − s(t) of the main task (26)
+    /// (constant f_d / k in the paper).
+    pub pad_references: Vec<PadReference>,
     /// What a run does on each hazard (the scenario's `[hazards]`).
     pub hazards: HazardPolicy,
 }
@@ -306,7 +308,7 @@ impl Planner {
     /// stack (gains rising from 0 per (38)).
     pub fn initial_state(&self, grasp: &Grasp, start: &GraspState) -> PlannerState {
         let mut state = start.clone();
-        state.delta_l.clone_from(&self.desired_compressions);
+        self.set_compressions(&mut state, 0.0);
         let mut q_tilde = DVector::zeros(grasp.n_tilde());
         grasp.pack(&state, &mut q_tilde);
         PlannerState {
@@ -328,6 +330,7 @@ impl Planner {
         st: &mut PlannerState,
     ) -> Result<StepReport, PlannerError> {
         let mut report = StepReport::default();
+        self.set_compressions(&mut st.grasp, st.t);
         ws.kinematics.update(model, grasp, &st.grasp)?;
         self.check_charts(grasp, st)?;
         self.main_task_rhs(grasp, ws, st.t);
@@ -393,6 +396,13 @@ impl Planner {
         Ok(report)
     }
 
+    /// Δl_i = Δl_d(t) for every finger.
+    fn set_compressions(&self, state: &mut GraspState, t: f64) {
+        for (dl, r) in state.delta_l.iter_mut().zip(&self.pad_references) {
+            *dl = r.compression(t).0;
+        }
+    }
+
     fn check_charts(&self, grasp: &Grasp, st: &PlannerState) -> Result<(), PlannerError> {
         for (i, f) in grasp.fingers.iter().enumerate() {
             if !f.mask.slides() {
@@ -453,7 +463,9 @@ impl Planner {
         locked
     }
 
-    /// b = Gᵀ Γ̃(x̃_o) (ẋ̃_od + K_o ẽ_o) of (26), and ẽ_o.
+    /// b = Gᵀ Γ̃(x̃_o) (ẋ̃_od + K_o ẽ_o) − J_Δl Δl̇_d of (26), and ẽ_o. The last term is zero
+    /// in the paper (constant Δl_d); with a pad reference that moves it keeps the object where
+    /// it is while the pad's length changes, by (23).
     fn main_task_rhs(&self, grasp: &Grasp, ws: &mut PlannerWorkspace, t: f64) {
         let space = grasp.motion_space;
         let d = space.dim();
@@ -471,10 +483,13 @@ impl Planner {
             for r in 0..d {
                 v[r] = (0..d).map(|c| gamma[(r, c)] * rate[c]).sum();
             }
-            for r in 0..d {
+            let pad_rate = self.pad_references[i].compression(t).1;
+            let j_delta_l = &ws.kinematics.fingers[i].j_delta_l;
+            for (r, &row) in space.twist_rows().iter().enumerate() {
                 ws.b[d * i + r] = (0..d)
                     .map(|c| ws.kinematics.grasp_transpose[(d * i + r, d * i + c)] * v[c])
-                    .sum();
+                    .sum::<f64>()
+                    - j_delta_l[row] * pad_rate;
             }
         }
     }

@@ -10,7 +10,9 @@ use super::file::{
     ShapeSection,
 };
 use super::{Scenario, ScenarioError};
-use crate::contact::{ContactMask, ContactVariable, ElasticPad, ExtendedFinger};
+use crate::contact::{
+    ContactMask, ContactVariable, ElasticPad, ExtendedFinger, PadReference, Schedule,
+};
 use crate::grasp::{initial_contacts, solve_grasp_configuration, Grasp, GraspState};
 use crate::kinematics::{forward_kinematics, KinematicsData, MotionSpace};
 use crate::model::{
@@ -212,6 +214,14 @@ pub fn build(file: ScenarioFile, name: &str, base_dir: &Path) -> Result<Scenario
         }
     }
 
+    let pad_references = file
+        .contacts
+        .iter()
+        .zip(&grasp.fingers)
+        .enumerate()
+        .map(|(i, (s, f))| pad_reference(&c, i, s, f.pad))
+        .collect::<Result<Vec<_>, _>>()?;
+
     // The initial configuration: given, or solved so each tip touches its ξ.
     let joint_names: Vec<&str> = model.joints.iter().map(|j| j.name.as_str()).collect();
     c.len(
@@ -282,11 +292,103 @@ pub fn build(file: ScenarioFile, name: &str, base_dir: &Path) -> Result<Scenario
         object_inertia,
         desired_forces,
         desired_compressions: delta_l_d,
+        pad_references,
         model,
         grasp,
         initial_state,
         file,
     })
+}
+
+/// Contact `i`'s pad reference from its `force_schedule` and `standoff_schedule`: knot times
+/// increasing, the force starting at `desired_force`, keeping its sign and a compression below
+/// the rest length; the stand-off starting at 0, never negative, and only once the force has
+/// reached 0 for good.
+fn pad_reference(
+    c: &Check,
+    i: usize,
+    s: &ContactSection,
+    pad: ElasticPad,
+) -> Result<PadReference, ScenarioError> {
+    let force = schedule(
+        c,
+        &format!("contacts[{i}].force_schedule"),
+        &s.force_schedule,
+        s.desired_force,
+        "desired_force",
+    )?;
+    for (k, [_, f]) in s.force_schedule.iter().enumerate() {
+        let field = format!("contacts[{i}].force_schedule[{k}][1]");
+        if *f != 0.0 && f.signum() != s.desired_force.signum() {
+            return Err(c.invalid(field, number(*f), format!("a force of desired_force's sign ({}) or 0: the sign says which side the finger pushes on", number(s.desired_force))));
+        }
+        if pad.compression_for(*f) >= pad.rest_length {
+            return Err(c.invalid(
+                field,
+                number(*f),
+                format!(
+                    "a force whose compression |f|/k is below the pad's rest length {} m",
+                    number(pad.rest_length)
+                ),
+            ));
+        }
+    }
+    let standoff = schedule(
+        c,
+        &format!("contacts[{i}].standoff_schedule"),
+        &s.standoff_schedule,
+        0.0,
+        "0",
+    )?;
+    for (k, [t, x]) in s.standoff_schedule.iter().enumerate() {
+        c.non_negative(format!("contacts[{i}].standoff_schedule[{k}][1]"), *x)?;
+        let unloaded =
+            force.final_value() == 0.0 && force.last_time().is_none_or(|last| *t >= last);
+        if k == 0 && !unloaded {
+            return Err(c.invalid(
+                format!("contacts[{i}].standoff_schedule[0][0]"),
+                number(*t),
+                "a time at or after the force schedule's last knot, whose force must be 0: a tip backs off only once its pad is unloaded",
+            ));
+        }
+    }
+    Ok(PadReference {
+        force,
+        standoff,
+        pad,
+    })
+}
+
+/// One schedule's knots: finite, times ≥ 0 and strictly increasing, the first value `start`.
+fn schedule(
+    c: &Check,
+    field: &str,
+    knots: &[[f64; 2]],
+    start: f64,
+    start_name: &str,
+) -> Result<Schedule, ScenarioError> {
+    let mut last = -1.0;
+    for (k, [t, x]) in knots.iter().enumerate() {
+        c.non_negative(format!("{field}[{k}][0]"), *t)?;
+        c.finite(format!("{field}[{k}][1]"), *x)?;
+        if *t <= last {
+            return Err(c.invalid(
+                format!("{field}[{k}][0]"),
+                number(*t),
+                format!("a time after the previous knot's {}", number(last)),
+            ));
+        }
+        last = *t;
+    }
+    if let Some([_, x]) = knots.first() {
+        if *x != start {
+            return Err(c.invalid(format!("{field}[0][1]"), number(*x), format!("{start_name} ({}): the schedule starts from the value it holds before, so it has no step", number(start))));
+        }
+    }
+    Ok(Schedule::new(
+        start,
+        knots.iter().map(|[t, x]| (*t, *x)).collect(),
+    ))
 }
 
 /// The solved initial configuration must respect the mechanical limits as the guess does: a

@@ -236,6 +236,15 @@ pub struct ContactSection {
     /// Desired normal force f_d (N); the sign follows the paper's convention for opposite
     /// sides and does not change the magnitude pressed.
     pub desired_force: f64,
+    /// f_d over time (hand-to-hand passing): knots `[t, f]` (s, N), joined by quintic
+    /// smoothsteps; the first knot's force is `desired_force`, and f_d stays at the last
+    /// knot's. A finger whose schedule ends at 0 lets go of the object.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub force_schedule: Vec<[f64; 2]>,
+    /// How far a released tip backs off beyond the unloaded pad: knots `[t, s]` (s, m), the
+    /// first at s = 0 and no earlier than the force schedule's last knot, which must be 0.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub standoff_schedule: Vec<[f64; 2]>,
     /// The free contact variables: any of "u", "v", "theta1", "theta2", "theta3".
     pub free: Vec<String>,
     /// Where the tip touches initially, ξ = [u, v] on the chart (used with

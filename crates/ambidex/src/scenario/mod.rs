@@ -17,8 +17,9 @@ use nalgebra::Vector3;
 pub use build::origin_placement;
 pub use error::ScenarioError;
 pub use file::ScenarioFile;
-pub use overrides::{apply_overrides, FieldOverride};
+pub use overrides::{apply_overrides, FieldOverride, Layered};
 
+use crate::contact::PadReference;
 use crate::grasp::{classify, Grasp, GraspClass, GraspKinematics, GraspSetupError, GraspState};
 use crate::model::Model;
 use crate::spatial::Placement;
@@ -48,18 +49,51 @@ pub struct Scenario {
     pub object_inertia: Vector3<f64>,
     /// Desired normal forces f_d per finger (N), the paper's signs.
     pub desired_forces: Vec<f64>,
-    /// Δl_d = |f_d| / k per finger (m).
+    /// Δl_d = |f_d| / k per finger (m), at the start.
     pub desired_compressions: Vec<f64>,
+    /// Each finger's f_d(t) and stand-off (constant f_d unless the file schedules them).
+    pub pad_references: Vec<PadReference>,
     /// Gravity in Σ_b (m/s²).
     pub gravity: Vector3<f64>,
 }
 
+/// How many `base` files a chain may have.
+const MAX_LAYERS: usize = 8;
+
+/// The scenario text with its `base` chain resolved (see [`Layered`]): the base's text with this
+/// file's overrides applied, named `name (on base)`, relative paths from the base's folder. A
+/// file without `base` is returned as it is.
+fn flatten(
+    text: &str,
+    name: &str,
+    dir: &Path,
+    depth: usize,
+) -> Result<(String, String, std::path::PathBuf), ScenarioError> {
+    let Some(layered) = Layered::parse(text, name, dir)? else {
+        return Ok((text.to_string(), name.to_string(), dir.to_path_buf()));
+    };
+    let base_name = layered.base_path.display().to_string();
+    if depth >= MAX_LAYERS {
+        return Err(ScenarioError::Invalid {
+            file: name.to_string(),
+            field: "base".into(),
+            value: format!("\"{base_name}\""),
+            expected: format!("a chain of at most {MAX_LAYERS} base files (does one name itself?)"),
+        });
+    }
+    let (base_text, base_flat_name, base_dir) =
+        flatten(&layered.base_text, &base_name, &layered.base_dir, depth + 1)?;
+    let name = format!("{name} (on {base_flat_name})");
+    let text = apply_overrides(&base_text, &name, &layered.overrides)?;
+    Ok((text, name, base_dir))
+}
+
 impl Scenario {
     /// Parses and builds a scenario from TOML text; `name` names it in messages and
-    /// `base_dir` resolves relative paths (a URDF).
+    /// `base_dir` resolves relative paths (a URDF). A file may instead name a `base` scenario and list `[overrides]` of its fields (see
+    /// [`Layered`]).
     pub fn from_toml(text: &str, name: &str, base_dir: &Path) -> Result<Self, ScenarioError> {
-        let file: ScenarioFile = syntax::parse_toml(text, name)?;
-        build::build(file, name, base_dir)
+        Self::from_toml_with(text, name, base_dir, &[])
     }
 
     /// [`Self::from_toml`] with fields overridden first (see [`FieldOverride`]); messages name
@@ -70,16 +104,14 @@ impl Scenario {
         base_dir: &Path,
         overrides: &[FieldOverride],
     ) -> Result<Self, ScenarioError> {
-        if overrides.is_empty() {
-            return Self::from_toml(text, name, base_dir);
+        let (mut text, mut name, base_dir) = flatten(text, name, base_dir, 0)?;
+        if !overrides.is_empty() {
+            text = apply_overrides(&text, &name, overrides)?;
+            let list: Vec<String> = overrides.iter().map(ToString::to_string).collect();
+            name = format!("{name} (with {})", list.join(", "));
         }
-        let text = apply_overrides(text, name, overrides)?;
-        let list: Vec<String> = overrides.iter().map(ToString::to_string).collect();
-        Self::from_toml(
-            &text,
-            &format!("{name} (with {})", list.join(", ")),
-            base_dir,
-        )
+        let file: ScenarioFile = syntax::parse_toml(&text, &name)?;
+        build::build(file, &name, &base_dir)
     }
 
     /// Reads and builds a scenario file.

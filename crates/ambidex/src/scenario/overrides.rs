@@ -4,6 +4,8 @@
 //! The file is edited in place (`toml_edit`): its layout and comments are kept, so a message's
 //! line and column still point into the file the user wrote.
 
+use std::path::{Path, PathBuf};
+
 use toml_edit::{DocumentMut, Item, TableLike, Value};
 
 use super::ScenarioError;
@@ -259,5 +261,98 @@ mod tests {
             FieldOverride::parse(" controller.kp = 2e4 ", "x.toml").ok(),
             Some(o("controller.kp", "2e4"))
         );
+    }
+}
+
+/// A scenario written as another with some fields changed: the file holds only
+/// `base = "other.toml"` (relative to its own folder) and an `[overrides]` table whose keys are
+/// field paths as [`FieldOverride`] takes them, in quotes, e.g.
+/// `"contacts[0].force_schedule" = [[4.0, 2.0], [5.0, 0.0]]`. The base may itself have a base.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Layered {
+    /// The base file's path, as the file names it joined to the file's folder.
+    pub base_path: PathBuf,
+    /// The base file's folder (its relative paths resolve from there).
+    pub base_dir: PathBuf,
+    /// The base file's text.
+    pub base_text: String,
+    /// The overrides, in the file's order.
+    pub overrides: Vec<FieldOverride>,
+}
+
+impl Layered {
+    /// `None` for a file without `base`; otherwise the base read and the overrides listed.
+    /// `dir` is the file's folder, `file` names it in errors.
+    pub fn parse(text: &str, file: &str, dir: &Path) -> Result<Option<Self>, ScenarioError> {
+        // The scenario parser's messages (line, column) for a malformed file.
+        super::syntax::parse_toml::<toml::Table>(text, file)?;
+        let doc: DocumentMut = text
+            .parse()
+            .map_err(|e: toml_edit::TomlError| invalid(file, "(the file)", "", &e.to_string()))?;
+        let Some(base) = doc.get("base") else {
+            return Ok(None);
+        };
+        let Some(base) = base.as_str() else {
+            return Err(invalid(
+                file,
+                "base",
+                base.to_string().trim(),
+                "the base scenario's path in quotes, relative to this file: base = \"paper.toml\"",
+            ));
+        };
+        for (key, _) in doc.iter() {
+            if key != "base" && key != "overrides" {
+                return Err(invalid(
+                    file,
+                    key,
+                    "(a field beside base)",
+                    &format!(
+                        "only base and [overrides] in a file with a base: write it as \"{key}\" = ... in [overrides]"
+                    ),
+                ));
+            }
+        }
+        let mut overrides = Vec::new();
+        if let Some(table) = doc.get("overrides") {
+            let Some(table) = table.as_table_like() else {
+                return Err(invalid(
+                    file,
+                    "overrides",
+                    table.to_string().trim(),
+                    "a table of \"field.path\" = value",
+                ));
+            };
+            for (path, item) in table.iter() {
+                let Some(value) = item.as_value() else {
+                    return Err(invalid(
+                        file,
+                        &format!("overrides.{path}"),
+                        "(a table)",
+                        "one value per field, its whole path in quotes: \"planner.supervisor.transition_rate\" = 20.0",
+                    ));
+                };
+                overrides.push(FieldOverride {
+                    path: path.to_string(),
+                    value: value.clone().decorated("", "").to_string(),
+                });
+            }
+        }
+        let base_path = dir.join(base);
+        let io_error = |message: String| ScenarioError::Io {
+            file: format!("{} (the base of {file})", base_path.display()),
+            message,
+        };
+        // A regular file only: not a folder, nor a device that never ends (/dev/zero).
+        if !std::fs::metadata(&base_path).is_ok_and(|m| m.is_file()) {
+            return Err(io_error("not a readable scenario file".into()));
+        }
+        let base_text =
+            std::fs::read_to_string(&base_path).map_err(|e| io_error(e.to_string()))?;
+        Ok(Some(Self {
+            base_dir: base_path.parent().unwrap_or(Path::new(".")).to_path_buf(),
+            base_path,
+            base_text,
+            overrides,
+        }))
     }
 }

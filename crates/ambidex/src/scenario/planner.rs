@@ -131,7 +131,7 @@ impl Scenario {
             tasks,
             constraints,
             trajectory: ObjectTrajectory::hold(self.grasp.motion_space, &self.object_pose),
-            desired_compressions: self.desired_compressions.clone(),
+            pad_references: self.pad_references.clone(),
             hazards: self.hazard_policy(),
         })
     }

@@ -116,8 +116,11 @@ pub struct ClosedLoopRecord {
     pub stack_events: Vec<StackEvent>,
     /// The simulator's events: every contact made and lost, every joint entering its end stop.
     pub contact_events: Vec<SimEvent>,
-    /// The contacts lost, by finger name.
+    /// The contacts lost, by finger name, except the planned releases.
     pub contact_breaks: Vec<ContactBreak>,
+    /// The contacts lost as planned: a finger letting go once its force schedule unloads it
+    /// (see [`crate::contact::PadReference::release_time`]), every loss after that time.
+    pub releases: Vec<ContactBreak>,
     /// Largest applied |τ_j| per joint (N m).
     pub max_abs_tau: Vec<f64>,
     /// Largest commanded |τ_j| per joint, before the torque limit (N m).
@@ -360,6 +363,7 @@ pub fn run_with_progress(
     let mut v_ref = DVector::zeros(nq);
     let mut tau = DVector::zeros(nq);
     let mut tips = vec![TipForce::default(); n_fingers];
+    let mut desired_forces = vec![0.0; n_fingers];
     let mut rng = ChaCha8Rng::seed_from_u64(options.fault_seed);
     let mut q_read = DVector::zeros(nq);
     let mut v_read = DVector::zeros(nq);
@@ -440,9 +444,13 @@ pub fn run_with_progress(
                 v_read[j] += fault.velocity_noise * gaussian(&mut rng);
             }
         }
+        for (f, r) in desired_forces.iter_mut().zip(&scenario.pad_references) {
+            *f = r.force_magnitude(t);
+        }
         let refs = Reference {
             q: &q_ref,
             v: &v_ref,
+            forces: Some(&desired_forces),
         };
         let measured = Measurement {
             q: &q_read,
@@ -494,7 +502,7 @@ pub fn run_with_progress(
         for _ in 0..steps_per_control {
             let seen = data.events.len();
             step(&world, &mut data, &mut state, &tau)?;
-            log_sim_hazards(&world, &data.events[seen..], &mut hazards)?;
+            log_sim_hazards(scenario, &world, &data.events[seen..], &mut hazards)?;
             steps += 1;
         }
     }
@@ -503,21 +511,27 @@ pub fn run_with_progress(
     let final_force_errors = ctrl_ws.fingers.iter().map(|f| f.force_error).collect();
     let final_object_error = object_error(space, &scenario.object_pose, &data.sensors.object_pose);
     let contact_events = data.events.clone();
-    let contact_breaks = contact_events
+    let (releases, contact_breaks) = contact_events
         .iter()
         .filter_map(|e| match e {
-            SimEvent::Lost { finger, t } => Some(ContactBreak {
-                finger: world.contacts[*finger].name.clone(),
-                t: *t,
-            }),
+            SimEvent::Lost { finger, t } => Some((
+                ContactBreak {
+                    finger: world.contacts[*finger].name.clone(),
+                    t: *t,
+                },
+                is_release(scenario, *finger, *t),
+            )),
             SimEvent::Made { .. } | SimEvent::AtLimit { .. } => None,
         })
-        .collect();
+        .partition::<Vec<_>, _>(|(_, planned)| *planned);
+    let strip = |v: Vec<(ContactBreak, bool)>| v.into_iter().map(|(b, _)| b).collect();
+    let (releases, contact_breaks) = (strip(releases), strip(contact_breaks));
     Ok(ClosedLoopRecord {
         series,
         stack_events,
         contact_events,
         contact_breaks,
+        releases,
         max_abs_tau,
         max_abs_tau_command,
         saturated_steps,
@@ -530,15 +544,27 @@ pub fn run_with_progress(
     })
 }
 
-/// Logs the simulator's new `events` that are hazards (contacts lost, joints entering their end
-/// stops) under `log`'s policy. Fails where the policy says stop.
+/// Whether finger `finger` losing its contact at `t` is a planned release: its force schedule
+/// has started to unload it for good.
+fn is_release(scenario: &Scenario, finger: usize, t: f64) -> bool {
+    scenario
+        .pad_references
+        .get(finger)
+        .and_then(|r| r.release_time())
+        .is_some_and(|release| t >= release)
+}
+
+/// Logs the simulator's new `events` that are hazards (contacts lost, except planned releases;
+/// joints entering their end stops) under `log`'s policy. Fails where the policy says stop.
 fn log_sim_hazards(
+    scenario: &Scenario,
     world: &World,
     events: &[SimEvent],
     log: &mut HazardLog,
 ) -> Result<(), HazardStop> {
     for e in events {
         match *e {
+            SimEvent::Lost { finger, t } if is_release(scenario, finger, t) => {}
             SimEvent::Lost { finger, t } => log.report(Hazard::ContactLost {
                 t,
                 finger: world.contacts[finger].name.clone(),
