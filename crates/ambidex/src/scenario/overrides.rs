@@ -346,8 +346,7 @@ impl Layered {
         if !std::fs::metadata(&base_path).is_ok_and(|m| m.is_file()) {
             return Err(io_error("not a readable scenario file".into()));
         }
-        let base_text =
-            std::fs::read_to_string(&base_path).map_err(|e| io_error(e.to_string()))?;
+        let base_text = std::fs::read_to_string(&base_path).map_err(|e| io_error(e.to_string()))?;
         Ok(Some(Self {
             base_dir: base_path.parent().unwrap_or(Path::new(".")).to_path_buf(),
             base_path,
