@@ -7,7 +7,8 @@ verdict) before or without the Rust binary:
     tools/crosscheck/pinocchio_check.py --fixtures --ambidex tools/crosscheck/fake_ambidex.py
 
 It prints the JSON of the public contract (joints in URDF file order, frames by link name,
-LOCAL_WORLD_ALIGNED Jacobians, M / bias / gravity, tau with --a, --armature). Its joint mapping is written separately from the
+LOCAL_WORLD_ALIGNED Jacobians, M / bias / gravity, tau with --a, acceleration with --tau,
+--armature). Its joint mapping is written separately from the
 checker's. Environment knobs to see the checker fail:
     AMBIDEX_FAKE_ERROR=1e-6        add this to one element of every array
     AMBIDEX_FAKE_ORDER=pinocchio   emit q-indexed results in Pinocchio's order, not the file's
@@ -50,6 +51,7 @@ def main():
     dyn.add_argument("--gravity", default="0,0,-9.81")
     dyn.add_argument("--a")
     dyn.add_argument("--armature")
+    dyn.add_argument("--tau")
     args = parser.parse_args()
     if os.environ.get("AMBIDEX_FAKE_MISSING") == args.command:
         sys.exit(f"error: unrecognized subcommand '{args.command}'")
@@ -112,6 +114,10 @@ def main():
         a = np.zeros(model.nv)
         a[cols] = floats(args.a)
         out["tau"] = bump(pin.rnea(model, data, q, v, a)[cols])
+    if args.tau:
+        tau = np.zeros(model.nv)
+        tau[cols] = floats(args.tau)
+        out["acceleration"] = bump(pin.aba(model, data, q, v, tau)[cols])
     print(json.dumps(out))
 
 

@@ -6,9 +6,10 @@ clipped to [-pi, pi], v standard normal) this runs
 
     ambidex fk --urdf FILE --q=...                  (every link frame)
     ambidex fk --urdf FILE --q=... --frame LEAF...  (once per URDF: the frame selection)
-    ambidex dynamics --urdf FILE --q=... --v=... [--gravity=...]
+    ambidex dynamics --urdf FILE --q=... --v=... --a=... --tau=... [--gravity=...] [--armature=...]
 
-computes the same quantities with Pinocchio and prints, per URDF and quantity, the largest absolute
+computes the same quantities with Pinocchio (and with `--mujoco` the dynamics with MuJoCo too,
+loaded by MuJoCo's own URDF importer) and prints, per URDF and quantity, the largest absolute
 error and the largest relative error |ambidex - pinocchio| / max(1, |pinocchio|) (element-wise,
 over all samples and frames). It exits 1 when any relative error exceeds --tol (default 1e-9) or a
 contract check fails (joint order, frame set, array shapes, finite values), 2 on a usage error
@@ -22,7 +23,9 @@ Conventions (the public contract of the ambidex commands):
   Jacobian is 6 x n, rows 0-2 the linear velocity of the frame origin, rows 3-5 the angular
   velocity, both in root-frame axes (Pinocchio's LOCAL_WORLD_ALIGNED), columns in URDF file order.
 - mass_matrix = M(q) (CRBA), bias = C(q, v) v + g(q) (RNEA at zero acceleration),
-  gravity = g(q); gravity vector (0, 0, -9.81) in the root frame unless --gravity is passed.
+  gravity = g(q), tau = M a + bias (RNEA), acceleration = M^-1 (tau - bias) (forward dynamics:
+  Pinocchio's ABA, MuJoCo's mj_forward); gravity vector (0, 0, -9.81) in the root frame unless
+  --gravity is passed.
   Odd-numbered samples pass an explicit, tilted --gravity to exercise that option.
 
 `--selftest` runs only the Pinocchio side (no ambidex binary needed): it prints sizes and joint
@@ -220,10 +223,11 @@ class PinSide:
         self.model.gravity = pin.Motion(np.array(gravity, dtype=float), np.zeros(3))
 
     def dynamics(self, q: np.ndarray, v: np.ndarray, gravity=DEFAULT_GRAVITY, a=None,
-                 armature=None) -> dict:
-        """{mass_matrix (n, n), bias (n,), gravity (n,)} in file order, and tau (n,) = rnea(q, v, a)
-        when accelerations a are given; armature (file order, None for zeros) sets
-        `model.armature`, which Pinocchio adds to crba's diagonal and rnea's armature * a."""
+                 armature=None, tau=None) -> dict:
+        """{mass_matrix (n, n), bias (n,), gravity (n,)} in file order, tau (n,) = rnea(q, v, a)
+        when accelerations a are given, acceleration (n,) = aba(q, v, tau) when efforts tau are
+        given; armature (file order, None for zeros) sets `model.armature`, which Pinocchio adds
+        to crba's diagonal, rnea's armature * a and aba."""
         m, d = self.model, self.data
         self.set_gravity(gravity)
         iv = self.iv
@@ -238,6 +242,8 @@ class PinSide:
         out = {"mass_matrix": mass[np.ix_(iv, iv)], "bias": bias[iv], "gravity": grav[iv]}
         if a is not None:
             out["tau"] = pin.rnea(m, d, qp, vp, self.v_pin(a)).copy()[iv]
+        if tau is not None:
+            out["acceleration"] = pin.aba(m, d, qp, vp, self.v_pin(tau)).copy()[iv]
         m.armature[:] = 0.0
         return out
 
@@ -251,17 +257,20 @@ def sample_gravity(index: int, rng: np.random.Generator):
 
 
 def samples(urdf: Urdf, count: int, seed: int):
-    """Seeded (q, v, gravity-or-None, a, armature-or-None) tuples; the same for a given seed and
-    file name. Samples 2, 3, 6, 7, ... (index % 4 >= 2) carry a random armature, so it meets both
-    gravity cases."""
+    """Seeded (q, v, gravity-or-None, a, armature-or-None, tau) tuples; the same for a given seed
+    and file name. Samples 2, 3, 6, 7, ... (index % 4 >= 2) carry a random armature, so it meets
+    both gravity cases. The efforts tau come from their own stream, so the other values are the
+    ones they were before tau was checked."""
     rng = np.random.default_rng([seed, zlib.crc32(urdf.path.name.encode())])
+    rng_tau = np.random.default_rng([seed, zlib.crc32(urdf.path.name.encode()), 1])
     for i in range(count):
         q = sample_q(urdf, rng)
         v = rng.normal(size=len(urdf.joints))
         g = sample_gravity(i, rng)
         a = rng.normal(size=len(urdf.joints))
         armature = rng.uniform(0.0, 0.1, size=len(urdf.joints))
-        yield q, v, g, a, (armature if i % 4 >= 2 else None)
+        tau = rng_tau.normal(size=len(urdf.joints))
+        yield q, v, g, a, (armature if i % 4 >= 2 else None), tau
 
 
 # ------------------------------------------------------------------------------------------------
@@ -427,45 +436,62 @@ def compare_fk(out, ref, names, where, stats, contract: Stat, expected_frames) -
                 contract.problems.append(f"{where}: frame {link} {key}: {e}")
 
 
-def check_dynamics(urdf: Urdf, side: PinSide, cmd, opts, report: Report, pin_time: list) -> None:
+# The MuJoCo side (mujoco_side.MjSide), imported by main() only with --mujoco.
+MjSide = None
+
+DYNAMICS_KEYS = ("mass_matrix", "bias", "gravity", "tau", "acceleration")
+# MuJoCo's side: no separate inverse dynamics (its mj_rne leaves armature out).
+MUJOCO_KEYS = ("mass_matrix", "bias", "gravity", "acceleration")
+
+
+def check_dynamics(urdf: Urdf, side: PinSide, cmd, opts, report: Report, pin_time: list,
+                   mj_side=None) -> None:
+    """`ambidex dynamics` against Pinocchio (lines `dynamics.*`) and, given `mj_side`, against
+    MuJoCo too (lines `mujoco.*`), from the same ambidex output."""
     name = urdf.path.name
-    stats = {key: Stat() for key in ("mass_matrix", "bias", "gravity", "tau")}
+    engines = [("dynamics", side, DYNAMICS_KEYS)]
+    if mj_side is not None:
+        engines.append(("mujoco", mj_side, MUJOCO_KEYS))
+    stats = {(label, key): Stat() for label, _, keys in engines for key in keys}
     contract = Stat()
     names = urdf.joint_names()
     try:
-        for i, (q, v, g, a, armature) in enumerate(samples(urdf, opts.samples, opts.seed)):
+        for i, (q, v, g, a, armature, tau) in enumerate(samples(urdf, opts.samples, opts.seed)):
             args = ["dynamics", "--urdf", str(urdf.path), f"--q={csv(q)}", f"--v={csv(v)}",
-                    f"--a={csv(a)}"]
+                    f"--a={csv(a)}", f"--tau={csv(tau)}"]
             if g is not None:
                 args.append(f"--gravity={csv(g)}")
             if armature is not None:
                 args.append(f"--armature={csv(armature)}")
             out = run_ambidex(cmd, args)
+            gravity = g if g is not None else DEFAULT_GRAVITY
             t0 = time.perf_counter()
-            ref = side.dynamics(q, v, g if g is not None else DEFAULT_GRAVITY, a, armature)
+            refs = {"dynamics": side.dynamics(q, v, gravity, a, armature, tau)}
             pin_time[0] += time.perf_counter() - t0
+            if mj_side is not None:
+                refs["mujoco"] = mj_side.dynamics(q, v, gravity, armature, tau)
             where = (f"sample {i}" + (" (--gravity)" if g is not None else "")
                      + (" (--armature)" if armature is not None else ""))
             if not isinstance(out, dict) or out.get("joints") != names:
                 contract.problems.append(f"{where}: joints != URDF movable joints in file order")
                 continue
-            for key, stat in stats.items():
+            for (label, key), stat in stats.items():
                 if key not in out:
                     contract.problems.append(f"{where}: no {key!r}")
                     continue
                 try:
-                    stat.update(out[key], ref[key], where)
+                    stat.update(out[key], refs[label][key], where)
                 except (TypeError, ValueError) as e:
                     contract.problems.append(f"{where}: {key}: {e}")
     except AmbidexError as e:
         contract.problems.append(str(e))
     ok = not contract.problems
     report.line(name, "dynamics.contract", ok,
-                f"joints in URDF order, shapes ({opts.samples} samples with --a, odd ones with "
-                f"--gravity, index % 4 >= 2 with --armature)"
+                f"joints in URDF order, shapes ({opts.samples} samples with --a and --tau, odd "
+                f"ones with --gravity, index % 4 >= 2 with --armature)"
                 if ok else f"{len(contract.problems)} problems; first: {contract.problems[0]}")
-    for key, stat in stats.items():
-        report.stat(name, f"dynamics.{key}", stat)
+    for (label, key), stat in stats.items():
+        report.stat(name, f"{label}.{key}", stat)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -525,10 +551,11 @@ def selftest_one(urdf: Urdf, opts, tmp: Path) -> tuple[bool, float]:
 
     # The quantities the check computes, timed.
     t0 = time.perf_counter()
-    computed = []
-    for q, v, g, a, armature in samples(urdf, opts.samples, opts.seed):
-        computed.append((q, v, g, side.fk(q), side.dynamics(q, v, g or DEFAULT_GRAVITY, a, armature),
-                         a, armature))
+    computed, efforts = [], []
+    for q, v, g, a, armature, tau in samples(urdf, opts.samples, opts.seed):
+        computed.append((q, v, g, side.fk(q),
+                         side.dynamics(q, v, g or DEFAULT_GRAVITY, a, armature, tau), a, armature))
+        efforts.append(tau)
     elapsed = time.perf_counter() - t0
     _, _, _, fk0, dyn0, _, _ = computed[0]
     p, r, j = fk0[urdf.leaves[0]]
@@ -588,6 +615,21 @@ def selftest_one(urdf: Urdf, opts, tmp: Path) -> tuple[bool, float]:
                           np.abs(dyn["mass_matrix"] - bare["mass_matrix"] - np.diag(armature)).max(),
                           np.abs(dyn["bias"] - bare["bias"]).max())
     checks.append(("rnea(q, v, a) equals M a + b (with and without armature)", id_err, 1e-10))
+    # 3c. aba(q, v, tau) solves M acceleration + b = tau: the forward dynamics compared.
+    fd_err = max(np.abs(dyn["mass_matrix"] @ dyn["acceleration"] + dyn["bias"] - tau).max()
+                 / max(1.0, np.abs(tau).max())
+                 for (_q, _v, _g, _fk, dyn, _a, _arm), tau in zip(computed, efforts))
+    checks.append(("aba(q, v, tau) solves M acceleration + b = tau", fd_err, 1e-9))
+    # 3d. MuJoCo (its own URDF importer, its own algorithms) agrees with Pinocchio.
+    if opts.mujoco:
+        mj_side, mj_err = MjSide(urdf), 0.0
+        for (q, v, g, _fk, dyn, _a, armature), tau in zip(computed, efforts):
+            mj = mj_side.dynamics(q, v, g or DEFAULT_GRAVITY, armature, tau)
+            for key in MUJOCO_KEYS:
+                mj_err = max(mj_err, float((np.abs(mj[key] - dyn[key])
+                                            / np.maximum(1.0, np.abs(dyn[key]))).max()))
+        checks.append(("MuJoCo's M, bias, gravity, forward dynamics equal Pinocchio's", mj_err,
+                       1e-9))
     checks.append(("armature adds diag(armature) to M only", arm_err, 1e-12))
 
     # 4. The same model with its file order reversed: joint k of the reversed file gets the value
@@ -617,9 +659,9 @@ def selftest_one(urdf: Urdf, opts, tmp: Path) -> tuple[bool, float]:
     if revolute is not None:
         rv_side = PinSide(Urdf.read(revolute))
         rv_err = 0.0
-        for q, v, g, fk, dyn, a, armature in computed:
+        for (q, v, g, fk, dyn, a, armature), tau in zip(computed, efforts):
             rfk = rv_side.fk(q)
-            rdyn = rv_side.dynamics(q, v, g or DEFAULT_GRAVITY, a, armature)
+            rdyn = rv_side.dynamics(q, v, g or DEFAULT_GRAVITY, a, armature, tau)
             for link, (p, r, j) in fk.items():
                 rv_err = max(rv_err, np.abs(rfk[link][0] - p).max(), np.abs(rfk[link][1] - r).max(),
                              np.abs(rfk[link][2] - j).max())
@@ -678,7 +720,13 @@ def main(argv=None) -> int:
                         help="max of |ambidex - pinocchio| / max(1, |pinocchio|) (default 1e-9)")
     parser.add_argument("--selftest", action="store_true",
                         help="run the Pinocchio side only (always includes the fixtures)")
+    parser.add_argument("--mujoco", action="store_true",
+                        help="also compare the dynamics with MuJoCo (lines mujoco.*; the selftest "
+                             "then checks MuJoCo against Pinocchio)")
     opts = parser.parse_args(argv)
+    if opts.mujoco:
+        global MjSide
+        from mujoco_side import MjSide
     if opts.samples < 1:
         parser.error("--samples must be at least 1")
 
@@ -697,7 +745,11 @@ def main(argv=None) -> int:
 
     cmd = find_ambidex(opts.ambidex)
     report = Report(opts.tol)
-    print(f"crosscheck against pinocchio {pin.__version__}: ambidex={' '.join(cmd)} "
+    engines = f"pinocchio {pin.__version__}"
+    if opts.mujoco:
+        import mujoco
+        engines += f" and mujoco {mujoco.__version__}"
+    print(f"crosscheck against {engines}: ambidex={' '.join(cmd)} "
           f"samples={opts.samples} seed={opts.seed} tol={opts.tol:g} on abs err / max(1, |ref|)")
     pin_time = [0.0]
     started = time.perf_counter()
@@ -705,13 +757,14 @@ def main(argv=None) -> int:
         try:
             urdf = Urdf.read(path)
             side = PinSide(urdf)
+            mj_side = MjSide(urdf) if opts.mujoco else None
         except (ValueError, ET.ParseError) as e:
             report.line(path.name, "load", False, f"{e}")
             continue
         if opts.only in (None, "fk"):
             check_fk(urdf, side, cmd, opts, report, pin_time)
         if opts.only in (None, "dynamics"):
-            check_dynamics(urdf, side, cmd, opts, report, pin_time)
+            check_dynamics(urdf, side, cmd, opts, report, pin_time, mj_side)
     print(f"time: {time.perf_counter() - started:.2f} s total, {pin_time[0] * 1e3:.1f} ms on the "
           "Pinocchio side")
     print(f"verdict: {'PASS' if report.failed == 0 else 'FAIL'} "

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Cross-check ambidex against Pinocchio: set up the venv, build the release binary, run the check.
+# Cross-check ambidex against Pinocchio (fk, dynamics) and MuJoCo (dynamics): set up the venv,
+# build the release binary, run the check.
 #
 #   tools/crosscheck/run.sh                  # shared models + fixtures, fk and dynamics
 #   tools/crosscheck/run.sh --only fk        # any pinocchio_check.py option or URDF files
@@ -16,5 +17,5 @@ repo="$(cd "$here/../.." && pwd)"
 
 target="${CARGO_TARGET_DIR:-$repo/target}"
 [[ "$target" = /* ]] || target="$repo/$target"
-exec "$here/.venv/bin/python" "$here/pinocchio_check.py" --fixtures \
+exec "$here/.venv/bin/python" "$here/pinocchio_check.py" --fixtures --mujoco \
     --ambidex "$target/release/ambidex" "$@"

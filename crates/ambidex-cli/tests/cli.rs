@@ -462,6 +462,41 @@ fn dynamics_inverse_dynamics_and_armature() {
         &["--armature has 1 values", "6 movable joints"],
     );
     bad_input(&[&base[..], &["--a=1,2,3"]].concat(), &["--a has 3 values"]);
+
+    // --tau: the forward dynamics inverts the inverse dynamics, joint by joint in file order
+    // (τ from --a fed back gives a), with and without armature.
+    for (doc, arm) in [
+        (&plain, None),
+        (&armed, Some("--armature=0.01,0.02,0.03,0.04,0.05,0.06")),
+    ] {
+        let tau = numbers(doc, "tau");
+        let tau_arg = format!(
+            "--tau={}",
+            tau.iter()
+                .map(|x| format!("{x:e}"))
+                .collect::<Vec<_>>()
+                .join(",")
+        );
+        let mut extra = vec![tau_arg.as_str()];
+        extra.extend(arm);
+        let back = numbers(&with(&extra), "acceleration");
+        for k in 0..6 {
+            assert!(
+                (back[k] - a[k]).abs() < 1e-9,
+                "acceleration[{k}]: {} vs {}",
+                back[k],
+                a[k]
+            );
+        }
+    }
+    assert!(
+        plain.get("acceleration").is_none(),
+        "acceleration without --tau"
+    );
+    bad_input(
+        &[&base[..], &["--tau=1,2"]].concat(),
+        &["--tau has 2 values"],
+    );
 }
 
 #[test]

@@ -1,10 +1,10 @@
-//! `ambidex dynamics`: the mass matrix, bias and gravity of a URDF at a configuration, and the
-//! inverse dynamics at an acceleration, as JSON.
+//! `ambidex dynamics`: the mass matrix, bias and gravity of a URDF at a configuration, the
+//! inverse dynamics at an acceleration and the forward dynamics at joint efforts, as JSON.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use ambidex::dynamics::{bias, crba, gravity, rnea, DynamicsData};
+use ambidex::dynamics::{bias, crba, forward_dynamics, gravity, rnea, DynamicsData};
 use ambidex::model::{model_from_urdf_file, UrdfModel};
 use clap::Args;
 use nalgebra::Vector3;
@@ -19,7 +19,8 @@ use crate::parse;
 #[command(
     after_help = "Prints {\"joints\": [...], \"mass_matrix\": [[...]], \"bias\": [...], \"gravity\": [...]}: \
 M(q), b = C(q, v) v + g(q) and g(q) of M q'' + C q' + g = tau, joints in URDF file order; \
-with --a also \"tau\": [...], the inverse dynamics M a + b. --armature adds each joint's \
+with --a also \"tau\": [...], the inverse dynamics M a + b; with --tau also \"acceleration\": \
+[...], the forward dynamics M^-1 (tau - b). --armature adds each joint's \
 reflected actuator inertia to M's diagonal (and armature * a to tau), as Pinocchio's and \
 MuJoCo's armature do; URDF has no field for it.\n\n\
 Example:\n  ambidex dynamics --urdf two_gripper.urdf --q -0.5,1.2,0,0,0,0,0,0,0,0,0,0,0,0 \
@@ -43,6 +44,10 @@ pub struct DynamicsArgs {
     /// dynamics tau = M(q) a + C(q, v) v + g(q).
     #[arg(long, allow_hyphen_values = true)]
     a: Option<String>,
+    /// Joint efforts (N m or N), same order as --q: also prints the forward dynamics
+    /// q̈ = M(q)⁻¹ (tau − C(q, v) v − g(q)).
+    #[arg(long, allow_hyphen_values = true)]
+    tau: Option<String>,
     /// Joint armatures (kg m², or kg for a prismatic joint; each >= 0), same order as --q.
     #[arg(long, allow_hyphen_values = true)]
     armature: Option<String>,
@@ -66,6 +71,10 @@ pub fn run(args: &DynamicsArgs) -> Result<ExitCode, CliError> {
         Some(text) => Some(joint_values(&urdf, "a", text)?),
         None => None,
     };
+    let tau = match &args.tau {
+        Some(text) => Some(joint_values(&urdf, "tau", text)?),
+        None => None,
+    };
     let urdf = match &args.armature {
         Some(text) => with_armature(&urdf, text)?,
         None => urdf,
@@ -85,6 +94,10 @@ pub fn run(args: &DynamicsArgs) -> Result<ExitCode, CliError> {
     if let Some(a) = a {
         rnea(model, &mut data, &q, &v, &a, &g)?;
         doc["tau"] = json!(urdf.to_file_order(&data.tau));
+    }
+    if let Some(tau) = tau {
+        forward_dynamics(model, &mut data, &q, &v, &tau, &g)?;
+        doc["acceleration"] = json!(urdf.to_file_order(&data.ddq));
     }
     println!("{}", serde_json::to_string(&doc).map_err(CliError::input)?);
     Ok(ExitCode::SUCCESS)
