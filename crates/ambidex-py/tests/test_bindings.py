@@ -100,7 +100,7 @@ class ClosedLoopRun(unittest.TestCase):
         self.assertEqual([f for f, _ in r.releases], ["finger1", "finger2"])
         self.assertTrue(all(4.5 <= t < 5.5 for _, t in r.releases))
         passing = [c for c in r.claims if c["figure"] == "Passing"]
-        self.assertEqual(len(passing), 4)
+        self.assertEqual(len(passing), 3)
         self.assertTrue(all(c["pass"] for c in passing), passing)
         self.assertEqual(r["f_n_1"][-1], 0.0)
         self.assertAlmostEqual(r["f_n_3"][-1], 2.0, delta=0.02)

@@ -2,6 +2,7 @@
 //! recorded time history: one definition shared by the tests and the report, so the report's
 //! table says what the tests assert.
 
+use crate::contact::PadReference;
 use crate::planner::StackEvent;
 use crate::record::TimeSeries;
 use crate::scenario::Scenario;
@@ -55,9 +56,8 @@ impl PassingSettings {
         let refs = &scenario.pad_references;
         let start = refs
             .iter()
-            .flat_map(|r| [r.force.first_time(), r.standoff.first_time()])
-            .flatten()
-            .fold(None, |m: Option<f64>, t| Some(m.map_or(t, |m| m.min(t))))?;
+            .filter_map(PadReference::start_time)
+            .reduce(f64::min)?;
         Some(Self {
             start,
             fingers: scenario
@@ -277,22 +277,19 @@ pub fn run_claims(record: &ClosedLoopRecord, settings: &ClaimSettings) -> Vec<Cl
     claims
 }
 
-/// The claims of a hand-to-hand passing: the holding fingers keep their contacts and reach
-/// their forces, each releasing finger lets go as planned and stays off, and the object stays
-/// where it was when the passing began.
+/// The claims of a hand-to-hand passing (with Fig. 8's "every contact holds", which counts the
+/// contacts lost except the planned releases): each releasing finger lets go and stays off,
+/// the holding fingers reach their final forces, and the object stays where it was when the
+/// passing began.
 pub fn passing_claims(record: &ClosedLoopRecord, passing: &PassingSettings) -> Vec<Claim> {
     let c = Columns(&record.series);
     let mut out = Vec::new();
-    out.push(claim(
-        "Passing",
-        "no contact is lost except the planned releases",
-        format!("{} unplanned contact breaks", record.contact_breaks.len()),
-        record.contact_breaks.is_empty(),
-    ));
     let mut measured = Vec::new();
     let mut pass = true;
     for (i, (name, release, _)) in passing.fingers.iter().enumerate() {
-        let Some(release) = release else { continue };
+        if release.is_none() {
+            continue;
+        }
         let first_loss = record
             .releases
             .iter()
@@ -304,56 +301,44 @@ pub fn passing_claims(record: &ClosedLoopRecord, passing: &PassingSettings) -> V
                 .iter()
                 .any(|e| matches!(e, SimEvent::Made { finger, t } if *finger == i && *t > lost))
         });
-        match first_loss {
-            Some(t) => measured.push(format!(
-                "{name} off at {t:.3} s (release from {release} s){}",
-                if touched_again { ", touched again" } else { "" }
-            )),
-            None => measured.push(format!("{name} never let go")),
-        }
+        measured.push(match first_loss {
+            Some(t) if touched_again => format!("{name} off at {t:.3} s, touched again"),
+            Some(t) => format!("{name} off at {t:.3} s"),
+            None => format!("{name} never let go"),
+        });
         pass &= first_loss.is_some() && !touched_again;
     }
     out.push(claim(
         "Passing",
-        "each releasing finger lets go after its release starts and does not touch again",
+        "each releasing finger lets go once its force is unloaded and does not touch again",
         measured.join("; "),
         pass,
     ));
-    let t = c.get("t").unwrap_or_default();
-    let t_end = t.last().copied().unwrap_or(0.0);
-    let window = |name: &str, from: f64| -> Vec<f64> {
-        c.get(name)
-            .unwrap_or_default()
-            .into_iter()
-            .zip(&t)
-            .filter(|(_, ti)| **ti >= from)
-            .map(|(x, _)| x)
-            .collect()
-    };
-    let errs: Vec<(f64, f64)> = passing
+    let holding: Vec<(usize, f64)> = passing
         .fingers
         .iter()
         .enumerate()
         .filter(|(_, (_, release, _))| release.is_none())
-        .map(|(i, (_, _, fd))| {
-            let worst = window(&format!("force_err_{}", i + 1), t_end - 0.5)
-                .iter()
-                .map(|x| x.abs())
-                .fold(0.0, f64::max);
-            (worst, *fd)
-        })
+        .map(|(i, (_, _, fd))| (i, *fd))
         .collect();
-    out.push(claim(
+    out.push(force_error_claim(
+        &c,
         "Passing",
         "the holding fingers' normal-force errors over the last 0.5 s are below 5 % of their final |f_d|",
-        errs.iter()
-            .map(|(e, fd)| format!("{:.1}%", 100.0 * e / fd))
-            .collect::<Vec<_>>()
-            .join(", "),
-        !errs.is_empty() && errs.iter().all(|(e, fd)| *e < 0.05 * fd),
+        &holding,
     ));
-    let [x, y, z] = ["obj_sim_x", "obj_sim_y", "obj_sim_z"].map(|k| window(k, passing.start));
-    let ori = window("obj_sim_err_ori", passing.start);
+    let t = c.get("t").unwrap_or_default();
+    let since_start = |name: &str| -> Vec<f64> {
+        c.get(name)
+            .unwrap_or_default()
+            .into_iter()
+            .zip(&t)
+            .filter(|(_, ti)| **ti >= passing.start)
+            .map(|(x, _)| x)
+            .collect()
+    };
+    let [x, y, z] = ["obj_sim_x", "obj_sim_y", "obj_sim_z"].map(since_start);
+    let ori = since_start("obj_sim_err_ori");
     if !x.is_empty() && !ori.is_empty() {
         let moved = (0..x.len())
             .map(|k| {
@@ -370,6 +355,44 @@ pub fn passing_claims(record: &ClosedLoopRecord, passing: &PassingSettings) -> V
         ));
     }
     out
+}
+
+/// The claim that each listed finger's normal-force error `force_err_{i+1}` over the last 0.5 s
+/// is below 5 % of its |f_d|; not met when no finger is listed or a column is missing.
+fn force_error_claim(
+    c: &Columns,
+    figure: &'static str,
+    statement: &str,
+    fingers: &[(usize, f64)],
+) -> Claim {
+    let t = c.get("t").unwrap_or_default();
+    let t_end = t.last().copied().unwrap_or(0.0);
+    let errs: Vec<Option<(f64, f64)>> = fingers
+        .iter()
+        .map(|(i, fd)| {
+            let column = c.get(&format!("force_err_{}", i + 1))?;
+            let worst = column
+                .iter()
+                .zip(&t)
+                .filter(|(_, ti)| **ti >= t_end - 0.5)
+                .map(|(x, _)| x.abs())
+                .fold(0.0, f64::max);
+            Some((worst, fd.abs()))
+        })
+        .collect();
+    claim(
+        figure,
+        statement,
+        errs.iter()
+            .map(|e| {
+                e.map_or("no column".into(), |(e, fd)| {
+                    format!("{:.1}%", 100.0 * e / fd)
+                })
+            })
+            .collect::<Vec<_>>()
+            .join(", "),
+        !errs.is_empty() && errs.iter().all(|e| e.is_some_and(|(e, fd)| e < 0.05 * fd)),
+    )
 }
 
 /// The closed loop's claims (Figs. 7-9) on a closed-loop history.
@@ -394,31 +417,22 @@ pub fn closed_loop_claims(
     };
     out.push(claim(
         "Fig. 8",
-        "every contact holds for the whole task",
+        "every contact holds for the whole task (planned releases apart)",
         format!("{contact_breaks} contact breaks"),
         contact_breaks == 0,
     ));
-    let errs: Vec<(f64, f64)> = settings
-        .desired_forces
-        .iter()
-        .enumerate()
-        .filter_map(|(i, fd)| {
-            let worst = tail(&format!("force_err_{}", i + 1))?
-                .iter()
-                .map(|x| x.abs())
-                .fold(0.0, f64::max);
-            Some((worst, fd.abs()))
-        })
-        .collect();
-    if !errs.is_empty() {
-        out.push(claim(
+    if c.get("force_err_1").is_some() {
+        let fingers: Vec<(usize, f64)> = settings
+            .desired_forces
+            .iter()
+            .copied()
+            .enumerate()
+            .collect();
+        out.push(force_error_claim(
+            &c,
             "Fig. 8",
             "every normal-force error over the last 0.5 s is below 5 % of |f_d|",
-            errs.iter()
-                .map(|(e, fd)| format!("{:.1}%", 100.0 * e / fd))
-                .collect::<Vec<_>>()
-                .join(", "),
-            errs.iter().all(|(e, fd)| *e < 0.05 * fd),
+            &fingers,
         ));
     }
     if let (Some(pos), Some(ori)) = (tail("obj_sim_err_pos"), tail("obj_sim_err_ori")) {

@@ -63,9 +63,10 @@ fn the_file_is_the_case_study_with_the_passing_appended() {
 
 #[test]
 fn the_planned_pads_change_length_without_moving_the_object() {
-    // Δl_d(t) changes by 12 mm on fingers 1 and 2 at up to 19 mm/s: the main task's feedforward
-    // −J_Δl Δl̇_d keeps every extended finger's object pose error at the discretization's size.
-    // Without it the CLIK would lag by Δl̇_d / K_o ≈ 8e-5 m.
+    // Δl_d(t) changes by 12 mm on fingers 1 and 2, at up to 1.875 · 10 mm / 0.5 s = 37.5 mm/s
+    // while they back off: the main task's feedforward −J_Δl Δl̇_d keeps every extended
+    // finger's object pose error at the discretization's size (2.6e-7 m). Without it the CLIK
+    // would lag by Δl̇_d / K_o ≈ 8e-5 m.
     let r = planned();
     let t = column(&r.series, "t");
     for i in 1..=4 {
@@ -76,15 +77,36 @@ fn the_planned_pads_change_length_without_moving_the_object() {
             .filter(|(_, t)| **t >= 4.0)
             .map(|(e, _)| *e)
             .fold(0.0, f64::max);
-        assert!(worst < 1e-5, "finger {i}: {worst:.2e} m");
+        assert!(worst < 1e-6, "finger {i}: {worst:.2e} m");
     }
-    // The stack does not change during the passing, and no joint leaves the safe range by
-    // more than the case study does.
+    // The stack does not change during the passing, and every joint stays in the safe range
+    // ±1.6 rad then.
     assert!(r.events.iter().all(|e| e.t < 4.0), "{:?}", r.events);
     for j in 1..=14 {
         let q = column(&r.series, &format!("q_{j}"));
-        assert!(q.iter().all(|x| x.abs() < 1.74), "q_{j}");
+        let mut late = q.iter().zip(&t).filter(|(_, t)| **t >= 4.0);
+        assert!(late.all(|(x, _)| x.abs() < 1.6), "q_{j}");
     }
+}
+
+#[test]
+fn backing_off_15_mm_would_drive_a_joint_past_its_limit() {
+    // Why the file backs off 10 mm: with 15 mm the plan takes a joint of gripper 1 past the
+    // mechanical ±1.74 rad.
+    let sets: Vec<FieldOverride> = (0..2)
+        .map(|i| FieldOverride {
+            path: format!("contacts[{i}].standoff_schedule"),
+            value: "[[5.0, 0.0], [5.5, 0.015]]".into(),
+        })
+        .collect();
+    let s = Scenario::from_path_with(&path(), &sets).unwrap();
+    let p = s.planner().unwrap();
+    let r = plan(&s.model, &s.grasp, &p, &s.initial_state, 1).unwrap();
+    let worst = (1..=7)
+        .flat_map(|j| column(&r.series, &format!("q_{j}")))
+        .map(f64::abs)
+        .fold(0.0, f64::max);
+    assert!(worst > 1.74, "{worst}");
 }
 
 #[test]
@@ -92,30 +114,55 @@ fn gripper_two_takes_the_box_and_gripper_one_lets_go() {
     let s = handover();
     let r = closed_loop_run();
     let claims = run_claims(r, &ClaimSettings::for_scenario(s));
-    let passing: Vec<_> = claims.iter().filter(|c| c.figure == "Passing").collect();
-    assert_eq!(passing.len(), 4);
-    for c in &passing {
+    assert_eq!(claims.iter().filter(|c| c.figure == "Passing").count(), 3);
+    for c in claims
+        .iter()
+        .filter(|c| c.figure == "Passing" || c.figure == "Fig. 8")
+    {
         assert!(c.pass, "{}: {}", c.statement, c.measured);
     }
-    // Exactly fingers 1 and 2 let go, after their unloading began, and no contact broke.
+    // Exactly fingers 1 and 2 let go, at the end of their unloading (4.94 s and 5.07 s), and
+    // no contact broke.
     assert!(r.contact_breaks.is_empty(), "{:?}", r.contact_breaks);
     let names: Vec<_> = r.releases.iter().map(|b| b.finger.as_str()).collect();
     assert_eq!(names, ["finger1", "finger2"]);
-    assert!(
-        r.releases.iter().all(|b| (4.5..5.5).contains(&b.t)),
-        "{:?}",
-        r.releases
-    );
+    let times: Vec<f64> = r.releases.iter().map(|b| b.t).collect();
+    assert!(times.iter().all(|t| (4.9..5.1).contains(t)), "{times:?}");
     assert_eq!(r.hazards.contacts_lost, 0);
-    // Tips 3 and 4 end at the 2 N they were loaded to; tips 1 and 2 carry nothing.
+    // Tips 3 and 4 end at the 2 N they were loaded to (errors 0.2 % and 0.3 % over the last
+    // 0.5 s); tips 1 and 2 carry nothing.
+    let tail = |name: &str| {
+        let v = column(&r.series, name);
+        v[v.len() - 500..]
+            .iter()
+            .map(|x| x.abs())
+            .fold(0.0, f64::max)
+    };
+    assert!(tail("force_err_3") < 0.01 && tail("force_err_4") < 0.01);
     let f = |i: usize| *column(&r.series, &format!("f_n_{i}")).last().unwrap();
-    assert!(
-        (f(3) - 2.0).abs() < 0.02 && (f(4) - 2.0).abs() < 0.02,
-        "{} {}",
-        f(3),
-        f(4)
-    );
     assert_eq!((f(1), f(2)), (0.0, 0.0));
+    // From 4 s the box moves 0.20 mm and its orientation error grows by 3.3 mrad; the torques
+    // stay at 0.16 N m.
+    let t = column(&r.series, "t");
+    let from = t.iter().position(|t| *t >= 4.0).unwrap();
+    let [x, y] = ["obj_sim_x", "obj_sim_y"].map(|k| column(&r.series, k));
+    let moved = (from..t.len())
+        .map(|k| (x[k] - x[from]).hypot(y[k] - y[from]))
+        .fold(0.0, f64::max);
+    let ori = column(&r.series, "obj_sim_err_ori");
+    let turned = ori[from..]
+        .iter()
+        .map(|a| a - ori[from])
+        .fold(0.0, f64::max);
+    assert!(
+        moved < 3e-4 && turned < 5e-3,
+        "{moved:.2e} m, {turned:.2e} rad"
+    );
+    let tau = (1..=14)
+        .flat_map(|j| column(&r.series, &format!("tau_{j}"))[from..].to_vec())
+        .map(f64::abs)
+        .fold(0.0, f64::max);
+    assert!(tau < 0.2, "{tau}");
 }
 
 #[test]
@@ -132,27 +179,41 @@ fn the_passing_claims_fail_when_no_hand_holds_on() {
             value: "[[4.5, 0.0], [5.0, 0.01]]".into(),
         });
     }
-    let text = std::fs::read_to_string(path()).unwrap();
-    let dir = path().parent().unwrap().to_path_buf();
-    let s = Scenario::from_toml_with(&text, "handover.toml", &dir, &sets).unwrap();
+    let s = Scenario::from_path_with(&path(), &sets).unwrap();
     let r = closed_loop::run(&s, &ClosedLoopOptions::default()).unwrap();
-    assert_eq!(r.releases.len(), 4, "{:?}", r.releases);
+    // Every finger loses its contact: as a release, or (a pad the falling box leaves before
+    // its force is unloaded) as a contact break.
+    let mut lost: Vec<_> = r
+        .releases
+        .iter()
+        .chain(&r.contact_breaks)
+        .map(|b| b.finger.as_str())
+        .collect();
+    lost.sort_unstable();
+    lost.dedup();
+    assert_eq!(lost, ["finger1", "finger2", "finger3", "finger4"]);
     let claims = run_claims(&r, &ClaimSettings::for_scenario(&s));
-    let held = claims
-        .iter()
-        .find(|c| c.statement.starts_with("the object stays held"))
-        .unwrap();
+    let find = |start: &str| {
+        claims
+            .iter()
+            .find(|c| c.statement.starts_with(start))
+            .unwrap_or_else(|| panic!("no claim {start:?}"))
+    };
+    let held = find("the object stays held");
     assert!(!held.pass, "{}", held.measured);
-    let forces = claims
-        .iter()
-        .find(|c| c.statement.starts_with("the holding fingers' normal-force"))
-        .unwrap();
+    let forces = find("the holding fingers' normal-force");
     assert!(!forces.pass, "no finger holds on: {}", forces.measured);
+    // The falling box bumps the opening fingers: they touch again after letting go.
+    let stays_off = find("each releasing finger");
+    assert!(!stays_off.pass, "{}", stays_off.measured);
 }
 
 #[test]
 fn a_scenario_without_schedules_has_no_passing_claims() {
     let paper = Scenario::paper().unwrap();
-    assert!(paper.pad_references.iter().all(|r| !r.varies()));
+    assert!(paper
+        .pad_references
+        .iter()
+        .all(|r| r.start_time().is_none()));
     assert_eq!(ClaimSettings::for_scenario(&paper), ClaimSettings::paper());
 }

@@ -997,6 +997,33 @@ fn a_standoff_before_the_pad_is_unloaded_or_below_zero() {
         ),
         &["contacts[1].standoff_schedule[0][1] = 0.01", "0 (0)"],
     );
+    // A schedule on a contact that starts without pressing.
+    scenario_message(
+        &paper_with(
+            "desired_force = -2.0",
+            "desired_force = 0.0\nforce_schedule = [[4.0, 0.0], [5.0, -2.0]]",
+        ),
+        &[
+            "contacts[1].desired_force = 0",
+            "a nonzero force for a contact with a schedule",
+        ],
+    );
+    // Knots closer than 10 planner periods: refused when the planner is built.
+    let close = finger2_with("force_schedule = [[4.0, -2.0], [4.005, 0.0]]");
+    let s = Scenario::from_toml(&close, "bad.toml", &fixtures()).unwrap_or_else(|e| panic!("{e}"));
+    match s.planner() {
+        Ok(_) => panic!("knots 5 ms apart were accepted"),
+        Err(e) => {
+            let msg = e.to_string();
+            for part in [
+                "bad.toml",
+                "contacts[1].force_schedule[1][0] = 4.005",
+                "10 planner periods (0.01 s)",
+            ] {
+                assert!(msg.contains(part), "{part:?} missing from: {msg}");
+            }
+        }
+    }
     // The valid form loads.
     let text = finger2_with(
         "force_schedule = [[4.0, -2.0], [5.0, 0.0]]\nstandoff_schedule = [[5.0, 0.0], [5.5, 0.01]]",
@@ -1005,15 +1032,27 @@ fn a_standoff_before_the_pad_is_unloaded_or_below_zero() {
     assert_eq!(s.pad_references[1].release_time(), Some(4.0));
 }
 
-/// A file layered on the paper (written into a temporary folder beside a copy of it), loaded;
-/// the error as its message.
-fn layered(name: &str, text: &str) -> Result<Scenario, String> {
-    let dir = std::env::temp_dir().join(format!("ambidex-layered-{}-{name}", std::process::id()));
+/// `files` (name, text) written into a fresh temporary folder beside a copy of the paper, the
+/// first one loaded, the folder removed; the error as its message.
+fn layered_files(files: &[(&str, &str)]) -> Result<Scenario, String> {
+    let dir = std::env::temp_dir().join(format!(
+        "ambidex-layered-{}-{}",
+        std::process::id(),
+        files[0].0
+    ));
     std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("{e}"));
     std::fs::write(dir.join("paper.toml"), PAPER_SCENARIO).unwrap_or_else(|e| panic!("{e}"));
-    let path = dir.join(format!("{name}.toml"));
-    std::fs::write(&path, text).unwrap_or_else(|e| panic!("{e}"));
-    Scenario::from_path(&path).map_err(|e| e.to_string())
+    for (name, text) in files {
+        std::fs::write(dir.join(format!("{name}.toml")), text).unwrap_or_else(|e| panic!("{e}"));
+    }
+    let loaded = Scenario::from_path(&dir.join(format!("{}.toml", files[0].0)));
+    std::fs::remove_dir_all(&dir).unwrap_or_else(|e| panic!("{e}"));
+    loaded.map_err(|e| e.to_string())
+}
+
+/// A file layered on the paper, loaded.
+fn layered(name: &str, text: &str) -> Result<Scenario, String> {
+    layered_files(&[(name, text)])
 }
 
 fn layered_message(name: &str, text: &str, parts: &[&str]) -> String {
@@ -1047,19 +1086,28 @@ fn a_layered_file_is_its_base_with_the_overrides() {
         s.name
     );
     // A base that is layered itself.
-    let dir = std::env::temp_dir().join(format!("ambidex-layered-{}-good", std::process::id()));
-    std::fs::write(
-        dir.join("top.toml"),
-        "base = \"good.toml\"\n[overrides]\n\"planner.period\" = 0.002\n",
-    )
+    let top = layered_files(&[
+        (
+            "top",
+            "base = \"good.toml\"\n[overrides]\n\"planner.period\" = 0.002\n",
+        ),
+        (
+            "good",
+            "base = \"paper.toml\"\n[overrides]\n\"planner.duration\" = 6.0\n",
+        ),
+    ])
     .unwrap_or_else(|e| panic!("{e}"));
-    let top = Scenario::from_path(&dir.join("top.toml")).unwrap_or_else(|e| panic!("{e}"));
     let p = top
         .file
         .planner
         .as_ref()
         .unwrap_or_else(|| panic!("no planner"));
     assert_eq!((p.duration, p.period), (6.0, 0.002));
+    assert!(
+        top.name.contains("top.toml (on ") && top.name.contains("good.toml (on "),
+        "{}",
+        top.name
+    );
 }
 
 #[test]

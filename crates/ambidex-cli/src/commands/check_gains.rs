@@ -108,7 +108,7 @@ pub fn run(args: &CheckGainsArgs) -> Result<ExitCode, CliError> {
         &scenario.grasp,
         &controller,
         &scenario.initial_state,
-        &scenario.desired_compressions,
+        &scenario.pad_references,
         &record.q_tilde,
         planner.period,
         &options,

@@ -120,11 +120,28 @@ impl PadReference {
         self.force.last_nonzero_time()
     }
 
-    /// Whether the reference changes over time.
-    pub fn varies(&self) -> bool {
-        self.force.first_time().is_some() || self.standoff.first_time().is_some()
+    /// Whether losing the contact at `t` is the planned release: the finger is letting go and
+    /// its f_d(t) has fallen to at most [`RELEASED_FRACTION`] of the force it let go from. A
+    /// loss earlier in the unloading, with the pad still meant to press, is a contact break.
+    pub fn released_at(&self, t: f64) -> bool {
+        self.release_time().is_some_and(|release| {
+            let from = self.force_magnitude(release);
+            t >= release && self.force_magnitude(t) <= RELEASED_FRACTION * from
+        })
+    }
+
+    /// When the reference starts to change (the first knot of either schedule), if it does.
+    pub fn start_time(&self) -> Option<f64> {
+        match (self.force.first_time(), self.standoff.first_time()) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        }
     }
 }
+
+/// The fraction of its force a releasing finger's f_d(t) has fallen to when losing the contact
+/// counts as the release (the pad's last 10 % of load goes as the tip lifts off).
+pub const RELEASED_FRACTION: f64 = 0.1;
 
 #[cfg(test)]
 mod tests {
@@ -172,7 +189,10 @@ mod tests {
         assert!((r.compression(5.0).0).abs() < 1e-15);
         assert!((r.compression(6.0).0 + 0.015).abs() < 1e-15);
         assert_eq!(r.release_time(), Some(4.0));
-        assert!(r.varies());
+        assert_eq!(r.start_time(), Some(4.0));
+        // A loss while f_d is still above 10 % of the 2 N it lets go from is not the release.
+        assert!(!r.released_at(3.9) && !r.released_at(4.5) && !r.released_at(4.7));
+        assert!(r.released_at(4.95) && r.released_at(5.0) && r.released_at(9.0));
         // The rate is the derivative of the compression, the force's sign included.
         let h = 1e-6;
         for t in [4.3, 4.7, 5.2, 5.4] {
@@ -181,7 +201,17 @@ mod tests {
         }
         let held = PadReference::constant(pad(), 0.2);
         assert_eq!(held.release_time(), None);
-        assert!(!held.varies());
+        assert_eq!(held.start_time(), None);
+        assert!(!held.released_at(5.0));
+        // Loaded, then unloaded: the release starts at the last nonzero knot, and a loss at the
+        // peak of the load is not it.
+        let r = PadReference {
+            force: Schedule::new(2.0, vec![(4.0, 2.0), (4.5, 3.0), (6.0, 0.0)]),
+            standoff: Schedule::constant(0.0),
+            pad: pad(),
+        };
+        assert_eq!(r.release_time(), Some(4.5));
+        assert!(!r.released_at(4.6) && r.released_at(6.0));
         assert_eq!(held.compression(3.0), (0.0002, 0.0));
     }
 }

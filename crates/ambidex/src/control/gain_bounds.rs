@@ -16,6 +16,7 @@
 use nalgebra::{DMatrix, DVector, Matrix3, Vector2, Vector3};
 
 use super::{Controller, ParallelForcePosition};
+use crate::contact::PadReference;
 use crate::dynamics::{coriolis_matrix, crba, DynamicsData, DynamicsError};
 use crate::grasp::{Grasp, GraspState};
 use crate::kinematics::{
@@ -43,14 +44,15 @@ pub struct FingerBounds {
 }
 
 /// The bounds of every finger of `controller` along the planned q̃_d samples `q_tilde` (taken
-/// every `period` s; every `every`-th is used), `start` supplying the locked contact variables.
+/// every `period` s; every `every`-th is used), `start` supplying the locked contact variables
+/// and `pad_references` the pad length l − Δl_d(t) at each sample.
 #[allow(clippy::too_many_arguments)]
 pub fn finger_bounds(
     model: &Model,
     grasp: &Grasp,
     controller: &Controller,
     start: &GraspState,
-    desired_compressions: &[f64],
+    pad_references: &[PadReference],
     q_tilde: &[DVector<f64>],
     period: f64,
     every: usize,
@@ -97,8 +99,8 @@ pub fn finger_bounds(
             if let Some(chart) = grasp.object.chart(finger.chart) {
                 let eta = &state.eta[i];
                 let cp = chart.eval(&Vector2::new(eta[0], eta[1]));
-                let arm =
-                    finger.pad.rest_length - desired_compressions.get(i).copied().unwrap_or(0.0);
+                let compression = pad_references.get(i).map_or(0.0, |r| r.compression(t).0);
+                let arm = finger.pad.rest_length - compression;
                 b.k_n = b.k_n.max(normal_rate_bound(
                     &cp.tangents,
                     &cp.normal_jacobian,

@@ -20,6 +20,7 @@ use nalgebra::DVector;
 use super::gain_bounds::{finger_bounds, FingerBounds};
 use super::sampled_stability::{sampled_stability, SampledStability};
 use super::Controller;
+use crate::contact::PadReference;
 use crate::dynamics::DynamicsError;
 use crate::grasp::{Grasp, GraspState};
 use crate::model::Model;
@@ -229,7 +230,7 @@ pub fn evaluate_gain_conditions(
     grasp: &Grasp,
     controller: &Controller,
     start: &GraspState,
-    desired_compressions: &[f64],
+    pad_references: &[PadReference],
     q_tilde: &[DVector<f64>],
     period: f64,
     options: &GainConditionOptions,
@@ -240,7 +241,7 @@ pub fn evaluate_gain_conditions(
         grasp,
         controller,
         start,
-        desired_compressions,
+        pad_references,
         q_tilde,
         period,
         every,

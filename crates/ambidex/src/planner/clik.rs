@@ -188,6 +188,14 @@ pub enum PlannerError {
     /// A hazard the policy says to stop on.
     #[error(transparent)]
     Stopped(#[from] HazardStop),
+    /// The planner has not one pad reference per finger of the grasp.
+    #[error("the planner has {got} pad references for a grasp of {expected} fingers: give one per finger (Planner::pad_references)")]
+    PadReferences {
+        /// References given.
+        got: usize,
+        /// Fingers of the grasp.
+        expected: usize,
+    },
 }
 
 /// Every buffer a step needs, allocated once (n = n_tilde, m = main-task rows, p = the
@@ -329,8 +337,13 @@ impl Planner {
         ws: &mut PlannerWorkspace,
         st: &mut PlannerState,
     ) -> Result<StepReport, PlannerError> {
+        if self.pad_references.len() != grasp.fingers.len() {
+            return Err(PlannerError::PadReferences {
+                got: self.pad_references.len(),
+                expected: grasp.fingers.len(),
+            });
+        }
         let mut report = StepReport::default();
-        self.set_compressions(&mut st.grasp, st.t);
         ws.kinematics.update(model, grasp, &st.grasp)?;
         self.check_charts(grasp, st)?;
         self.main_task_rhs(grasp, ws, st.t);
@@ -380,6 +393,7 @@ impl Planner {
         }
         st.q_tilde.axpy(self.period, &st.q_tilde_dot, 1.0);
         grasp.unpack(&st.q_tilde, &mut st.grasp);
+        self.set_compressions(&mut st.grasp, st.t + self.period);
         if locked {
             for (c, w) in self.weights.iter().enumerate() {
                 ws.w_inv_sqrt[c] = 1.0 / w.sqrt();
@@ -396,7 +410,7 @@ impl Planner {
         Ok(report)
     }
 
-    /// Δl_i = Δl_d(t) for every finger.
+    /// Δl_i = Δl_d(t) for every finger: the state at t holds the pad reference of t.
     fn set_compressions(&self, state: &mut GraspState, t: f64) {
         for (dl, r) in state.delta_l.iter_mut().zip(&self.pad_references) {
             *dl = r.compression(t).0;

@@ -125,7 +125,7 @@ impl Check<'_> {
 
 /// A number for a message: plain, or in exponent notation when that is much shorter
 /// (1e308 rather than 309 digits).
-fn number(x: f64) -> String {
+pub(crate) fn number(x: f64) -> String {
     if x == 0.0 || !x.is_finite() || (1e-4..1e9).contains(&x.abs()) {
         x.to_string()
     } else {
@@ -310,6 +310,14 @@ fn pad_reference(
     s: &ContactSection,
     pad: ElasticPad,
 ) -> Result<PadReference, ScenarioError> {
+    let scheduled = !s.force_schedule.is_empty() || !s.standoff_schedule.is_empty();
+    if scheduled && s.desired_force == 0.0 {
+        return Err(c.invalid(
+            format!("contacts[{i}].desired_force"),
+            number(s.desired_force),
+            "a nonzero force for a contact with a schedule: the finger starts pressing on the object, and the sign says on which side",
+        ));
+    }
     let force = schedule(
         c,
         &format!("contacts[{i}].force_schedule"),

@@ -2,7 +2,7 @@
 
 use nalgebra::DVector;
 
-use super::build::Check;
+use super::build::{number, Check};
 use super::file::{ConstraintSection, TaskSection};
 use super::{Scenario, ScenarioError};
 use crate::planner::constraints::{Constraint, FingerCollision, FingerPoints, JointLimitCost};
@@ -113,6 +113,7 @@ impl Scenario {
                 ))
             }
         };
+        self.check_schedule_spacing(&c, p.period)?;
         Ok(Planner {
             priority,
             period: p.period,
@@ -134,6 +135,34 @@ impl Scenario {
             pad_references: self.pad_references.clone(),
             hazards: self.hazard_policy(),
         })
+    }
+
+    /// Every schedule's knots at least [`MIN_KNOT_PERIODS`] planner periods apart: the main
+    /// task (26) follows Δl_d(t) sample by sample, and a change faster than that would be a
+    /// step between two samples (its feedforward rate read at one point of a spike).
+    fn check_schedule_spacing(&self, c: &Check, period: f64) -> Result<(), ScenarioError> {
+        let least = MIN_KNOT_PERIODS * period;
+        for (i, contact) in self.file.contacts.iter().enumerate() {
+            for (name, knots) in [
+                ("force_schedule", &contact.force_schedule),
+                ("standoff_schedule", &contact.standoff_schedule),
+            ] {
+                for (k, pair) in knots.windows(2).enumerate() {
+                    if pair[1][0] - pair[0][0] < least {
+                        return Err(c.invalid(
+                            format!("contacts[{i}].{name}[{}][0]", k + 1),
+                            number(pair[1][0]),
+                            format!(
+                                "a time at least {MIN_KNOT_PERIODS} planner periods ({} s) after the previous knot's {}, so the planner follows the change",
+                                number(least),
+                                number(pair[0][0])
+                            ),
+                        ));
+                    }
+                }
+            }
+        }
+        Ok(())
     }
 
     fn finger_index(&self, c: &Check, field: &str, name: &str) -> Result<usize, ScenarioError> {
@@ -432,3 +461,6 @@ fn joint_names(s: &Scenario) -> String {
 fn opt(x: Option<f64>) -> String {
     x.map_or("(none)".into(), |v| v.to_string())
 }
+
+/// The least spacing of a schedule's knots, in planner periods.
+const MIN_KNOT_PERIODS: f64 = 10.0;

@@ -118,8 +118,8 @@ pub struct ClosedLoopRecord {
     pub contact_events: Vec<SimEvent>,
     /// The contacts lost, by finger name, except the planned releases.
     pub contact_breaks: Vec<ContactBreak>,
-    /// The contacts lost as planned: a finger letting go once its force schedule unloads it
-    /// (see [`crate::contact::PadReference::release_time`]), every loss after that time.
+    /// The contacts lost as planned: a finger letting go once its force schedule has unloaded
+    /// it (see [`crate::contact::PadReference::released_at`]).
     pub releases: Vec<ContactBreak>,
     /// Largest applied |τ_j| per joint (N m).
     pub max_abs_tau: Vec<f64>,
@@ -364,6 +364,10 @@ pub fn run_with_progress(
     let mut tau = DVector::zeros(nq);
     let mut tips = vec![TipForce::default(); n_fingers];
     let mut desired_forces = vec![0.0; n_fingers];
+    let scheduled_forces = scenario
+        .pad_references
+        .iter()
+        .any(|r| r.force.first_time().is_some());
     let mut rng = ChaCha8Rng::seed_from_u64(options.fault_seed);
     let mut q_read = DVector::zeros(nq);
     let mut v_read = DVector::zeros(nq);
@@ -450,7 +454,8 @@ pub fn run_with_progress(
         let refs = Reference {
             q: &q_ref,
             v: &v_ref,
-            forces: Some(&desired_forces),
+            // The controller's own constant f_d unless the scenario schedules them.
+            forces: scheduled_forces.then_some(desired_forces.as_slice()),
         };
         let measured = Measurement {
             q: &q_read,
@@ -544,14 +549,13 @@ pub fn run_with_progress(
     })
 }
 
-/// Whether finger `finger` losing its contact at `t` is a planned release: its force schedule
-/// has started to unload it for good.
+/// Whether finger `finger` losing its contact at `t` is its planned release
+/// ([`crate::contact::PadReference::released_at`]).
 fn is_release(scenario: &Scenario, finger: usize, t: f64) -> bool {
     scenario
         .pad_references
         .get(finger)
-        .and_then(|r| r.release_time())
-        .is_some_and(|release| t >= release)
+        .is_some_and(|r| r.released_at(t))
 }
 
 /// Logs the simulator's new `events` that are hazards (contacts lost, except planned releases;
