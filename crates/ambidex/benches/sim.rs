@@ -46,16 +46,7 @@ fn benches(c: &mut Criterion) {
     let mut ws = controller.workspace(&s.model);
     let mut cs = controller.initial_state();
     let mut tau = DVector::zeros(s.model.nq());
-    let tips: Vec<TipForce> = data
-        .sensors
-        .contacts
-        .iter()
-        .map(|c| TipForce {
-            force: c.force,
-            normal: c.normal,
-            normal_force: c.normal_force,
-        })
-        .collect();
+    let tips: Vec<TipForce> = data.sensors.contacts.iter().map(TipForce::from).collect();
     let q_d = s.initial_state.q.clone();
     let v_d = DVector::zeros(s.model.nq());
     let reference = Reference {

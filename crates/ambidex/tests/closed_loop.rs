@@ -426,14 +426,20 @@ fn the_printed_gains_are_unstable_at_the_control_rate_and_the_scenarios_are_not(
 // ---------------------------------------------------------------------------------------------
 // No allocation in a control step.
 
-#[test]
-fn control_steps_allocate_nothing() {
-    let s = Scenario::paper().unwrap();
-    let controller = s.controller().unwrap();
+/// The simulated world of `s` at rest in its initial grasp.
+fn at_rest(s: &Scenario) -> SimData {
     let world = s.world().unwrap();
     let mut data = SimData::new(&world);
     let mut state = SimState::at_rest(&world, &s.initial_state.q, &s.object_pose);
     forward(&world, &mut data, &mut state).unwrap();
+    data
+}
+
+#[test]
+fn control_steps_allocate_nothing() {
+    let s = Scenario::paper().unwrap();
+    let controller = s.controller().unwrap();
+    let data = at_rest(&s);
     let mut ws = controller.workspace(&s.model);
     let mut cs = controller.initial_state();
     let mut tau = DVector::zeros(s.model.nq());
@@ -444,11 +450,7 @@ fn control_steps_allocate_nothing() {
     let n = allocations_in(|| {
         for _ in 0..100 {
             for (tip, c) in tips.iter_mut().zip(&data.sensors.contacts) {
-                *tip = TipForce {
-                    force: c.force,
-                    normal: c.normal,
-                    normal_force: c.normal_force,
-                };
+                *tip = TipForce::from(c);
             }
             let measured = Measurement {
                 q: &data.sensors.q,
@@ -481,20 +483,8 @@ fn control_steps_allocate_nothing() {
 fn a_force_reference_replaces_the_constant_desired_forces() {
     let s = Scenario::paper().unwrap();
     let controller = s.controller().unwrap();
-    let world = s.world().unwrap();
-    let mut data = SimData::new(&world);
-    let mut state = SimState::at_rest(&world, &s.initial_state.q, &s.object_pose);
-    forward(&world, &mut data, &mut state).unwrap();
-    let tips: Vec<TipForce> = data
-        .sensors
-        .contacts
-        .iter()
-        .map(|c| TipForce {
-            force: c.force,
-            normal: c.normal,
-            normal_force: c.normal_force,
-        })
-        .collect();
+    let data = at_rest(&s);
+    let tips: Vec<TipForce> = data.sensors.contacts.iter().map(TipForce::from).collect();
     let q_d = s.initial_state.q.clone();
     let v_d = DVector::zeros(s.model.nq());
     let torques = |forces: Option<&[f64]>| {

@@ -54,16 +54,20 @@ pub fn apply_overrides(
     file: &str,
     overrides: &[FieldOverride],
 ) -> Result<String, ScenarioError> {
-    // The scenario parser's messages (line, column, nearest name) for a malformed file.
-    super::syntax::parse_toml::<toml::Table>(text, file)?;
-    let mut doc: DocumentMut = text
-        .parse()
-        .map_err(|e: toml_edit::TomlError| invalid(file, "(the file)", "", &e.to_string()))?;
+    let mut doc = document(text, file)?;
     for o in overrides {
         let value = parse_value(o, file)?;
         set(doc.as_table_mut(), o, value, file)?;
     }
     Ok(doc.to_string())
+}
+
+/// The file as an editable document; a malformed one gets the scenario parser's message (line,
+/// column, nearest name).
+fn document(text: &str, file: &str) -> Result<DocumentMut, ScenarioError> {
+    super::syntax::parse_toml::<toml::Table>(text, file)?;
+    text.parse()
+        .map_err(|e: toml_edit::TomlError| invalid(file, "(the file)", "", &e.to_string()))
 }
 
 fn invalid(file: &str, field: &str, value: &str, expected: &str) -> ScenarioError {
@@ -284,11 +288,7 @@ impl Layered {
     /// `None` for a file without `base`; otherwise the base read and the overrides listed.
     /// `dir` is the file's folder, `file` names it in errors.
     pub fn parse(text: &str, file: &str, dir: &Path) -> Result<Option<Self>, ScenarioError> {
-        // The scenario parser's messages (line, column) for a malformed file.
-        super::syntax::parse_toml::<toml::Table>(text, file)?;
-        let doc: DocumentMut = text
-            .parse()
-            .map_err(|e: toml_edit::TomlError| invalid(file, "(the file)", "", &e.to_string()))?;
+        let doc = document(text, file)?;
         let Some(base) = doc.get("base") else {
             return Ok(None);
         };
@@ -312,31 +312,10 @@ impl Layered {
                 ));
             }
         }
-        let mut overrides = Vec::new();
-        if let Some(table) = doc.get("overrides") {
-            let Some(table) = table.as_table_like() else {
-                return Err(invalid(
-                    file,
-                    "overrides",
-                    table.to_string().trim(),
-                    "a table of \"field.path\" = value",
-                ));
-            };
-            for (path, item) in table.iter() {
-                let Some(value) = item.as_value() else {
-                    return Err(invalid(
-                        file,
-                        &format!("overrides.{path}"),
-                        "(a table)",
-                        "one value per field, its whole path in quotes: \"planner.supervisor.transition_rate\" = 20.0",
-                    ));
-                };
-                overrides.push(FieldOverride {
-                    path: path.to_string(),
-                    value: value.clone().decorated("", "").to_string(),
-                });
-            }
-        }
+        let overrides = match doc.get("overrides") {
+            Some(table) => listed_overrides(table, file)?,
+            None => Vec::new(),
+        };
         let base_path = dir.join(base);
         let io_error = |message: String| ScenarioError::Io {
             file: format!("{} (the base of {file})", base_path.display()),
@@ -354,4 +333,32 @@ impl Layered {
             overrides,
         }))
     }
+}
+
+/// The `[overrides]` table of a layered file as overrides, in the file's order.
+fn listed_overrides(table: &Item, file: &str) -> Result<Vec<FieldOverride>, ScenarioError> {
+    let mut overrides = Vec::new();
+    let Some(table) = table.as_table_like() else {
+        return Err(invalid(
+            file,
+            "overrides",
+            table.to_string().trim(),
+            "a table of \"field.path\" = value",
+        ));
+    };
+    for (path, item) in table.iter() {
+        let Some(value) = item.as_value() else {
+            return Err(invalid(
+                file,
+                &format!("overrides.{path}"),
+                "(a table)",
+                "one value per field, its whole path in quotes: \"planner.supervisor.transition_rate\" = 20.0",
+            ));
+        };
+        overrides.push(FieldOverride {
+            path: path.to_string(),
+            value: value.clone().decorated("", "").to_string(),
+        });
+    }
+    Ok(overrides)
 }

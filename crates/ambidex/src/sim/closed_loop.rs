@@ -430,11 +430,7 @@ pub fn run_with_progress(
         // The reference on the planner's segment, the measurements, the control law.
         reference.sample(t, &mut q_ref, &mut v_ref);
         for (tip, s) in tips.iter_mut().zip(&data.sensors.contacts) {
-            *tip = TipForce {
-                force: s.force,
-                normal: s.normal,
-                normal_force: s.normal_force,
-            };
+            *tip = TipForce::from(s);
             if let Some(fault) = &options.sensor_fault {
                 let reading = s.normal_force + fault.bias + fault.noise * gaussian(&mut rng);
                 tip.normal_force = reading.max(0.0);

@@ -4,6 +4,7 @@ use nalgebra::{DVector, Vector3};
 
 use super::contact::ContactState;
 use super::state::SimState;
+use crate::control::TipForce;
 use crate::spatial::Placement;
 
 /// A fingertip force sensor.
@@ -19,6 +20,17 @@ pub struct ContactSensor {
     pub normal_force: f64,
     /// The pad compression Δl (m).
     pub compression: f64,
+}
+
+impl From<&ContactSensor> for TipForce {
+    /// What the controller (40) reads of a fingertip sensor.
+    fn from(s: &ContactSensor) -> Self {
+        Self {
+            force: s.force,
+            normal: s.normal,
+            normal_force: s.normal_force,
+        }
+    }
 }
 
 impl ContactSensor {
