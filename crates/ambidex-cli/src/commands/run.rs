@@ -111,7 +111,7 @@ pub fn run(args: &RunArgs) -> Result<ExitCode, CliError> {
         let unmet: Vec<_> = claims.iter().filter(|c| !c.pass).collect();
         if !unmet.is_empty() && scenario.file.name != "paper" {
             println!(
-                "  (the claims are the paper's case study's, CASE-STUDY.md; scenario '{}' is another task)",
+                "  (the Fig. claims are the paper's case study's, CASE-STUDY.md; scenario '{}' is another task)",
                 scenario.file.name
             );
         }

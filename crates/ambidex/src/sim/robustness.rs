@@ -96,7 +96,8 @@ pub struct FaultOutcome {
     pub fault: Fault,
     /// Whether every contact held for the whole task.
     pub contacts_held: bool,
-    /// Per finger, the final |f_d − f_n| over |f_d|.
+    /// Per finger, the final |f_d − f_n| over |f_d| at the end (over the force it let go from,
+    /// for a finger that lets go in a passing).
     pub final_force_errors: Vec<f64>,
     /// The final object position (m) and orientation (rad) error.
     pub final_object_error: (f64, f64),
@@ -185,12 +186,21 @@ pub fn run_fault(scenario: &Scenario, fault: Fault, seed: u64) -> FaultOutcome {
             final_force_errors: r
                 .final_force_errors
                 .iter()
-                .zip(&scenario.desired_forces)
-                .map(|(e, fd)| e.abs() / fd.abs())
+                .zip(&scenario.pad_references)
+                .map(|(e, r)| e.abs() / reference_force(r))
                 .collect(),
             final_object_error: r.final_object_error,
             worst_torque: r.max_abs_tau.iter().copied().fold(0.0, f64::max),
             failure: None,
         },
+    }
+}
+
+/// The force a finger's final force error is measured against: its f_d at the end of the task,
+/// or, if it lets go (f_d ends at 0), the force it let go from.
+fn reference_force(r: &crate::contact::PadReference) -> f64 {
+    match r.release_time() {
+        Some(release) => r.force_magnitude(release),
+        None => r.force.final_value().abs(),
     }
 }
