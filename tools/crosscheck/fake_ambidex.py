@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""A stand-in for the `ambidex` binary's `fk` and `dynamics` commands, built on Pinocchio.
+"""A stand-in for the `ambidex` binary's `fk`, `dynamics` and `simulate` commands, built on Pinocchio.
 
 Only for testing pinocchio_check.py itself (subprocess calls, JSON parsing, the comparisons, the
 verdict) before or without the Rust binary:
@@ -8,7 +8,7 @@ verdict) before or without the Rust binary:
 
 It prints the JSON of the public contract (joints in URDF file order, frames by link name,
 LOCAL_WORLD_ALIGNED Jacobians, M / bias / gravity, tau with --a, acceleration with --tau,
---armature). Its joint mapping is written separately from the
+--armature; `simulate`: RK4 with Pinocchio's ABA, the final state only). Its joint mapping is written separately from the
 checker's. Environment knobs to see the checker fail:
     AMBIDEX_FAKE_ERROR=1e-6        add this to one element of every array
     AMBIDEX_FAKE_ORDER=pinocchio   emit q-indexed results in Pinocchio's order, not the file's
@@ -52,6 +52,17 @@ def main():
     dyn.add_argument("--a")
     dyn.add_argument("--armature")
     dyn.add_argument("--tau")
+    sim = sub.add_parser("simulate")
+    sim.add_argument("--urdf", required=True)
+    sim.add_argument("--q", required=True)
+    sim.add_argument("--v", required=True)
+    sim.add_argument("--tau")
+    sim.add_argument("--gravity", default="0,0,-9.81")
+    sim.add_argument("--armature")
+    sim.add_argument("--duration", type=float, required=True)
+    sim.add_argument("--step", type=float, default=0.0002)
+    sim.add_argument("--every", type=int, default=1)
+    sim.add_argument("--no-end-stops", action="store_true")
     args = parser.parse_args()
     if os.environ.get("AMBIDEX_FAKE_MISSING") == args.command:
         sys.exit(f"error: unrecognized subcommand '{args.command}'")
@@ -104,6 +115,33 @@ def main():
     model.gravity.linear = np.array(floats(args.gravity))
     if args.armature:
         model.armature[cols] = floats(args.armature)
+    if args.command == "simulate":
+        # RK4 on (q, v) with Pinocchio's ABA, constant efforts; joints without end stops.
+        tau = np.zeros(model.nv)
+        if args.tau:
+            tau[cols] = floats(args.tau)
+
+        def rate(q, v):
+            return v, pin.aba(model, data, q, v, tau).copy()
+
+        for _ in range(round(args.duration / args.step)):
+            h = args.step
+            k1 = rate(q, v)
+            k2 = rate(pin.integrate(model, q, 0.5 * h * k1[0]), v + 0.5 * h * k1[1])
+            k3 = rate(pin.integrate(model, q, 0.5 * h * k2[0]), v + 0.5 * h * k2[1])
+            k4 = rate(pin.integrate(model, q, h * k3[0]), v + h * k3[1])
+            dq = (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0]) / 6
+            v = v + h * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1]) / 6
+            q = pin.integrate(model, q, h * dq)
+        angles = []
+        for name in names:
+            jid = model.getJointId(name)
+            i = model.joints[jid].idx_q
+            two = model.joints[jid].nq == 2
+            angles.append(float(np.arctan2(q[i + 1], q[i])) if two else float(q[i]))
+        print(json.dumps({"joints": names, "step": args.step, "t": [args.duration],
+                          "q": [bump(angles)], "v": [bump(v[cols])]}))
+        return
     mass = pin.crba(model, data, q)
     mass = np.triu(mass) + np.triu(mass, 1).T
     bias = pin.nonLinearEffects(model, data, q, v)

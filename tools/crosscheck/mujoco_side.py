@@ -63,3 +63,16 @@ class MjSide:
         self._forward(q, np.zeros(len(iv)), gravity, armature, None)
         out["gravity"] = d.qfrc_bias[iv].copy()
         return out
+
+    def simulate(self, q, v, gravity, armature, tau, duration: float, step: float):
+        """(q, v) in file order after `duration` s of MuJoCo's RK4 with step `step` from (q, v)
+        under constant efforts tau (the rigid-body motion alone, as `ambidex simulate
+        --no-end-stops` integrates it)."""
+        m, d = self.model, self.data
+        m.opt.timestep = step
+        m.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
+        mujoco.mj_resetData(m, d)
+        self._forward(q, v, gravity, armature, tau)
+        for _ in range(round(duration / step)):
+            mujoco.mj_step(m, d)
+        return d.qpos[self.qadr].copy(), d.qvel[self.vadr].copy()

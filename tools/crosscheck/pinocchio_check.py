@@ -7,6 +7,7 @@ clipped to [-pi, pi], v standard normal) this runs
     ambidex fk --urdf FILE --q=...                  (every link frame)
     ambidex fk --urdf FILE --q=... --frame LEAF...  (once per URDF: the frame selection)
     ambidex dynamics --urdf FILE --q=... --v=... --a=... --tau=... [--gravity=...] [--armature=...]
+    ambidex simulate --urdf FILE --q=... --v=... --tau=... --duration=0.05 --no-end-stops  (--mujoco)
 
 computes the same quantities with Pinocchio (and with `--mujoco` the dynamics with MuJoCo too,
 loaded by MuJoCo's own URDF importer) and prints, per URDF and quantity, the largest absolute
@@ -494,6 +495,43 @@ def check_dynamics(urdf: Urdf, side: PinSide, cmd, opts, report: Report, pin_tim
         report.stat(name, f"{label}.{key}", stat)
 
 
+# The simulator's rigid-body integration against MuJoCo's RK4: the samples' configurations,
+# velocities halved, efforts scaled down so the light links do not spin up, 50 ms of 0.2 ms steps.
+SIM_SAMPLES, SIM_DURATION, SIM_STEP, SIM_TAU_SCALE = 4, 0.05, 0.0002, 1e-3
+
+
+def check_simulate(urdf: Urdf, mj_side, cmd, opts, report: Report) -> None:
+    """`ambidex simulate --no-end-stops` against MuJoCo's RK4 (lines `mujoco.sim_q`, `sim_v`):
+    the final joint positions and velocities, file order."""
+    name = urdf.path.name
+    stats = {"sim_q": Stat(), "sim_v": Stat()}
+    problems = []
+    count = min(SIM_SAMPLES, opts.samples)
+    try:
+        for i, (q, v, g, _a, armature, tau) in enumerate(samples(urdf, count, opts.seed)):
+            v, tau = 0.5 * v, SIM_TAU_SCALE * tau
+            gravity = g if g is not None else DEFAULT_GRAVITY
+            args = ["simulate", "--urdf", str(urdf.path), f"--q={csv(q)}", f"--v={csv(v)}",
+                    f"--tau={csv(tau)}", f"--gravity={csv(gravity)}", f"--duration={SIM_DURATION}",
+                    f"--step={SIM_STEP}", "--every=1000000000", "--no-end-stops"]
+            if armature is not None:
+                args.append(f"--armature={csv(armature)}")
+            out = run_ambidex(cmd, args)
+            q_ref, v_ref = mj_side.simulate(q, v, gravity, armature, tau, SIM_DURATION, SIM_STEP)
+            where = f"sample {i}" + (" (--armature)" if armature is not None else "")
+            try:
+                stats["sim_q"].update(out["q"][-1], q_ref, where)
+                stats["sim_v"].update(out["v"][-1], v_ref, where)
+            except (KeyError, IndexError, TypeError, ValueError) as e:
+                problems.append(f"{where}: {e!r}")
+    except AmbidexError as e:
+        problems.append(str(e))
+    if problems:
+        report.line(name, "mujoco.sim", False, f"{len(problems)} problems; first: {problems[0]}")
+    for key, stat in stats.items():
+        report.stat(name, f"mujoco.{key}", stat)
+
+
 # ------------------------------------------------------------------------------------------------
 # --selftest: the Pinocchio side alone, checked against itself in independent ways.
 
@@ -765,6 +803,8 @@ def main(argv=None) -> int:
             check_fk(urdf, side, cmd, opts, report, pin_time)
         if opts.only in (None, "dynamics"):
             check_dynamics(urdf, side, cmd, opts, report, pin_time, mj_side)
+            if mj_side is not None:
+                check_simulate(urdf, mj_side, cmd, opts, report)
     print(f"time: {time.perf_counter() - started:.2f} s total, {pin_time[0] * 1e3:.1f} ms on the "
           "Pinocchio side")
     print(f"verdict: {'PASS' if report.failed == 0 else 'FAIL'} "

@@ -500,6 +500,75 @@ fn dynamics_inverse_dynamics_and_armature() {
 }
 
 #[test]
+fn simulate_integrates_the_robot_alone() {
+    let urdf = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../tools/crosscheck/fixtures/mixed_joints.urdf");
+    let base = [
+        "simulate",
+        "--urdf",
+        s(&urdf),
+        "--q=0.3,-0.7,0.2,0.05,1.1,-0.4",
+        "--duration=0.01",
+        "--step=0.001",
+        "--every=5",
+    ];
+    let with = |extra: &[&str]| json_output(&[&base[..], extra].concat());
+    // At rest without gravity or efforts nothing moves; the rows are t = 0, 5 ms, 10 ms, in
+    // file order from the first.
+    let rest = with(&["--v=0,0,0,0,0,0", "--gravity=0,0,0", "--no-end-stops"]);
+    assert_eq!(numbers(&rest, "t").len(), 3);
+    assert!((numbers(&rest, "t")[2] - 0.01).abs() < 1e-12);
+    for row in matrix(&rest, "q") {
+        assert_eq!(row, [0.3, -0.7, 0.2, 0.05, 1.1, -0.4]);
+    }
+    assert!(matrix(&rest, "v").iter().flatten().all(|x| *x == 0.0));
+    // Under gravity it falls, and the first row is the initial state as given.
+    let falling = with(&["--v=0.1,0,0,0,0,-0.2"]);
+    let v = matrix(&falling, "v");
+    assert_eq!(v[0], [0.1, 0.0, 0.0, 0.0, 0.0, -0.2]);
+    assert_ne!(v[2], v[0]);
+    bad_input(
+        &[
+            "simulate",
+            "--urdf",
+            s(&urdf),
+            "--q=0,0,0,0,0,0",
+            "--v=0,0,0,0,0,0",
+            "--duration=1",
+            "--every=0",
+        ],
+        &["--every 0", "at least 1"],
+    );
+    bad_input(
+        &[
+            "simulate",
+            "--urdf",
+            s(&urdf),
+            "--q=0,0,0,0,0,0",
+            "--v=0,0,0,0,0,0",
+            "--duration=-1",
+        ],
+        &["--duration -1", "> 0"],
+    );
+    bad_input(
+        &[
+            "simulate",
+            "--urdf",
+            s(&urdf),
+            "--q=0,0,0,0,0,0",
+            "--v=0,0,0,0,0,0",
+            "--duration=1",
+            "--step=0",
+        ],
+        &["step", "> 0"],
+    );
+    bad_input(
+        &[&base[..], &["--v=0,0"]].concat(),
+        &["--v has 2 values", "6 movable joints"],
+    );
+}
+
+#[test]
 fn dynamics_bad_urdf() {
     bad_input(
         &[

@@ -58,15 +58,7 @@ pub fn run(args: &DynamicsArgs) -> Result<ExitCode, CliError> {
     let urdf = model_from_urdf_file(&args.urdf)?;
     let q = joint_values(&urdf, "q", &args.q)?;
     let v = joint_values(&urdf, "v", &args.v)?;
-    let g = match parse::numbers("gravity", &args.gravity).map_err(CliError::input)?[..] {
-        [x, y, z] => Vector3::new(x, y, z),
-        ref other => {
-            return Err(CliError::input(anyhow::anyhow!(
-                "--gravity has {} values, expected 3 (gx,gy,gz in m/s^2), e.g. --gravity=0,0,-9.81",
-                other.len()
-            )))
-        }
-    };
+    let g = gravity_vector(&args.gravity)?;
     let a = match &args.a {
         Some(text) => Some(joint_values(&urdf, "a", text)?),
         None => None,
@@ -103,8 +95,19 @@ pub fn run(args: &DynamicsArgs) -> Result<ExitCode, CliError> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// The `--gravity` vector.
+pub(super) fn gravity_vector(text: &str) -> Result<Vector3<f64>, CliError> {
+    match parse::numbers("gravity", text).map_err(CliError::input)?[..] {
+        [x, y, z] => Ok(Vector3::new(x, y, z)),
+        ref other => Err(CliError::input(anyhow::anyhow!(
+            "--gravity has {} values, expected 3 (gx,gy,gz in m/s^2), e.g. --gravity=0,0,-9.81",
+            other.len()
+        ))),
+    }
+}
+
 /// The URDF's model with each joint's armature set from `--armature` (URDF file order).
-fn with_armature(urdf: &UrdfModel, text: &str) -> Result<UrdfModel, CliError> {
+pub(super) fn with_armature(urdf: &UrdfModel, text: &str) -> Result<UrdfModel, CliError> {
     let armature = joint_values(urdf, "armature", text)?;
     urdf.with_armature(&armature)
         .map_err(|e| CliError::input(anyhow::anyhow!("--armature: {e}")))

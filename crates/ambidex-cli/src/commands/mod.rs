@@ -8,6 +8,7 @@ mod report_files;
 mod robustness;
 mod run;
 mod scenario;
+mod simulate;
 mod sweep;
 
 use std::process::ExitCode;
@@ -35,6 +36,8 @@ pub enum Command {
     Scenario(scenario::ScenarioArgs),
     /// Runs a scenario over a grid of field values (each --set one axis), as a table.
     Sweep(sweep::SweepArgs),
+    /// The robot of a URDF alone under constant efforts, integrated by the simulator's RK4, as JSON.
+    Simulate(simulate::SimulateArgs),
 }
 
 /// The worker threads of a batch (`--threads N`; default one per core).
@@ -61,6 +64,7 @@ pub fn run(command: Option<Command>) -> Result<ExitCode, CliError> {
         Some(Command::Robustness(args)) => robustness::run(&args),
         Some(Command::Scenario(args)) => scenario::run(&args),
         Some(Command::Sweep(args)) => sweep::run(&args),
+        Some(Command::Simulate(args)) => simulate::run(&args),
         None => run::run(&run::RunArgs::default()),
     }
 }

@@ -10,6 +10,7 @@ use super::SimError;
 use crate::dynamics::{crba, DynamicsData};
 use crate::kinematics::{forward_kinematics, KinematicsData, MotionSpace};
 use crate::model::Model;
+use crate::surface::Shape;
 
 /// Where a contact's finger point o_f sits on the robot, derived once from the model: the
 /// joint whose body carries the tip frame and the frame origin in that joint's motion frame
@@ -147,6 +148,23 @@ impl World {
             engine,
             parents,
         })
+    }
+
+    /// The robot alone, for its rigid-body motion `M q̈ + C q̇ + g = τ` under the simulator's
+    /// RK4 and end stops (`ambidex simulate`, compared with MuJoCo's RK4): no contacts, and in
+    /// the object's place a 1 kg ball of 0.1 m radius that nothing touches (it falls freely and
+    /// does not act on the robot).
+    pub fn robot_only(model: Model, gravity: Vector3<f64>, step: f64) -> Result<Self, SimError> {
+        let ball = RigidObject {
+            shape: Shape::sphere(0.1).map_err(|e| SimError::BadWorld {
+                field: "object".into(),
+                value: "a 0.1 m ball".into(),
+                expected: e.to_string(),
+            })?,
+            mass: 1.0,
+            inertia: Vector3::from_element(0.004),
+        };
+        Self::new(model, ball, Vec::new(), gravity, MotionSpace::Spatial, step)
     }
 
     /// The same world with other end stops (each value finite and ≥ 0).

@@ -1,0 +1,118 @@
+//! `ambidex simulate`: the robot of a URDF alone under constant joint efforts, integrated by the
+//! simulator's RK4, as JSON: the rigid-body part of the simulator, for comparison with another
+//! engine's integrator (`tools/crosscheck` runs MuJoCo's RK4 on the same URDF).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use ambidex::model::model_from_urdf_file;
+use ambidex::sim::{forward, step, EndStops, SimData, SimState, World};
+use ambidex::spatial::placement;
+use clap::Args;
+use nalgebra::{DVector, Vector3};
+use serde_json::json;
+
+use super::dynamics::{gravity_vector, with_armature};
+use super::fk::joint_values;
+use crate::cli_error::CliError;
+
+/// Arguments of `ambidex simulate`.
+#[derive(Debug, Args)]
+#[command(
+    after_help = "Prints {\"joints\": [...], \"step\": h, \"t\": [...], \"q\": [[...]], \"v\": [[...]]}: \
+the robot's joint positions and velocities every --every steps (and at the end), joints in URDF \
+file order, from M q'' + C q' + g = tau with tau held constant, RK4 with step h. No contacts; \
+the joints' end stops act at their URDF limits unless --no-end-stops.\n\n\
+Example:\n  ambidex simulate --urdf two_gripper.urdf --q=0.1,0,0,0,0,0,0,0,0,0,0,0,0,0 \
+--v=0,0,0,0,0,0,0,0,0,0,0,0,0,0.5 --duration 0.1"
+)]
+pub struct SimulateArgs {
+    /// The robot's URDF file.
+    #[arg(long)]
+    urdf: PathBuf,
+    /// Initial joint positions (rad or m), in the order the movable joints appear in the URDF.
+    #[arg(long, allow_hyphen_values = true)]
+    q: String,
+    /// Initial joint velocities (rad/s or m/s), same order as --q.
+    #[arg(long, allow_hyphen_values = true)]
+    v: String,
+    /// Constant joint efforts (N m or N), same order as --q (default: zero).
+    #[arg(long, allow_hyphen_values = true)]
+    tau: Option<String>,
+    /// Gravity vector (m/s²) in the URDF's root link frame.
+    #[arg(long, allow_hyphen_values = true, default_value = "0,0,-9.81")]
+    gravity: String,
+    /// Joint armatures (kg m², or kg for a prismatic joint; each >= 0), same order as --q.
+    #[arg(long, allow_hyphen_values = true)]
+    armature: Option<String>,
+    /// Simulated time (s).
+    #[arg(long)]
+    duration: f64,
+    /// The RK4 step (s).
+    #[arg(long, default_value_t = 0.0002)]
+    step: f64,
+    /// Record every N-th step.
+    #[arg(long, default_value_t = 1)]
+    every: usize,
+    /// Let joints pass their limits freely (no end stops).
+    #[arg(long)]
+    no_end_stops: bool,
+}
+
+/// Runs `ambidex simulate`.
+pub fn run(args: &SimulateArgs) -> Result<ExitCode, CliError> {
+    let urdf = model_from_urdf_file(&args.urdf)?;
+    let q = joint_values(&urdf, "q", &args.q)?;
+    let v = joint_values(&urdf, "v", &args.v)?;
+    let tau = match &args.tau {
+        Some(text) => joint_values(&urdf, "tau", text)?,
+        None => DVector::zeros(urdf.model.nq()),
+    };
+    let g: Vector3<f64> = gravity_vector(&args.gravity)?;
+    let urdf = match &args.armature {
+        Some(text) => with_armature(&urdf, text)?,
+        None => urdf,
+    };
+    if !(args.duration.is_finite() && args.duration > 0.0) {
+        return Err(CliError::input(anyhow::anyhow!(
+            "--duration {} is invalid: expected a finite time > 0 (s)",
+            args.duration
+        )));
+    }
+    if args.every == 0 {
+        return Err(CliError::input(anyhow::anyhow!(
+            "--every 0 is invalid: expected at least 1 (record every N-th step)"
+        )));
+    }
+    let sim_error = |e: ambidex::sim::SimError| CliError::input(anyhow::anyhow!("{e}"));
+    let mut world = World::robot_only(urdf.model.clone(), g, args.step).map_err(sim_error)?;
+    if args.no_end_stops {
+        world = world.with_end_stops(EndStops::NONE).map_err(sim_error)?;
+    }
+    let ball = placement(nalgebra::Matrix3::identity(), Vector3::new(0.0, 0.0, -10.0));
+    let mut state = SimState::at_rest(&world, &q, &ball);
+    state.v.copy_from(&v);
+    let mut data = SimData::new(&world);
+    forward(&world, &mut data, &mut state).map_err(sim_error)?;
+    let steps = (args.duration / args.step).round() as usize;
+    let (mut ts, mut qs, mut vs) = (Vec::new(), Vec::new(), Vec::new());
+    for k in 0..=steps {
+        if k % args.every == 0 || k == steps {
+            ts.push(state.t);
+            qs.push(urdf.to_file_order(&state.q));
+            vs.push(urdf.to_file_order(&state.v));
+        }
+        if k < steps {
+            step(&world, &mut data, &mut state, &tau).map_err(sim_error)?;
+        }
+    }
+    let doc = json!({
+        "joints": urdf.joint_names(),
+        "step": args.step,
+        "t": ts,
+        "q": qs,
+        "v": vs,
+    });
+    println!("{}", serde_json::to_string(&doc).map_err(CliError::input)?);
+    Ok(ExitCode::SUCCESS)
+}
