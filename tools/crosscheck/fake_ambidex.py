@@ -124,7 +124,11 @@ def main():
         def rate(q, v):
             return v, pin.aba(model, data, q, v, tau).copy()
 
-        for _ in range(round(args.duration / args.step)):
+        # The file-order angles integrate the same velocities (a continuous joint's angle is
+        # not wrapped, as ambidex's and MuJoCo's are not).
+        angles, v0 = np.array(q_file), v[cols].copy()
+        steps = round(args.duration / args.step)
+        for _ in range(steps):
             h = args.step
             k1 = rate(q, v)
             k2 = rate(pin.integrate(model, q, 0.5 * h * k1[0]), v + 0.5 * h * k1[1])
@@ -133,14 +137,9 @@ def main():
             dq = (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0]) / 6
             v = v + h * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1]) / 6
             q = pin.integrate(model, q, h * dq)
-        angles = []
-        for name in names:
-            jid = model.getJointId(name)
-            i = model.joints[jid].idx_q
-            two = model.joints[jid].nq == 2
-            angles.append(float(np.arctan2(q[i + 1], q[i])) if two else float(q[i]))
-        print(json.dumps({"joints": names, "step": args.step, "t": [args.duration],
-                          "q": [bump(angles)], "v": [bump(v[cols])]}))
+            angles = angles + h * dq[cols]
+        print(json.dumps({"joints": names, "step": args.step, "t": [0.0, steps * args.step],
+                          "q": [q_file, bump(angles)], "v": [v0.tolist(), bump(v[cols])]}))
         return
     mass = pin.crba(model, data, q)
     mass = np.triu(mass) + np.triu(mass, 1).T

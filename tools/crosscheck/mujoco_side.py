@@ -6,6 +6,10 @@ the position and velocity addresses of file joint k. Contacts, joint limits (con
 springs and dampers are disabled, so mj_forward's qacc is M(q)^-1 (tau - C(q, v) v - g(q)), the
 rigid-body dynamics alone, as `ambidex dynamics` computes it. MuJoCo's `dof_armature` is the
 same reflected inertia as ambidex's and Pinocchio's armature.
+
+A link without `<inertial>` would differ: MuJoCo's importer then infers an inertia from the
+link's collision geometry (`inertiafromgeom="auto"`), where ambidex and Pinocchio take none.
+Every reference model and fixture gives each moving link an `<inertial>`.
 """
 
 from __future__ import annotations

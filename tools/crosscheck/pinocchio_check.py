@@ -507,6 +507,7 @@ def check_simulate(urdf: Urdf, mj_side, cmd, opts, report: Report) -> None:
     stats = {"sim_q": Stat(), "sim_v": Stat()}
     problems = []
     count = min(SIM_SAMPLES, opts.samples)
+    steps = round(SIM_DURATION / SIM_STEP)
     try:
         for i, (q, v, g, _a, armature, tau) in enumerate(samples(urdf, count, opts.seed)):
             v, tau = 0.5 * v, SIM_TAU_SCALE * tau
@@ -520,14 +521,23 @@ def check_simulate(urdf: Urdf, mj_side, cmd, opts, report: Report) -> None:
             q_ref, v_ref = mj_side.simulate(q, v, gravity, armature, tau, SIM_DURATION, SIM_STEP)
             where = f"sample {i}" + (" (--armature)" if armature is not None else "")
             try:
+                if out["joints"] != urdf.joint_names():
+                    problems.append(f"{where}: joints != URDF movable joints in file order")
+                    continue
+                # The initial row and the final one, at the duration, step as asked.
+                if len(out["t"]) != 2 or abs(out["t"][-1] - steps * SIM_STEP) > 1e-9 \
+                        or out["step"] != SIM_STEP:
+                    problems.append(f"{where}: t {out['t']}, step {out['step']}: expected "
+                                    f"[0, {SIM_DURATION}] and {SIM_STEP}")
                 stats["sim_q"].update(out["q"][-1], q_ref, where)
                 stats["sim_v"].update(out["v"][-1], v_ref, where)
             except (KeyError, IndexError, TypeError, ValueError) as e:
                 problems.append(f"{where}: {e!r}")
     except AmbidexError as e:
         problems.append(str(e))
-    if problems:
-        report.line(name, "mujoco.sim", False, f"{len(problems)} problems; first: {problems[0]}")
+    report.line(name, "mujoco.sim_contract", not problems,
+                f"joints in URDF order, t and step ({count} samples, {steps} steps)"
+                if not problems else f"{len(problems)} problems; first: {problems[0]}")
     for key, stat in stats.items():
         report.stat(name, f"mujoco.{key}", stat)
 
@@ -795,10 +805,16 @@ def main(argv=None) -> int:
         try:
             urdf = Urdf.read(path)
             side = PinSide(urdf)
-            mj_side = MjSide(urdf) if opts.mujoco else None
         except (ValueError, ET.ParseError) as e:
             report.line(path.name, "load", False, f"{e}")
             continue
+        mj_side = None
+        if opts.mujoco:
+            # A model MuJoCo cannot load fails its line; the Pinocchio checks still run.
+            try:
+                mj_side = MjSide(urdf)
+            except Exception as e:  # MuJoCo raises ValueError, or its own errors
+                report.line(path.name, "mujoco.load", False, f"{type(e).__name__}: {e}")
         if opts.only in (None, "fk"):
             check_fk(urdf, side, cmd, opts, report, pin_time)
         if opts.only in (None, "dynamics"):

@@ -377,11 +377,10 @@ fn matrix(doc: &Value, key: &str) -> Vec<Vec<f64>> {
     }
 }
 
-#[test]
-fn dynamics_inverse_dynamics_and_armature() {
-    // mixed_joints.urdf with its <joint> elements in reverse order: children come before
-    // their parents in the file, so the file order (the user's) is not the model's (parents
-    // first) and a mapping mistake permutes the per-joint values below.
+/// mixed_joints.urdf with its `<joint>` elements in reverse order, written for `test`: children
+/// come before their parents in the file, so the file order (the user's) is not the model's
+/// (parents first): c_lift, y_roll, a_side, b_tilt, m_spin, z_slide.
+fn reversed_mixed_joints(test: &str) -> PathBuf {
     let text = std::fs::read_to_string(
         Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("../../tools/crosscheck/fixtures/mixed_joints.urdf"),
@@ -396,11 +395,19 @@ fn dynamics_inverse_dynamics_and_armature() {
         .rev()
         .map(|j| format!("{}\n", j.trim()))
         .collect();
-    let urdf = write_file(
-        "dynamics_armature",
+    write_file(
+        test,
         "reversed.urdf",
         format!("{head}{reversed}{}", others.concat()).as_bytes(),
-    );
+    )
+}
+
+#[test]
+fn dynamics_inverse_dynamics_and_armature() {
+    // mixed_joints.urdf with its <joint> elements in reverse order: children come before
+    // their parents in the file, so the file order (the user's) is not the model's (parents
+    // first) and a mapping mistake permutes the per-joint values below.
+    let urdf = reversed_mixed_joints("dynamics_armature");
     let names = json_output(&["fk", "--urdf", s(&urdf), "--q=0,0,0,0,0,0"])["joints"].clone();
     assert_eq!(
         names,
@@ -501,69 +508,81 @@ fn dynamics_inverse_dynamics_and_armature() {
 
 #[test]
 fn simulate_integrates_the_robot_alone() {
-    let urdf = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../tools/crosscheck/fixtures/mixed_joints.urdf");
-    let base = [
-        "simulate",
-        "--urdf",
-        s(&urdf),
-        "--q=0.3,-0.7,0.2,0.05,1.1,-0.4",
+    // The reversed file (file order ≠ model order), every limited joint inside its limits.
+    let urdf = reversed_mixed_joints("simulate");
+    let q0 = "--q=0.05,-0.7,0.3,0.2,1.1,0.05";
+    let v0 = [0.1, -0.8, 0.5, 0.3, -0.6, 0.2];
+    let v_arg = "--v=0.1,-0.8,0.5,0.3,-0.6,0.2";
+    let sim = |extra: &[&str]| {
+        let base = [
+            "simulate",
+            "--urdf",
+            s(&urdf),
+            q0,
+            "--step=0.0001",
+            "--no-end-stops",
+        ];
+        json_output(&[&base[..], extra].concat())
+    };
+    // Without gravity or efforts the kinetic energy ½ vᵀ M(q) v is conserved (to RK4's error)
+    // while the robot moves: M from `ambidex dynamics` at the first and the last state, the
+    // states in file order. A permuted q or v would change it.
+    let free = sim(&[v_arg, "--gravity=0,0,0", "--duration=0.05", "--every=100"]);
+    let (qs, vs) = (matrix(&free, "q"), matrix(&free, "v"));
+    assert_eq!(numbers(&free, "t").len(), 6);
+    assert_eq!(vs[0], v0);
+    let energy = |q: &[f64], v: &[f64]| {
+        let list = |x: &[f64]| x.iter().map(f64::to_string).collect::<Vec<_>>().join(",");
+        let (q_arg, v_arg) = (format!("--q={}", list(q)), format!("--v={}", list(v)));
+        let m = matrix(
+            &json_output(&["dynamics", "--urdf", s(&urdf), &q_arg, &v_arg]),
+            "mass_matrix",
+        );
+        0.5 * (0..6)
+            .map(|i| (0..6).map(|k| v[i] * m[i][k] * v[k]).sum::<f64>())
+            .sum::<f64>()
+    };
+    let (e0, e1) = (energy(&qs[0], &vs[0]), energy(&qs[5], &vs[5]));
+    assert!((e1 - e0).abs() < 1e-9 * e0, "{e0} → {e1}");
+    assert!(
+        qs[5].iter().zip(&qs[0]).any(|(a, b)| (a - b).abs() > 1e-3),
+        "it moved"
+    );
+    // At rest under gravity it falls; without gravity it stays where it is.
+    let rest = sim(&[
+        "--v=0,0,0,0,0,0",
+        "--gravity=0,0,0",
         "--duration=0.01",
-        "--step=0.001",
-        "--every=5",
-    ];
-    let with = |extra: &[&str]| json_output(&[&base[..], extra].concat());
-    // At rest without gravity or efforts nothing moves; the rows are t = 0, 5 ms, 10 ms, in
-    // file order from the first.
-    let rest = with(&["--v=0,0,0,0,0,0", "--gravity=0,0,0", "--no-end-stops"]);
-    assert_eq!(numbers(&rest, "t").len(), 3);
-    assert!((numbers(&rest, "t")[2] - 0.01).abs() < 1e-12);
-    for row in matrix(&rest, "q") {
-        assert_eq!(row, [0.3, -0.7, 0.2, 0.05, 1.1, -0.4]);
-    }
+        "--every=50",
+    ]);
     assert!(matrix(&rest, "v").iter().flatten().all(|x| *x == 0.0));
-    // Under gravity it falls, and the first row is the initial state as given.
-    let falling = with(&["--v=0.1,0,0,0,0,-0.2"]);
-    let v = matrix(&falling, "v");
-    assert_eq!(v[0], [0.1, 0.0, 0.0, 0.0, 0.0, -0.2]);
-    assert_ne!(v[2], v[0]);
+    let falling = sim(&["--v=0,0,0,0,0,0", "--duration=0.01", "--every=50"]);
+    assert!(matrix(&falling, "v")[2].iter().any(|x| *x != 0.0));
+    let bad = |extra: &[&str], parts: &[&str]| {
+        let base = ["simulate", "--urdf", s(&urdf), q0, v_arg];
+        bad_input(&[&base[..], extra].concat(), parts);
+    };
+    bad(&["--duration=1", "--every=0"], &["--every 0", "at least 1"]);
+    bad(&["--duration=-1"], &["--duration -1", "> 0"]);
+    bad(&["--duration=1", "--step=0"], &["--step 0", "> 0"]);
+    bad(
+        &["--duration=0.0101", "--step=0.001"],
+        &["not a whole number of --step"],
+    );
+    bad(&["--duration=1e6"], &["5e9 steps", "at most 1e8"]);
+    bad(
+        &["--duration=10", "--step=1e-6"],
+        &["at most 1000000", "record less often"],
+    );
     bad_input(
         &[
             "simulate",
             "--urdf",
             s(&urdf),
-            "--q=0,0,0,0,0,0",
-            "--v=0,0,0,0,0,0",
+            q0,
+            "--v=0,0",
             "--duration=1",
-            "--every=0",
         ],
-        &["--every 0", "at least 1"],
-    );
-    bad_input(
-        &[
-            "simulate",
-            "--urdf",
-            s(&urdf),
-            "--q=0,0,0,0,0,0",
-            "--v=0,0,0,0,0,0",
-            "--duration=-1",
-        ],
-        &["--duration -1", "> 0"],
-    );
-    bad_input(
-        &[
-            "simulate",
-            "--urdf",
-            s(&urdf),
-            "--q=0,0,0,0,0,0",
-            "--v=0,0,0,0,0,0",
-            "--duration=1",
-            "--step=0",
-        ],
-        &["step", "> 0"],
-    );
-    bad_input(
-        &[&base[..], &["--v=0,0"]].concat(),
         &["--v has 2 values", "6 movable joints"],
     );
 }

@@ -92,9 +92,20 @@ impl ClaimSettings {
 
     /// The case study's numbers, with the passing of `scenario` if it has one.
     pub fn for_scenario(scenario: &Scenario) -> Self {
-        Self {
-            passing: PassingSettings::of(scenario),
-            ..Self::paper()
+        match PassingSettings::of(scenario) {
+            None => Self::paper(),
+            // The force errors are measured against the scheduled f_d(t): Fig. 8's claim
+            // compares them with each finger's final f_d (the force it let go from, if it lets
+            // go), not with the paper's.
+            Some(passing) => Self {
+                desired_forces: scenario
+                    .pad_references
+                    .iter()
+                    .map(PadReference::reference_force)
+                    .collect(),
+                passing: Some(passing),
+                ..Self::paper()
+            },
         }
     }
 }
@@ -321,12 +332,11 @@ pub fn passing_claims(record: &ClosedLoopRecord, passing: &PassingSettings) -> V
         .filter(|(_, (_, release, _))| release.is_none())
         .map(|(i, (_, _, fd))| (i, *fd))
         .collect();
-    out.push(force_error_claim(
-        &c,
-        "Passing",
-        "the holding fingers' normal-force errors over the last 0.5 s are below 5 % of their final |f_d|",
-        &holding,
-    ));
+    let statement = "the holding fingers' normal-force errors over the last 0.5 s are below 5 % of their final |f_d|";
+    out.push(
+        force_error_claim(&c, "Passing", statement, &holding)
+            .unwrap_or_else(|| claim("Passing", statement, "no finger holds on".into(), false)),
+    );
     let t = c.get("t").unwrap_or_default();
     let since_start = |name: &str| -> Vec<f64> {
         c.get(name)
@@ -358,18 +368,19 @@ pub fn passing_claims(record: &ClosedLoopRecord, passing: &PassingSettings) -> V
 }
 
 /// The claim that each listed finger's normal-force error `force_err_{i+1}` over the last 0.5 s
-/// is below 5 % of its |f_d|; not met when no finger is listed or a column is missing.
+/// is below 5 % of its |f_d|, over the fingers whose column the history has; `None` when it has
+/// none of them.
 fn force_error_claim(
     c: &Columns,
     figure: &'static str,
     statement: &str,
     fingers: &[(usize, f64)],
-) -> Claim {
+) -> Option<Claim> {
     let t = c.get("t").unwrap_or_default();
     let t_end = t.last().copied().unwrap_or(0.0);
-    let errs: Vec<Option<(f64, f64)>> = fingers
+    let errs: Vec<(f64, f64)> = fingers
         .iter()
-        .map(|(i, fd)| {
+        .filter_map(|(i, fd)| {
             let column = c.get(&format!("force_err_{}", i + 1))?;
             let worst = column
                 .iter()
@@ -380,19 +391,18 @@ fn force_error_claim(
             Some((worst, fd.abs()))
         })
         .collect();
-    claim(
+    if errs.is_empty() {
+        return None;
+    }
+    Some(claim(
         figure,
         statement,
         errs.iter()
-            .map(|e| {
-                e.map_or("no column".into(), |(e, fd)| {
-                    format!("{:.1}%", 100.0 * e / fd)
-                })
-            })
+            .map(|(e, fd)| format!("{:.1}%", 100.0 * e / fd))
             .collect::<Vec<_>>()
             .join(", "),
-        !errs.is_empty() && errs.iter().all(|e| e.is_some_and(|(e, fd)| e < 0.05 * fd)),
-    )
+        errs.iter().all(|(e, fd)| *e < 0.05 * fd),
+    ))
 }
 
 /// The closed loop's claims (Figs. 7-9) on a closed-loop history.
@@ -417,24 +427,26 @@ pub fn closed_loop_claims(
     };
     out.push(claim(
         "Fig. 8",
-        "every contact holds for the whole task (planned releases apart)",
+        if settings.passing.is_some() {
+            "every contact holds for the whole task (planned releases apart)"
+        } else {
+            "every contact holds for the whole task"
+        },
         format!("{contact_breaks} contact breaks"),
         contact_breaks == 0,
     ));
-    if c.get("force_err_1").is_some() {
-        let fingers: Vec<(usize, f64)> = settings
-            .desired_forces
-            .iter()
-            .copied()
-            .enumerate()
-            .collect();
-        out.push(force_error_claim(
-            &c,
-            "Fig. 8",
-            "every normal-force error over the last 0.5 s is below 5 % of |f_d|",
-            &fingers,
-        ));
-    }
+    let fingers: Vec<(usize, f64)> = settings
+        .desired_forces
+        .iter()
+        .copied()
+        .enumerate()
+        .collect();
+    out.extend(force_error_claim(
+        &c,
+        "Fig. 8",
+        "every normal-force error over the last 0.5 s is below 5 % of |f_d|",
+        &fingers,
+    ));
     if let (Some(pos), Some(ori)) = (tail("obj_sim_err_pos"), tail("obj_sim_err_ori")) {
         let spread = |v: &[f64]| {
             let max = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);

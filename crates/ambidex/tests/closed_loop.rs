@@ -10,7 +10,7 @@ use std::sync::OnceLock;
 mod common;
 
 use ambidex::control::sampled_stability::sampled_stability;
-use ambidex::control::{ControlError, Measurement, Reference, TipForce};
+use ambidex::control::{ControlError, Measurement, Reference, TipForce, RELEASED_INTEGRAL_FADE};
 use ambidex::planner::{plan, PlanRecord};
 use ambidex::scenario::{FieldOverride, Scenario, PAPER_SCENARIO};
 use ambidex::sim::closed_loop::{run, ClosedLoopOptions, ClosedLoopRecord};
@@ -474,6 +474,58 @@ fn control_steps_allocate_nothing() {
         }
     });
     assert_eq!(n, 0, "{n} allocations in 100 control steps");
+}
+
+/// A finger whose force reference is zero (let go in a passing) has its force integral fade by
+/// exp(−T / 0.1 s) per control step, decided by the reference: a biased reading (0.02 N on a
+/// free pad) does not keep it alive. A finger still pressing, and every finger without a force
+/// reference, integrates as (40) says.
+#[test]
+fn a_released_fingers_force_integral_fades_whatever_the_sensor_reads() {
+    let s = Scenario::paper().unwrap();
+    let controller = s.controller().unwrap();
+    let data = at_rest(&s);
+    let mut tips: Vec<TipForce> = data.sensors.contacts.iter().map(TipForce::from).collect();
+    tips[0].normal_force = 0.02;
+    let (q_d, v_d) = (s.initial_state.q.clone(), DVector::zeros(s.model.nq()));
+    let integrals = |forces: Option<&[f64]>| {
+        let mut ws = controller.workspace(&s.model);
+        let mut cs = controller.initial_state();
+        cs.force_integrals[0] = 0.5;
+        let mut tau = DVector::zeros(s.model.nq());
+        let measured = Measurement {
+            q: &data.sensors.q,
+            v: &data.sensors.v,
+            tips: &tips,
+        };
+        let reference = Reference {
+            q: &q_d,
+            v: &v_d,
+            forces,
+        };
+        for _ in 0..10 {
+            controller
+                .step(&s.model, &mut ws, &mut cs, &reference, &measured, &mut tau)
+                .unwrap();
+        }
+        cs.force_integrals
+    };
+    let t = controller.period;
+    let fade = (-t / RELEASED_INTEGRAL_FADE).exp();
+    let (mut faded, mut plain) = (0.5, 0.5);
+    for _ in 0..10 {
+        faded = (faded + (0.0 - 0.02) * t) * fade;
+        plain += (2.0 - 0.02) * t;
+    }
+    let released = integrals(Some(&[0.0, 2.0, 0.2, 0.2]));
+    assert!(
+        (released[0] - faded).abs() < 1e-15,
+        "{} vs {faded}",
+        released[0]
+    );
+    let held = integrals(None);
+    assert!((held[0] - plain).abs() < 1e-12, "{} vs {plain}", held[0]);
+    assert_eq!(released[1..], held[1..]);
 }
 
 /// A force reference f_d(t) (hand-to-hand passing) replaces the laws' constant f_d: the same

@@ -163,7 +163,8 @@ fn case_study_initial_grasp_is_consistent_and_not_indeterminate() {
             (x[0] - 0.0).abs() < 1e-9 && (x[1] - 0.1).abs() < 1e-9 && x[2].abs() < 1e-9,
             "finger {i}: {x}"
         );
-        assert!((s.initial_state.delta_l[i] - s.desired_compressions[i]).abs() < 1e-9);
+        let desired = s.pad_references[i].compression(0.0).0;
+        assert!((s.initial_state.delta_l[i] - desired).abs() < 1e-9);
     }
     assert_eq!(gk.j_tilde.shape(), (12, 14 + 6));
     let class = classify(&s.model, &s.grasp, &gk);

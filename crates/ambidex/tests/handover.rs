@@ -12,6 +12,7 @@ use ambidex::claims::{run_claims, ClaimSettings};
 use ambidex::planner::{plan, PlanRecord};
 use ambidex::scenario::{FieldOverride, Scenario};
 use ambidex::sim::closed_loop::{self, ClosedLoopOptions, ClosedLoopRecord};
+use ambidex::sim::robustness::{run_fault, Fault};
 
 fn path() -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/handover.toml")
@@ -216,4 +217,14 @@ fn a_scenario_without_schedules_has_no_passing_claims() {
         .iter()
         .all(|r| r.start_time().is_none()));
     assert_eq!(ClaimSettings::for_scenario(&paper), ClaimSettings::paper());
+}
+
+#[test]
+fn the_robustness_table_measures_the_holding_fingers_against_their_final_force() {
+    // Tips 3 and 4 end at 2 N: their final errors are a fraction of 2 N, not of the 0.2 N they
+    // started with; fingers 1 and 2 are measured against the 2 N they let go from.
+    let r = run_fault(handover(), Fault::Nominal, 0);
+    let e = &r.final_force_errors;
+    assert!(r.contacts_held, "{r:?}");
+    assert!(e.iter().all(|x| *x < 0.005), "{e:?}");
 }

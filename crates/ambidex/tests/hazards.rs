@@ -433,3 +433,16 @@ fn a_finger_sliding_off_its_face_stops_or_is_held_at_the_edge() {
         assert!(e < 1e-6, "finger {i}'s object position error {e}");
     }
 }
+
+#[test]
+fn a_planner_without_one_pad_reference_per_finger_is_refused() {
+    let (model, grasp, state, mut planner) = cartesian_pair();
+    planner.pad_references.pop();
+    match plan(&model, &grasp, &planner, &state, 1) {
+        Err(PlannerError::PadReferences {
+            got: 1,
+            expected: 2,
+        }) => {}
+        other => panic!("expected PadReferences {{ got: 1, expected: 2 }}, got {other:?}"),
+    }
+}

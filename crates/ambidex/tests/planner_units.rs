@@ -52,7 +52,11 @@ const H: f64 = 1e-6;
 fn perturbed(s: &Scenario, seed: u64, dq: f64, deta: f64) -> GraspState {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut st = s.initial_state.clone();
-    st.delta_l.clone_from(&s.desired_compressions);
+    st.delta_l = s
+        .pad_references
+        .iter()
+        .map(|r| r.compression(0.0).0)
+        .collect();
     for q in st.q.iter_mut() {
         *q += rng.random_range(-dq..dq);
     }
@@ -845,7 +849,11 @@ fn on_object_finger_collision_gradient_matches_differences_in_the_sliding_coordi
     }
     // Where the main task holds (the solved start), the points on the object are the tip frames.
     let mut st = s.initial_state.clone();
-    st.delta_l.clone_from(&s.desired_compressions);
+    st.delta_l = s
+        .pad_references
+        .iter()
+        .map(|r| r.compression(0.0).0)
+        .collect();
     let (cost_o, _) = constraint_eval(&s.model, &s.grasp, c, &st);
     let (cost_t, _) = constraint_eval(
         &s.model,

@@ -73,17 +73,7 @@ pub fn run(args: &SimulateArgs) -> Result<ExitCode, CliError> {
         Some(text) => with_armature(&urdf, text)?,
         None => urdf,
     };
-    if !(args.duration.is_finite() && args.duration > 0.0) {
-        return Err(CliError::input(anyhow::anyhow!(
-            "--duration {} is invalid: expected a finite time > 0 (s)",
-            args.duration
-        )));
-    }
-    if args.every == 0 {
-        return Err(CliError::input(anyhow::anyhow!(
-            "--every 0 is invalid: expected at least 1 (record every N-th step)"
-        )));
-    }
+    let steps = step_count(args)?;
     let sim_error = |e: ambidex::sim::SimError| CliError::input(anyhow::anyhow!("{e}"));
     let mut world = World::robot_only(urdf.model.clone(), g, args.step).map_err(sim_error)?;
     if args.no_end_stops {
@@ -94,7 +84,6 @@ pub fn run(args: &SimulateArgs) -> Result<ExitCode, CliError> {
     state.v.copy_from(&v);
     let mut data = SimData::new(&world);
     forward(&world, &mut data, &mut state).map_err(sim_error)?;
-    let steps = (args.duration / args.step).round() as usize;
     let (mut ts, mut qs, mut vs) = (Vec::new(), Vec::new(), Vec::new());
     for k in 0..=steps {
         if k % args.every == 0 || k == steps {
@@ -115,4 +104,47 @@ pub fn run(args: &SimulateArgs) -> Result<ExitCode, CliError> {
     });
     println!("{}", serde_json::to_string(&doc).map_err(CliError::input)?);
     Ok(ExitCode::SUCCESS)
+}
+
+/// The most RK4 steps and recorded rows one call takes.
+const MAX_STEPS: f64 = 1e8;
+const MAX_ROWS: usize = 1_000_000;
+
+/// The number of steps `--duration` / `--step`: both finite and positive, the duration a whole
+/// number of steps (at least one), within [`MAX_STEPS`] steps and [`MAX_ROWS`] recorded rows.
+fn step_count(args: &SimulateArgs) -> Result<usize, CliError> {
+    let bad = |text: String| Err(CliError::input(anyhow::anyhow!(text)));
+    for (name, x) in [("duration", args.duration), ("step", args.step)] {
+        if !(x.is_finite() && x > 0.0) {
+            return bad(format!(
+                "--{name} {x} is invalid: expected a finite time > 0 (s)"
+            ));
+        }
+    }
+    if args.every == 0 {
+        return bad("--every 0 is invalid: expected at least 1 (record every N-th step)".into());
+    }
+    let steps = args.duration / args.step;
+    if steps > MAX_STEPS {
+        return bad(format!(
+            "--duration {} / --step {} is {steps:e} steps: at most {MAX_STEPS:e} per call",
+            args.duration, args.step
+        ));
+    }
+    let whole = steps.round();
+    if whole < 1.0 || (steps - whole).abs() > 1e-6 * whole {
+        return bad(format!(
+            "--duration {} is not a whole number of --step {} (it is {steps} steps): give a duration that is",
+            args.duration, args.step
+        ));
+    }
+    let steps = whole as usize;
+    if steps / args.every + 2 > MAX_ROWS {
+        return bad(format!(
+            "--every {} records {} rows of {steps} steps: at most {MAX_ROWS}; record less often",
+            args.every,
+            steps / args.every + 2
+        ));
+    }
+    Ok(steps)
 }

@@ -130,6 +130,15 @@ impl PadReference {
         })
     }
 
+    /// The force a final force error is measured against (N): f_d at the end, or, for a finger
+    /// that lets go (f_d ends at 0), the force it let go from.
+    pub fn reference_force(&self) -> f64 {
+        match self.release_time() {
+            Some(release) => self.force_magnitude(release),
+            None => self.force.final_value().abs(),
+        }
+    }
+
     /// When the reference starts to change (the first knot of either schedule), if it does.
     pub fn start_time(&self) -> Option<f64> {
         match (self.force.first_time(), self.standoff.first_time()) {
@@ -190,6 +199,7 @@ mod tests {
         assert!((r.compression(6.0).0 + 0.015).abs() < 1e-15);
         assert_eq!(r.release_time(), Some(4.0));
         assert_eq!(r.start_time(), Some(4.0));
+        assert_eq!(r.reference_force(), 2.0);
         // A loss while f_d is still above 10 % of the 2 N it lets go from is not the release.
         assert!(!r.released_at(3.9) && !r.released_at(4.5) && !r.released_at(4.7));
         assert!(r.released_at(4.95) && r.released_at(5.0) && r.released_at(9.0));
@@ -212,6 +222,13 @@ mod tests {
         };
         assert_eq!(r.release_time(), Some(4.5));
         assert!(!r.released_at(4.6) && r.released_at(6.0));
+        assert_eq!(r.reference_force(), 3.0);
+        let loaded = PadReference {
+            force: Schedule::new(0.2, vec![(4.0, 0.2), (4.5, 2.0)]),
+            standoff: Schedule::constant(0.0),
+            pad: pad(),
+        };
+        assert_eq!(loaded.reference_force(), 2.0);
         assert_eq!(held.compression(3.0), (0.0002, 0.0));
     }
 }

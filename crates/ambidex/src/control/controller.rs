@@ -226,10 +226,11 @@ impl Controller {
             let desired_force = reference.forces.map_or(law.desired_force, |f| f[i]);
             let error = desired_force - f_n;
             state.force_integrals[i] += error * self.period;
-            if desired_force == 0.0 && tip.normal_force == 0.0 {
-                // A finger let go (a passing): nothing to press and nothing read. The integral
-                // it holds balanced the position loop against the pad; on a free tip it would
-                // only offset it, so it fades (a step would jolt the finger's joints).
+            if reference.forces.is_some() && desired_force == 0.0 {
+                // A finger the reference has let go (a passing): the integral it holds balanced
+                // the position loop against the pad; on a free tip it would only offset it, so
+                // it fades (a step would jolt the finger's joints). Decided by the reference,
+                // not by the reading, so a biased or noisy sensor fades it all the same.
                 state.force_integrals[i] *= (-self.period / RELEASED_INTEGRAL_FADE).exp();
             }
             let inputs = FingerInputs {
@@ -321,8 +322,8 @@ pub fn gravity_torques(
     }
 }
 
-/// The time constant (s) with which a released finger's force integral fades once it neither
-/// presses nor is meant to (a hand-to-hand passing).
+/// The time constant (s) with which a released finger's force integral fades once its force
+/// reference is zero (a hand-to-hand passing).
 pub const RELEASED_INTEGRAL_FADE: f64 = 0.1;
 
 #[cfg(test)]

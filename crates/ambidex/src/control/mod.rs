@@ -19,7 +19,7 @@ pub mod sampled_stability;
 
 pub use controller::{
     gravity_torques, ControlReport, Controller, ControllerState, ControllerWorkspace, Measurement,
-    Reference, TipForce, FORCE_FILTER_TIME,
+    Reference, TipForce, FORCE_FILTER_TIME, RELEASED_INTEGRAL_FADE,
 };
 pub use error::ControlError;
 pub use gain_bounds::FingerBounds;

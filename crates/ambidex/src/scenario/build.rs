@@ -291,7 +291,6 @@ pub fn build(file: ScenarioFile, name: &str, base_dir: &Path) -> Result<Scenario
         object_pose,
         object_inertia,
         desired_forces,
-        desired_compressions: delta_l_d,
         pad_references,
         model,
         grasp,

@@ -49,8 +49,6 @@ pub struct Scenario {
     pub object_inertia: Vector3<f64>,
     /// Desired normal forces f_d per finger (N), the paper's signs.
     pub desired_forces: Vec<f64>,
-    /// Δl_d = |f_d| / k per finger (m), at the start.
-    pub desired_compressions: Vec<f64>,
     /// Each finger's f_d(t) and stand-off (constant f_d unless the file schedules them).
     pub pad_references: Vec<PadReference>,
     /// Gravity in Σ_b (m/s²).

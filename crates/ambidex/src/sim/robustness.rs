@@ -187,20 +187,11 @@ pub fn run_fault(scenario: &Scenario, fault: Fault, seed: u64) -> FaultOutcome {
                 .final_force_errors
                 .iter()
                 .zip(&scenario.pad_references)
-                .map(|(e, r)| e.abs() / reference_force(r))
+                .map(|(e, r)| e.abs() / r.reference_force())
                 .collect(),
             final_object_error: r.final_object_error,
             worst_torque: r.max_abs_tau.iter().copied().fold(0.0, f64::max),
             failure: None,
         },
-    }
-}
-
-/// The force a finger's final force error is measured against: its f_d at the end of the task,
-/// or, if it lets go (f_d ends at 0), the force it let go from.
-fn reference_force(r: &crate::contact::PadReference) -> f64 {
-    match r.release_time() {
-        Some(release) => r.force_magnitude(release),
-        None => r.force.final_value().abs(),
     }
 }
