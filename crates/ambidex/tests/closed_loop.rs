@@ -476,6 +476,49 @@ fn control_steps_allocate_nothing() {
     assert_eq!(n, 0, "{n} allocations in 100 control steps");
 }
 
+/// `steps` steps of the case study's controller at its initial grasp, at rest, holding q_d, reading
+/// `tips`, with the force reference `forces`, finger 1's force integral starting at `integral`:
+/// the last torques and the force integrals.
+fn control_steps(
+    s: &Scenario,
+    tips: &[TipForce],
+    forces: Option<&[f64]>,
+    steps: usize,
+    integral: f64,
+) -> Result<(DVector<f64>, Vec<f64>), ControlError> {
+    let controller = s.controller().unwrap();
+    let data = at_rest(s);
+    let (q_d, v_d) = (s.initial_state.q.clone(), DVector::zeros(s.model.nq()));
+    let mut ws = controller.workspace(&s.model);
+    let mut cs = controller.initial_state();
+    cs.force_integrals[0] = integral;
+    let mut tau = DVector::zeros(s.model.nq());
+    let measured = Measurement {
+        q: &data.sensors.q,
+        v: &data.sensors.v,
+        tips,
+    };
+    let reference = Reference {
+        q: &q_d,
+        v: &v_d,
+        forces,
+    };
+    for _ in 0..steps {
+        controller.step(&s.model, &mut ws, &mut cs, &reference, &measured, &mut tau)?;
+    }
+    Ok((tau, cs.force_integrals))
+}
+
+/// The tips' readings of the case study's initial grasp at rest.
+fn initial_tips(s: &Scenario) -> Vec<TipForce> {
+    at_rest(s)
+        .sensors
+        .contacts
+        .iter()
+        .map(TipForce::from)
+        .collect()
+}
+
 /// A finger whose force reference is zero (let go in a passing) has its force integral fade by
 /// exp(−T / 0.1 s) per control step, decided by the reference: a biased reading (0.02 N on a
 /// free pad) does not keep it alive. A finger still pressing, and every finger without a force
@@ -483,34 +526,10 @@ fn control_steps_allocate_nothing() {
 #[test]
 fn a_released_fingers_force_integral_fades_whatever_the_sensor_reads() {
     let s = Scenario::paper().unwrap();
-    let controller = s.controller().unwrap();
-    let data = at_rest(&s);
-    let mut tips: Vec<TipForce> = data.sensors.contacts.iter().map(TipForce::from).collect();
+    let mut tips = initial_tips(&s);
     tips[0].normal_force = 0.02;
-    let (q_d, v_d) = (s.initial_state.q.clone(), DVector::zeros(s.model.nq()));
-    let integrals = |forces: Option<&[f64]>| {
-        let mut ws = controller.workspace(&s.model);
-        let mut cs = controller.initial_state();
-        cs.force_integrals[0] = 0.5;
-        let mut tau = DVector::zeros(s.model.nq());
-        let measured = Measurement {
-            q: &data.sensors.q,
-            v: &data.sensors.v,
-            tips: &tips,
-        };
-        let reference = Reference {
-            q: &q_d,
-            v: &v_d,
-            forces,
-        };
-        for _ in 0..10 {
-            controller
-                .step(&s.model, &mut ws, &mut cs, &reference, &measured, &mut tau)
-                .unwrap();
-        }
-        cs.force_integrals
-    };
-    let t = controller.period;
+    let integrals = |forces: Option<&[f64]>| control_steps(&s, &tips, forces, 10, 0.5).unwrap().1;
+    let t = s.controller().unwrap().period;
     let fade = (-t / RELEASED_INTEGRAL_FADE).exp();
     let (mut faded, mut plain) = (0.5, 0.5);
     for _ in 0..10 {
@@ -534,29 +553,8 @@ fn a_released_fingers_force_integral_fades_whatever_the_sensor_reads() {
 #[test]
 fn a_force_reference_replaces_the_constant_desired_forces() {
     let s = Scenario::paper().unwrap();
-    let controller = s.controller().unwrap();
-    let data = at_rest(&s);
-    let tips: Vec<TipForce> = data.sensors.contacts.iter().map(TipForce::from).collect();
-    let q_d = s.initial_state.q.clone();
-    let v_d = DVector::zeros(s.model.nq());
-    let torques = |forces: Option<&[f64]>| {
-        let mut ws = controller.workspace(&s.model);
-        let mut cs = controller.initial_state();
-        let mut tau = DVector::zeros(s.model.nq());
-        let measured = Measurement {
-            q: &data.sensors.q,
-            v: &data.sensors.v,
-            tips: &tips,
-        };
-        let reference = Reference {
-            q: &q_d,
-            v: &v_d,
-            forces,
-        };
-        controller
-            .step(&s.model, &mut ws, &mut cs, &reference, &measured, &mut tau)
-            .map(|_| tau)
-    };
+    let tips = initial_tips(&s);
+    let torques = |forces: Option<&[f64]>| control_steps(&s, &tips, forces, 1, 0.0).map(|r| r.0);
     let constant = torques(None).unwrap();
     assert_eq!(torques(Some(&[2.0, 2.0, 0.2, 0.2])).unwrap(), constant);
     let loaded = torques(Some(&[2.0, 2.0, 2.0, 0.2])).unwrap();

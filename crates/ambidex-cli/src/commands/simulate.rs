@@ -2,18 +2,15 @@
 //! simulator's RK4, as JSON: the rigid-body part of the simulator, for comparison with another
 //! engine's integrator (`tools/crosscheck` runs MuJoCo's RK4 on the same URDF).
 
-use std::path::PathBuf;
 use std::process::ExitCode;
 
-use ambidex::model::model_from_urdf_file;
 use ambidex::sim::{forward, step, EndStops, SimData, SimState, World};
 use ambidex::spatial::placement;
 use clap::Args;
 use nalgebra::{DVector, Vector3};
 use serde_json::json;
 
-use super::dynamics::{gravity_vector, with_armature};
-use super::fk::joint_values;
+use super::dynamics::{LoadedState, RobotState};
 use crate::cli_error::CliError;
 
 /// Arguments of `ambidex simulate`.
@@ -27,24 +24,12 @@ Example:\n  ambidex simulate --urdf two_gripper.urdf --q=0.1,0,0,0,0,0,0,0,0,0,0
 --v=0,0,0,0,0,0,0,0,0,0,0,0,0,0.5 --duration 0.1"
 )]
 pub struct SimulateArgs {
-    /// The robot's URDF file.
-    #[arg(long)]
-    urdf: PathBuf,
-    /// Initial joint positions (rad or m), in the order the movable joints appear in the URDF.
-    #[arg(long, allow_hyphen_values = true)]
-    q: String,
-    /// Initial joint velocities (rad/s or m/s), same order as --q.
-    #[arg(long, allow_hyphen_values = true)]
-    v: String,
+    /// The URDF and the initial state (q, v), gravity and armature.
+    #[command(flatten)]
+    robot: RobotState,
     /// Constant joint efforts (N m or N), same order as --q (default: zero).
     #[arg(long, allow_hyphen_values = true)]
     tau: Option<String>,
-    /// Gravity vector (m/s²) in the URDF's root link frame.
-    #[arg(long, allow_hyphen_values = true, default_value = "0,0,-9.81")]
-    gravity: String,
-    /// Joint armatures (kg m², or kg for a prismatic joint; each >= 0), same order as --q.
-    #[arg(long, allow_hyphen_values = true)]
-    armature: Option<String>,
     /// Simulated time (s).
     #[arg(long)]
     duration: f64,
@@ -61,18 +46,15 @@ pub struct SimulateArgs {
 
 /// Runs `ambidex simulate`.
 pub fn run(args: &SimulateArgs) -> Result<ExitCode, CliError> {
-    let urdf = model_from_urdf_file(&args.urdf)?;
-    let q = joint_values(&urdf, "q", &args.q)?;
-    let v = joint_values(&urdf, "v", &args.v)?;
-    let tau = match &args.tau {
-        Some(text) => joint_values(&urdf, "tau", text)?,
-        None => DVector::zeros(urdf.model.nq()),
-    };
-    let g: Vector3<f64> = gravity_vector(&args.gravity)?;
-    let urdf = match &args.armature {
-        Some(text) => with_armature(&urdf, text)?,
-        None => urdf,
-    };
+    let state = args.robot.load()?;
+    let tau = state.values("tau", args.tau.as_ref())?;
+    let LoadedState {
+        urdf,
+        q,
+        v,
+        gravity: g,
+    } = state;
+    let tau = tau.unwrap_or_else(|| DVector::zeros(urdf.model.nq()));
     let steps = step_count(args)?;
     let sim_error = |e: ambidex::sim::SimError| CliError::input(anyhow::anyhow!("{e}"));
     let mut world = World::robot_only(urdf.model.clone(), g, args.step).map_err(sim_error)?;
