@@ -340,3 +340,45 @@ fn a_bad_sweep_names_the_field_and_the_fix() {
         }
     }
 }
+
+#[test]
+fn run_set_overrides_a_field_and_names_a_bad_one() {
+    // --set planner.duration=0.1: 101 samples of the 1 ms planner, and the run is the sweep's
+    // point with the same override.
+    let (run, sweep) = (out_dir("run_set"), out_dir("run_set_sweep"));
+    succeeding([
+        OsStr::new("run"),
+        OsStr::new("--planner-only"),
+        OsStr::new("--quiet"),
+        OsStr::new("--set"),
+        OsStr::new("planner.duration=0.1"),
+        OsStr::new("--out"),
+        run.as_os_str(),
+    ]);
+    succeeding([
+        OsStr::new("sweep"),
+        OsStr::new("--planner-only"),
+        OsStr::new("--set"),
+        OsStr::new("planner.duration=0.1"),
+        OsStr::new("--out"),
+        sweep.as_os_str(),
+    ]);
+    let read = |p: PathBuf| std::fs::read(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    let csv = read(run.join("timeseries.csv"));
+    assert_eq!(csv.iter().filter(|b| **b == b'\n').count(), 1 + 101);
+    assert!(csv == read(sweep.join("run_0/timeseries.csv")));
+    for (set, parts) in [
+        ("controller.kq=1", &["controller.kq", "kp"][..]),
+        ("planner.duration", &["PATH=VALUE"][..]),
+    ] {
+        let out = Command::new(env!("CARGO_BIN_EXE_ambidex"))
+            .args(["run", "--planner-only", "--quiet", "--set", set])
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "--set {set}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        for p in parts {
+            assert!(err.contains(p), "{p:?} missing from: {err}");
+        }
+    }
+}

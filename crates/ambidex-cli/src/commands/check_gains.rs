@@ -56,7 +56,7 @@ pub struct CheckGainsArgs {
 
 /// Runs `ambidex check-gains`.
 pub fn run(args: &CheckGainsArgs) -> Result<ExitCode, CliError> {
-    let scenario = load_scenario(args.scenario.as_ref())?;
+    let scenario = load_scenario(args.scenario.as_ref(), &[])?;
     for (name, value) in [
         ("kp", args.kp),
         ("kd", args.kd),

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use ambidex::grasp::GraspClass;
-use ambidex::scenario::Scenario;
+use ambidex::scenario::{FieldOverride, Scenario};
 use clap::Args;
 use serde_json::json;
 
@@ -24,11 +24,14 @@ pub struct ClassifyArgs {
     json: bool,
 }
 
-/// Loads a scenario file, or the built-in case study.
-pub fn load_scenario(path: Option<&PathBuf>) -> Result<Scenario, CliError> {
+/// Loads a scenario file, or the built-in case study, with fields overridden first.
+pub fn load_scenario(
+    path: Option<&PathBuf>,
+    overrides: &[FieldOverride],
+) -> Result<Scenario, CliError> {
     Ok(match path {
-        Some(p) => Scenario::from_path(p)?,
-        None => Scenario::paper()?,
+        Some(p) => Scenario::from_path_with(p, overrides)?,
+        None => Scenario::paper_with(overrides)?,
     })
 }
 
@@ -79,7 +82,7 @@ pub fn describe(s: &Scenario, class: &GraspClass) -> String {
 
 /// Runs `ambidex classify`.
 pub fn run(args: &ClassifyArgs) -> Result<ExitCode, CliError> {
-    let s = load_scenario(args.scenario.as_ref())?;
+    let s = load_scenario(args.scenario.as_ref(), &[])?;
     let class = s.initial_class()?;
     if args.json {
         let mut doc = serde_json::to_value(&class).map_err(CliError::input)?;

@@ -30,7 +30,7 @@ pub struct RobustnessArgs {
 
 /// Runs `ambidex robustness`.
 pub fn run(args: &RobustnessArgs) -> Result<ExitCode, CliError> {
-    let scenario = load_scenario(args.scenario.as_ref())?;
+    let scenario = load_scenario(args.scenario.as_ref(), &[])?;
     // Refuse what no fault can make runnable before starting the batch.
     prepare(&scenario, &How::default())?;
     let pool = super::worker_pool(args.threads)?;

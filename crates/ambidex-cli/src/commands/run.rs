@@ -9,7 +9,7 @@ use std::time::Instant;
 use ambidex::hazards::HazardLog;
 use ambidex::planner::{plan, Planner, StackEvent};
 use ambidex::record::TimeSeries;
-use ambidex::scenario::Scenario;
+use ambidex::scenario::{FieldOverride, Scenario, PAPER_SCENARIO_NAME};
 use anyhow::Context;
 use clap::Args;
 use serde_json::{json, Map, Value};
@@ -25,7 +25,7 @@ use ambidex::sim::closed_loop::{
 /// Arguments of `ambidex run`.
 #[derive(Debug, Args, Default)]
 #[command(
-    after_help = "Examples:\n  ambidex run                                  # the paper's case study into out/paper/\n  ambidex run --planner-only --out out/plan    # the planner alone (Figs. 5-6)\n  ambidex run my_scenario.toml --duration 2"
+    after_help = "Examples:\n  ambidex run                                  # the paper's case study into out/paper/\n  ambidex run --planner-only --out out/plan    # the planner alone (Figs. 5-6)\n  ambidex run my_scenario.toml --duration 2\n  ambidex run --set controller.kp=2e4 --set planner.supervisor.transition_rate=40"
 )]
 pub struct RunArgs {
     /// A scenario file (default: the built-in case study).
@@ -46,11 +46,24 @@ pub struct RunArgs {
     /// No progress output.
     #[arg(long)]
     pub quiet: bool,
+    /// FIELD=VALUE: set a field of the scenario first (repeatable; the paths of `ambidex sweep
+    /// --set`, one value each), e.g. --set controller.kp=2e4.
+    #[arg(long)]
+    pub set: Vec<String>,
 }
 
 /// Runs `ambidex run`.
 pub fn run(args: &RunArgs) -> Result<ExitCode, CliError> {
-    let scenario = load_scenario(args.scenario.as_ref())?;
+    let name = args
+        .scenario
+        .as_ref()
+        .map_or(PAPER_SCENARIO_NAME.into(), |p| p.display().to_string());
+    let overrides = args
+        .set
+        .iter()
+        .map(|text| FieldOverride::parse(text, &name))
+        .collect::<Result<Vec<_>, _>>()?;
+    let scenario = load_scenario(args.scenario.as_ref(), &overrides)?;
     let out = args
         .out
         .clone()

@@ -53,7 +53,7 @@ enum ScenarioCommand {
 pub fn run(args: &ScenarioArgs) -> Result<ExitCode, CliError> {
     match &args.command {
         ScenarioCommand::Validate { file } => {
-            let s = load_scenario(Some(file))?;
+            let s = load_scenario(Some(file), &[])?;
             s.validate()?;
             println!(
                 "{}: ok ({} joints, {} fingers, {} free contact variables)",
@@ -64,12 +64,12 @@ pub fn run(args: &ScenarioArgs) -> Result<ExitCode, CliError> {
             );
         }
         ScenarioCommand::Show { file } => {
-            let s = load_scenario(file.as_ref())?;
+            let s = load_scenario(file.as_ref(), &[])?;
             let text = toml::to_string(&s.file).map_err(CliError::input)?;
             print!("{text}");
         }
         ScenarioCommand::Export { file, urdf } => {
-            let s = load_scenario(file.as_ref())?;
+            let s = load_scenario(file.as_ref(), &[])?;
             std::fs::write(urdf, model_to_urdf(&s.model))
                 .with_context(|| format!("cannot write {}", urdf.display()))
                 .map_err(CliError::input)?;

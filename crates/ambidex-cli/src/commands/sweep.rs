@@ -10,6 +10,7 @@ use clap::Args;
 use rayon::prelude::*;
 use serde_json::{json, Value};
 
+use super::classify::load_scenario;
 use super::run::{execute, prepare, write_outcome, How, Prepared, RunOutcome};
 use crate::cli_error::CliError;
 
@@ -76,10 +77,7 @@ pub fn run(args: &SweepArgs) -> Result<ExitCode, CliError> {
     let (scenarios, prepared): (Vec<Scenario>, Vec<Prepared>) = points
         .iter()
         .map(|o| {
-            let s = match &args.scenario {
-                Some(path) => Scenario::from_path_with(path, o)?,
-                None => Scenario::paper_with(o)?,
-            };
+            let s = load_scenario(args.scenario.as_ref(), o)?;
             // A closed loop's parts are every table; a plan alone still checks the others.
             if how.planner_only {
                 s.validate()?;
