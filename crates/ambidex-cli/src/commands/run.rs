@@ -61,7 +61,7 @@ pub fn run(args: &RunArgs) -> Result<ExitCode, CliError> {
     let overrides = args
         .set
         .iter()
-        .map(|text| FieldOverride::parse(text, &name))
+        .map(|text| FieldOverride::parse(text, &name).map_err(CliError::from))
         .collect::<Result<Vec<_>, _>>()?;
     let scenario = load_scenario(args.scenario.as_ref(), &overrides)?;
     let out = args
