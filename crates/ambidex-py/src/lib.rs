@@ -472,6 +472,32 @@ impl Model {
         Ok(self.urdf.to_file_order(&data.tau))
     }
 
+    /// Forward dynamics: q̈ = M(q)⁻¹ (τ − C(q, v) v − g(q)), the simulator's (tree-sparse LᵀDL of
+    /// M), gravity (m/s²) in the root frame.
+    #[pyo3(signature = (q, v, tau, gravity = DEFAULT_GRAVITY))]
+    fn forward_dynamics(
+        &self,
+        q: Vec<f64>,
+        v: Vec<f64>,
+        tau: Vec<f64>,
+        gravity: [f64; 3],
+    ) -> PyResult<Vec<f64>> {
+        let (q, v) = (self.to_model_order("q", &q)?, self.to_model_order("v", &v)?);
+        let tau = self.to_model_order("tau", &tau)?;
+        let model = &self.urdf.model;
+        let mut data = DynamicsData::new(model);
+        ambidex::dynamics::forward_dynamics(
+            model,
+            &mut data,
+            &q,
+            &v,
+            &tau,
+            &Vector3::from(gravity),
+        )
+        .map_err(value_error)?;
+        Ok(self.urdf.to_file_order(&data.ddq))
+    }
+
     /// The bias b = C(q, v) v + g(q).
     #[pyo3(signature = (q, v, gravity = DEFAULT_GRAVITY))]
     fn bias(&self, q: Vec<f64>, v: Vec<f64>, gravity: [f64; 3]) -> PyResult<Vec<f64>> {

@@ -205,6 +205,18 @@ class ModelKinematicsAndDynamics(unittest.TestCase):
         rest = self.model.bias(q, [0.0] * self.model.nq, g)
         self.assertEqual(rest, self.model.gravity_torques(q, g))
 
+    def test_forward_dynamics_inverts_the_inverse_dynamics(self):
+        m = ambidex.Model.from_urdf(str(FIXTURES / "mixed_joints.urdf"))
+        q, v = [0.05, 1.1, 0.2, 0.3, -0.7, 0.05], [0.4, -1.1, 0.3, 0.2, -0.6, 0.9]
+        a = [1.5, -2.0, 0.7, -0.3, 2.2, 1.1]
+        for model in (m, m.with_armature([0.01, 0.02, 0.03, 0.04, 0.05, 0.06])):
+            tau = model.rnea(q, v, a, gravity=(0.0, -9.81, 0.0))
+            back = model.forward_dynamics(q, v, tau, gravity=(0.0, -9.81, 0.0))
+            for x, y in zip(back, a):
+                self.assertAlmostEqual(x, y, delta=1e-9)
+        with self.assertRaises(ValueError):
+            m.forward_dynamics(q, v, [1.0])
+
     def test_armature_adds_to_the_diagonal_only(self):
         q, v, a = self.sample(4), self.sample(5), self.sample(6)
         arm = [0.01 * (i + 1) for i in range(self.model.nq)]
