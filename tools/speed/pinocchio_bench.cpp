@@ -9,6 +9,7 @@
 // ~20 ms, then BATCHES batches; the figure is the median over the batches of (batch time / calls).
 // q, v, a are the same seeded values as the ambidex bench (its `seeded(n, 1|2|3)`).
 
+#include <pinocchio/algorithm/aba.hpp>
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/frames.hpp>
 #include <pinocchio/algorithm/jacobian.hpp>
@@ -86,7 +87,7 @@ pin::FrameIndex frame(const pin::Model &model, const std::string &name) {
 
 struct Bodies {
   pin::Model model;
-  Eigen::VectorXd q, v, a;
+  Eigen::VectorXd q, v, a, tau;
 };
 
 Bodies load(const std::string &path) {
@@ -96,6 +97,7 @@ Bodies load(const std::string &path) {
   b.q = seeded(b.model.nq, 1);
   b.v = seeded(b.model.nv, 2);
   b.a = seeded(b.model.nv, 3);
+  b.tau = seeded(b.model.nv, 4);
   std::printf("model %s nq %d njoints %d nframes %d gravity %g %g %g\n", path.c_str(), b.model.nq,
               b.model.njoints, b.model.nframes, b.model.gravity.linear()[0],
               b.model.gravity.linear()[1], b.model.gravity.linear()[2]);
@@ -140,6 +142,22 @@ void dynamics(const Bodies &b, const std::string &suffix) {
     pin::rnea(model, data, q, v, a);
     keep(data.tau);
   });
+  // Forward dynamics: ambidex's CRBA + bias + sparse LTDL solve against Pinocchio's ABA, in
+  // both conventions (checked equal; the faster is the figure).
+  Eigen::VectorXd tau = b.tau;
+  pin::aba(model, data, q, v, tau, pin::Convention::WORLD);
+  Eigen::VectorXd ddq_world = data.ddq;
+  pin::aba(model, data, q, v, tau, pin::Convention::LOCAL);
+  std::printf("check aba%s world_vs_local_max_abs %.3e\n", suffix.c_str(),
+              (ddq_world - data.ddq).cwiseAbs().maxCoeff());
+  for (const auto convention : {pin::Convention::WORLD, pin::Convention::LOCAL}) {
+    const char *name = convention == pin::Convention::WORLD ? "@world" : "@local";
+    bench("dynamics/forward_dynamics" + suffix + name, [&] {
+      keep(q);
+      pin::aba(model, data, q, v, tau, convention);
+      keep(data.ddq);
+    });
+  }
 }
 
 void fk_4_tip_jacobians(const Bodies &b) {

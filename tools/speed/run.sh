@@ -104,7 +104,7 @@ echo "speed: timing Pinocchio" >&2
     || { show_log "$out/pinocchio.err"; die "the Pinocchio benchmark failed"; }
 echo "speed: timing ambidex (benches/dynamics.rs)" >&2
 (cd "$root" && cargo bench -j 1 -p ambidex --bench dynamics -- --output-format bencher \
-    '^(dynamics/(crba|rnea)(_dual_arm_hand)?|kinematics/fk_4_tip_jacobians)$') \
+    '^(dynamics/(crba|rnea|forward_dynamics)(_dual_arm_hand)?|kinematics/fk_4_tip_jacobians)$') \
     >"$out/ambidex_dynamics.txt" 2>"$out/ambidex_dynamics.err" \
     || { show_log "$out/ambidex_dynamics.err"; die "cargo bench --bench dynamics failed"; }
 if [[ -z "$mujoco_skip" ]]; then

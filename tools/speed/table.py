@@ -28,10 +28,15 @@ ROWS = [
      "Pinocchio", ["dynamics/crba@world", "dynamics/crba@local"], 730),
     ("dynamics/rnea (two_gripper)", "dynamics/rnea", 1,
      "Pinocchio", ["dynamics/rnea"], 1800),
+    ("dynamics/forward_dynamics (two_gripper; Pinocchio: aba)", "dynamics/forward_dynamics", 1,
+     "Pinocchio", ["dynamics/forward_dynamics@world", "dynamics/forward_dynamics@local"], None),
     ("dynamics/crba_dual_arm_hand", "dynamics/crba_dual_arm_hand", 1,
      "Pinocchio", ["dynamics/crba_dual_arm_hand@world", "dynamics/crba_dual_arm_hand@local"], 4200),
     ("dynamics/rnea_dual_arm_hand", "dynamics/rnea_dual_arm_hand", 1,
      "Pinocchio", ["dynamics/rnea_dual_arm_hand"], 6300),
+    ("dynamics/forward_dynamics_dual_arm_hand (Pinocchio: aba)", "dynamics/forward_dynamics_dual_arm_hand", 1,
+     "Pinocchio", ["dynamics/forward_dynamics_dual_arm_hand@world",
+                   "dynamics/forward_dynamics_dual_arm_hand@local"], None),
     (f"sim/rk4_step × {RK4_STEPS}", "sim/rk4_step", RK4_STEPS,
      "MuJoCo", [f"mujoco/rk4_{RK4_STEPS}"], 0.64e9),
     ("closed_loop/case_study (4 s task)", "closed_loop/case_study", 1,
@@ -41,8 +46,8 @@ ROWS = [
 VARIANTS = {
     "A": "computeJointJacobians + updateFramePlacements + 4 × getFrameJacobian",
     "B": "forwardKinematics + updateFramePlacements + 4 × computeFrameJacobian(q, …)",
-    "world": "crba(…, Convention::WORLD)",
-    "local": "crba(…, Convention::LOCAL)",
+    "world": "Convention::WORLD",
+    "local": "Convention::LOCAL",
 }
 
 
