@@ -324,22 +324,7 @@ fn pad_reference(
         s.desired_force,
         "desired_force",
     )?;
-    for (k, [_, f]) in s.force_schedule.iter().enumerate() {
-        let field = format!("contacts[{i}].force_schedule[{k}][1]");
-        if *f != 0.0 && f.signum() != s.desired_force.signum() {
-            return Err(c.invalid(field, number(*f), format!("a force of desired_force's sign ({}) or 0: the sign says which side the finger pushes on", number(s.desired_force))));
-        }
-        if pad.compression_for(*f) >= pad.rest_length {
-            return Err(c.invalid(
-                field,
-                number(*f),
-                format!(
-                    "a force whose compression |f|/k is below the pad's rest length {} m",
-                    number(pad.rest_length)
-                ),
-            ));
-        }
-    }
+    check_scheduled_forces(c, i, s, pad)?;
     let standoff = schedule(
         c,
         &format!("contacts[{i}].standoff_schedule"),
@@ -347,11 +332,13 @@ fn pad_reference(
         0.0,
         "0",
     )?;
-    for (k, [t, x]) in s.standoff_schedule.iter().enumerate() {
+    for (k, [_, x]) in s.standoff_schedule.iter().enumerate() {
         c.non_negative(format!("contacts[{i}].standoff_schedule[{k}][1]"), *x)?;
+    }
+    if let Some([t, _]) = s.standoff_schedule.first() {
         let unloaded =
             force.final_value() == 0.0 && force.last_time().is_none_or(|last| *t >= last);
-        if k == 0 && !unloaded {
+        if !unloaded {
             return Err(c.invalid(
                 format!("contacts[{i}].standoff_schedule[0][0]"),
                 number(*t),
@@ -364,6 +351,40 @@ fn pad_reference(
         standoff,
         pad,
     })
+}
+
+/// Every scheduled force of contact `i` keeps `desired_force`'s sign (or is 0) and compresses
+/// the pad less than its rest length.
+fn check_scheduled_forces(
+    c: &Check,
+    i: usize,
+    s: &ContactSection,
+    pad: ElasticPad,
+) -> Result<(), ScenarioError> {
+    for (k, [_, f]) in s.force_schedule.iter().enumerate() {
+        let field = format!("contacts[{i}].force_schedule[{k}][1]");
+        if *f != 0.0 && f.signum() != s.desired_force.signum() {
+            return Err(c.invalid(
+                field,
+                number(*f),
+                format!(
+                    "a force of desired_force's sign ({}) or 0: the sign says which side the finger pushes on",
+                    number(s.desired_force)
+                ),
+            ));
+        }
+        if pad.compression_for(*f) >= pad.rest_length {
+            return Err(c.invalid(
+                field,
+                number(*f),
+                format!(
+                    "a force whose compression |f|/k is below the pad's rest length {} m",
+                    number(pad.rest_length)
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// One schedule's knots: finite, times ≥ 0 and strictly increasing, the first value `start`.
