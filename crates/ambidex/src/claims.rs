@@ -294,7 +294,17 @@ pub fn run_claims(record: &ClosedLoopRecord, settings: &ClaimSettings) -> Vec<Cl
 /// passing began.
 pub fn passing_claims(record: &ClosedLoopRecord, passing: &PassingSettings) -> Vec<Claim> {
     let c = Columns(&record.series);
-    let mut out = Vec::new();
+    let mut out = vec![
+        release_claim(record, passing),
+        holding_force_claim(&c, passing),
+    ];
+    out.extend(held_object_claim(&c, passing));
+    out
+}
+
+/// Each releasing finger's contact is lost as its release (the first in `record.releases`) and
+/// never made again.
+fn release_claim(record: &ClosedLoopRecord, passing: &PassingSettings) -> Claim {
     let mut measured = Vec::new();
     let mut pass = true;
     for (i, (name, release, _)) in passing.fingers.iter().enumerate() {
@@ -319,12 +329,16 @@ pub fn passing_claims(record: &ClosedLoopRecord, passing: &PassingSettings) -> V
         });
         pass &= first_loss.is_some() && !touched_again;
     }
-    out.push(claim(
+    claim(
         "Passing",
         "each releasing finger lets go once its force is unloaded and does not touch again",
         measured.join("; "),
         pass,
-    ));
+    )
+}
+
+/// The fingers that hold on reach their final f_d; not met when none holds on.
+fn holding_force_claim(c: &Columns, passing: &PassingSettings) -> Claim {
     let holding: Vec<(usize, f64)> = passing
         .fingers
         .iter()
@@ -333,10 +347,13 @@ pub fn passing_claims(record: &ClosedLoopRecord, passing: &PassingSettings) -> V
         .map(|(i, (_, _, fd))| (i, *fd))
         .collect();
     let statement = "the holding fingers' normal-force errors over the last 0.5 s are below 5 % of their final |f_d|";
-    out.push(
-        force_error_claim(&c, "Passing", statement, &holding)
-            .unwrap_or_else(|| claim("Passing", statement, "no finger holds on".into(), false)),
-    );
+    force_error_claim(c, "Passing", statement, &holding)
+        .unwrap_or_else(|| claim("Passing", statement, "no finger holds on".into(), false))
+}
+
+/// From the start of the passing the simulated object moves less than 1 mm and its orientation
+/// error grows less than 0.01 rad; `None` without the object's columns (a plan alone).
+fn held_object_claim(c: &Columns, passing: &PassingSettings) -> Option<Claim> {
     let t = c.get("t").unwrap_or_default();
     let since_start = |name: &str| -> Vec<f64> {
         c.get(name)
@@ -349,22 +366,22 @@ pub fn passing_claims(record: &ClosedLoopRecord, passing: &PassingSettings) -> V
     };
     let [x, y, z] = ["obj_sim_x", "obj_sim_y", "obj_sim_z"].map(since_start);
     let ori = since_start("obj_sim_err_ori");
-    if !x.is_empty() && !ori.is_empty() {
-        let moved = (0..x.len())
-            .map(|k| {
-                let d = [x[k] - x[0], y[k] - y[0], z[k] - z[0]];
-                (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
-            })
-            .fold(0.0, f64::max);
-        let turned = ori.iter().map(|a| a - ori[0]).fold(0.0, f64::max);
-        out.push(claim(
-            "Passing",
-            "the object stays held: from the start of the passing it moves < 1 mm and its orientation error grows < 0.01 rad",
-            format!("moved {moved:.2e} m, orientation error +{turned:.2e} rad"),
-            moved < 1e-3 && turned < 0.01,
-        ));
+    if x.is_empty() || ori.is_empty() {
+        return None;
     }
-    out
+    let moved = (0..x.len())
+        .map(|k| {
+            let d = [x[k] - x[0], y[k] - y[0], z[k] - z[0]];
+            (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+        })
+        .fold(0.0, f64::max);
+    let turned = ori.iter().map(|a| a - ori[0]).fold(0.0, f64::max);
+    Some(claim(
+        "Passing",
+        "the object stays held: from the start of the passing it moves < 1 mm and its orientation error grows < 0.01 rad",
+        format!("moved {moved:.2e} m, orientation error +{turned:.2e} rad"),
+        moved < 1e-3 && turned < 0.01,
+    ))
 }
 
 /// The claim that each listed finger's normal-force error `force_err_{i+1}` over the last 0.5 s
