@@ -512,21 +512,20 @@ pub fn run_with_progress(
     let final_force_errors = ctrl_ws.fingers.iter().map(|f| f.force_error).collect();
     let final_object_error = object_error(space, &scenario.object_pose, &data.sensors.object_pose);
     let contact_events = data.events.clone();
-    let (releases, contact_breaks) = contact_events
-        .iter()
-        .filter_map(|e| match e {
-            SimEvent::Lost { finger, t } => Some((
-                ContactBreak {
-                    finger: world.contacts[*finger].name.clone(),
-                    t: *t,
-                },
-                is_release(scenario, *finger, *t),
-            )),
-            SimEvent::Made { .. } | SimEvent::AtLimit { .. } => None,
-        })
-        .partition::<Vec<_>, _>(|(_, planned)| *planned);
-    let strip = |v: Vec<(ContactBreak, bool)>| v.into_iter().map(|(b, _)| b).collect();
-    let (releases, contact_breaks) = (strip(releases), strip(contact_breaks));
+    let (mut releases, mut contact_breaks) = (Vec::new(), Vec::new());
+    for e in &contact_events {
+        if let SimEvent::Lost { finger, t } = *e {
+            let lost = ContactBreak {
+                finger: world.contacts[finger].name.clone(),
+                t,
+            };
+            if is_release(scenario, finger, t) {
+                releases.push(lost);
+            } else {
+                contact_breaks.push(lost);
+            }
+        }
+    }
     Ok(ClosedLoopRecord {
         series,
         stack_events,
