@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use ambidex::grasp::GraspClass;
-use ambidex::scenario::{FieldOverride, Scenario};
+use ambidex::scenario::{FieldOverride, Scenario, PAPER_SCENARIO_NAME};
 use clap::Args;
 use serde_json::json;
 
@@ -22,6 +22,11 @@ pub struct ClassifyArgs {
     /// Print JSON instead of text.
     #[arg(long)]
     json: bool,
+}
+
+/// The name messages give the scenario of `path` (the built-in case study without one).
+pub fn scenario_name(path: Option<&PathBuf>) -> String {
+    path.map_or(PAPER_SCENARIO_NAME.into(), |p| p.display().to_string())
 }
 
 /// Loads a scenario file, or the built-in case study, with fields overridden first.

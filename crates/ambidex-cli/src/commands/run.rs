@@ -9,12 +9,12 @@ use std::time::Instant;
 use ambidex::hazards::HazardLog;
 use ambidex::planner::{plan, Planner, StackEvent};
 use ambidex::record::TimeSeries;
-use ambidex::scenario::{FieldOverride, Scenario, PAPER_SCENARIO_NAME};
+use ambidex::scenario::{FieldOverride, Scenario};
 use anyhow::Context;
 use clap::Args;
 use serde_json::{json, Map, Value};
 
-use super::classify::load_scenario;
+use super::classify::{load_scenario, scenario_name};
 use super::report_files;
 use crate::cli_error::CliError;
 use ambidex::claims::{planner_claims, run_claims, Claim, ClaimSettings};
@@ -54,10 +54,7 @@ pub struct RunArgs {
 
 /// Runs `ambidex run`.
 pub fn run(args: &RunArgs) -> Result<ExitCode, CliError> {
-    let name = args
-        .scenario
-        .as_ref()
-        .map_or(PAPER_SCENARIO_NAME.into(), |p| p.display().to_string());
+    let name = scenario_name(args.scenario.as_ref());
     let overrides = args
         .set
         .iter()

@@ -4,13 +4,13 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use ambidex::scenario::{FieldOverride, Scenario, PAPER_SCENARIO_NAME};
+use ambidex::scenario::{FieldOverride, Scenario};
 use anyhow::Context;
 use clap::Args;
 use rayon::prelude::*;
 use serde_json::{json, Value};
 
-use super::classify::load_scenario;
+use super::classify::{load_scenario, scenario_name};
 use super::run::{execute, prepare, write_outcome, How, Prepared, RunOutcome};
 use crate::cli_error::CliError;
 
@@ -58,10 +58,7 @@ struct Axis {
 
 /// Runs `ambidex sweep`.
 pub fn run(args: &SweepArgs) -> Result<ExitCode, CliError> {
-    let name = args
-        .scenario
-        .as_ref()
-        .map_or(PAPER_SCENARIO_NAME.into(), |p| p.display().to_string());
+    let name = scenario_name(args.scenario.as_ref());
     let axes = args
         .set
         .iter()
