@@ -195,25 +195,6 @@ pub fn build(file: ScenarioFile, name: &str, base_dir: &Path) -> Result<Scenario
     for (i, f) in desired_forces.iter().enumerate() {
         c.finite(format!("contacts[{i}].desired_force"), *f)?;
     }
-    let delta_l_d: Vec<f64> = grasp
-        .fingers
-        .iter()
-        .zip(&desired_forces)
-        .map(|(f, fd)| f.pad.compression_for(*fd))
-        .collect();
-    for (i, (f, dl)) in grasp.fingers.iter().zip(&delta_l_d).enumerate() {
-        if *dl >= f.pad.rest_length {
-            return Err(c.invalid(
-                format!("contacts[{i}].desired_force"),
-                number(desired_forces[i]),
-                format!(
-                    "a force whose compression |f_d|/k is below the pad's rest length {} m",
-                    number(f.pad.rest_length)
-                ),
-            ));
-        }
-    }
-
     let pad_references = file
         .contacts
         .iter()
@@ -221,6 +202,11 @@ pub fn build(file: ScenarioFile, name: &str, base_dir: &Path) -> Result<Scenario
         .enumerate()
         .map(|(i, (s, f))| pad_reference(&c, i, s, f.pad))
         .collect::<Result<Vec<_>, _>>()?;
+    // Δl_d = |f_d| / k at the start, where the initial configuration is solved.
+    let delta_l_d: Vec<f64> = pad_references
+        .iter()
+        .map(|r| r.compression(0.0).0)
+        .collect();
 
     // The initial configuration: given, or solved so each tip touches its ξ.
     let joint_names: Vec<&str> = model.joints.iter().map(|j| j.name.as_str()).collect();
@@ -317,6 +303,12 @@ fn pad_reference(
             "a nonzero force for a contact with a schedule: the finger starts pressing on the object, and the sign says on which side",
         ));
     }
+    within_pad(
+        c,
+        format!("contacts[{i}].desired_force"),
+        s.desired_force,
+        pad,
+    )?;
     let force = schedule(
         c,
         &format!("contacts[{i}].force_schedule"),
@@ -373,16 +365,22 @@ fn check_scheduled_forces(
                 ),
             ));
         }
-        if pad.compression_for(*f) >= pad.rest_length {
-            return Err(c.invalid(
-                field,
-                number(*f),
-                format!(
-                    "a force whose compression |f|/k is below the pad's rest length {} m",
-                    number(pad.rest_length)
-                ),
-            ));
-        }
+        within_pad(c, field, *f, pad)?;
+    }
+    Ok(())
+}
+
+/// A force `f` whose compression |f|/k is below the pad's rest length.
+fn within_pad(c: &Check, field: String, f: f64, pad: ElasticPad) -> Result<(), ScenarioError> {
+    if pad.compression_for(f) >= pad.rest_length {
+        return Err(c.invalid(
+            field,
+            number(f),
+            format!(
+                "a force whose compression |f_d|/k is below the pad's rest length {} m",
+                number(pad.rest_length)
+            ),
+        ));
     }
     Ok(())
 }

@@ -88,8 +88,8 @@ fn flatten(
 
 impl Scenario {
     /// Parses and builds a scenario from TOML text; `name` names it in messages and
-    /// `base_dir` resolves relative paths (a URDF). A file may instead name a `base` scenario and list `[overrides]` of its fields (see
-    /// [`Layered`]).
+    /// `base_dir` resolves relative paths (a URDF). A file may instead name a `base` scenario
+    /// and list `[overrides]` of its fields (see [`Layered`]).
     pub fn from_toml(text: &str, name: &str, base_dir: &Path) -> Result<Self, ScenarioError> {
         Self::from_toml_with(text, name, base_dir, &[])
     }
