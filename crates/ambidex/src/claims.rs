@@ -90,22 +90,18 @@ impl ClaimSettings {
         }
     }
 
-    /// The case study's numbers, with the passing of `scenario` if it has one.
+    /// The case study's numbers, but the forces and the passing of `scenario`: Fig. 8's force
+    /// errors are measured against the scenario's own f_d (on a passing, each finger's final f_d,
+    /// or the force it let go from), not against the paper's.
     pub fn for_scenario(scenario: &Scenario) -> Self {
-        match PassingSettings::of(scenario) {
-            None => Self::paper(),
-            // The force errors are measured against the scheduled f_d(t): Fig. 8's claim
-            // compares them with each finger's final f_d (the force it let go from, if it lets
-            // go), not with the paper's.
-            Some(passing) => Self {
-                desired_forces: scenario
-                    .pad_references
-                    .iter()
-                    .map(PadReference::reference_force)
-                    .collect(),
-                passing: Some(passing),
-                ..Self::paper()
-            },
+        Self {
+            desired_forces: scenario
+                .pad_references
+                .iter()
+                .map(PadReference::reference_force)
+                .collect(),
+            passing: PassingSettings::of(scenario),
+            ..Self::paper()
         }
     }
 }

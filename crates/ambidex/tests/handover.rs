@@ -216,7 +216,21 @@ fn a_scenario_without_schedules_has_no_passing_claims() {
         .pad_references
         .iter()
         .all(|r| r.start_time().is_none()));
-    assert_eq!(ClaimSettings::for_scenario(&paper), ClaimSettings::paper());
+    let settings = ClaimSettings::for_scenario(&paper);
+    assert_eq!(settings.passing, None);
+    // The case study's numbers, its forces as magnitudes.
+    let magnitudes: Vec<f64> = ClaimSettings::paper()
+        .desired_forces
+        .iter()
+        .map(|f| f.abs())
+        .collect();
+    assert_eq!(
+        ClaimSettings {
+            desired_forces: magnitudes,
+            ..ClaimSettings::paper()
+        },
+        settings
+    );
 }
 
 #[test]

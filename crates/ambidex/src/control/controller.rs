@@ -62,6 +62,8 @@ pub struct Controller {
     pub fingers: Vec<ParallelForcePosition>,
     /// The joint PD of every joint that is no finger's.
     pub joint_pd: JointPd,
+    /// The posture PD added to (40) on every finger joint (zero: the paper's law alone).
+    pub posture: Posture,
     /// The pose coordinates of (40): planar (x, y, angle) or spatial.
     pub motion_space: MotionSpace,
     /// Gravity in Σ_b for g(q) (m/s²).
@@ -73,6 +75,28 @@ pub struct Controller {
     /// Time constant τ_f of the first-order low-pass filter on the measured normal forces (s);
     /// 0: unfiltered. See [`FORCE_FILTER_TIME`].
     pub force_filter: f64,
+}
+
+/// A joint-space PD toward the plan on every finger joint, added to the laws (40) (beyond the
+/// paper): `τ_j += k_p (q_dj − q_j) + k_d (q̇_dj − q̇_j)`. (40) regulates each finger frame's pose
+/// coordinates; joint motions that leave them unchanged are not regulated. The paper's planar
+/// grippers have none (each gripper's branches with the shared wrist are square), but with
+/// [`crate::control::PoseRows::Position`] a 3D hand has some (four fingers of four joints on one
+/// wrist: 17 joints, 12 rows), and this stiffness holds them at the plan. In the pose rows it adds
+/// a joint stiffness to K_P; the force integral of (40) still drives each Δf_n to zero.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Posture {
+    /// Stiffness (N m/rad or N/m).
+    pub kp: f64,
+    /// Damping (N m s/rad or N s/m).
+    pub kd: f64,
+}
+
+impl Posture {
+    /// The torque on joint `k`.
+    fn torque(&self, k: usize, reference: &Reference, measured: &Measurement) -> f64 {
+        self.kp * (reference.q[k] - measured.q[k]) + self.kd * (reference.v[k] - measured.v[k])
+    }
 }
 
 /// The default time constant of the force measurement's low-pass filter (s): a 32 Hz sensor
@@ -254,7 +278,12 @@ impl Controller {
             );
             ws.tips[i].1 = tip.force;
         }
-        // The joint PD overwrites its joints (its own g(q) included).
+        if self.posture != Posture::default() {
+            for k in 0..ws.command.len() {
+                ws.command[k] += self.posture.torque(k, reference, measured);
+            }
+        }
+        // The joint PD overwrites its joints (its own g(q) included), the posture's with them.
         self.joint_pd.torques(
             model,
             &ws.kinematics,

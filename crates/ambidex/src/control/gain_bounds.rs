@@ -143,6 +143,8 @@ struct OperationalSpace {
     mass_inv: DMatrix<f64>,
     /// J̄ M_c⁻¹ J̄ᵀ = M̄⁻¹ (dim × dim).
     inverse_inertia: DMatrix<f64>,
+    /// The twist rows of J̄ (the law's pose rows).
+    rows: &'static [usize],
 }
 
 impl OperationalSpace {
@@ -164,6 +166,7 @@ impl OperationalSpace {
             jac,
             mass_inv,
             inverse_inertia,
+            rows: law.rows.of(space),
         }
     }
 
@@ -196,7 +199,7 @@ impl OperationalSpace {
         let (dim, n_c) = (self.jac.nrows(), self.jac.ncols());
         let p = kin.frame_placements[law.tip_frame.0].translation.vector;
         let r_t = law.reference_rotation(kin).transpose();
-        let rows = rows_of(dim);
+        let rows = self.rows;
         let mut sum = 0.0;
         for k in 0..dim {
             let qd_c = j_sharp.column(k).into_owned();
@@ -233,17 +236,8 @@ impl OperationalSpace {
     }
 }
 
-/// The twist rows of a motion space of dimension `dim` (3 planar, 6 spatial).
-fn rows_of(dim: usize) -> &'static [usize] {
-    if dim == 3 {
-        MotionSpace::Planar.twist_rows()
-    } else {
-        MotionSpace::Spatial.twist_rows()
-    }
-}
-
-/// J̄: the finger's Jacobian relative to Σ_h on its joints, the motion space's rows, angular rows
-/// times the orientation length (dim × n_c).
+/// J̄: the finger's Jacobian relative to Σ_h on its joints, the law's pose rows of the motion
+/// space, angular rows times the orientation length (dim × n_c).
 pub(crate) fn scaled_jacobian(
     model: &Model,
     kin: &KinematicsData,
@@ -252,7 +246,7 @@ pub(crate) fn scaled_jacobian(
 ) -> DMatrix<f64> {
     let mut full = nalgebra::Matrix6xX::zeros(model.nq());
     law.relative_jacobian(model, kin, &mut full);
-    let rows = space.twist_rows();
+    let rows = law.rows.of(space);
     DMatrix::from_fn(rows.len(), law.joints.len(), |r, c| {
         let v = full[(rows[r], law.joints[c].0)];
         if rows[r] < 3 {

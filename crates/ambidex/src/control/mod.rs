@@ -19,7 +19,7 @@ pub mod sampled_stability;
 
 pub use controller::{
     gravity_torques, ControlReport, Controller, ControllerState, ControllerWorkspace, Measurement,
-    Reference, TipForce, FORCE_FILTER_TIME, RELEASED_INTEGRAL_FADE,
+    Posture, Reference, TipForce, FORCE_FILTER_TIME, RELEASED_INTEGRAL_FADE,
 };
 pub use error::ControlError;
 pub use gain_bounds::FingerBounds;
@@ -28,5 +28,7 @@ pub use gain_conditions::{
     GainConditionReport,
 };
 pub use joint_pd::JointPd;
-pub use parallel_force_position::{FingerTerms, ParallelForcePosition, ORIENTATION_LENGTH};
+pub use parallel_force_position::{
+    FingerTerms, ParallelForcePosition, PoseRows, ORIENTATION_LENGTH,
+};
 pub use sampled_stability::SampledStability;

@@ -44,6 +44,32 @@ use crate::spatial::wrap_angle;
 /// lightest (5·10⁻⁶ kg m²) phalanx at the 0.2 ms control period.
 pub const ORIENTATION_LENGTH: f64 = 0.02;
 
+/// Which coordinates of the finger frame's pose x_i the law (40) regulates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PoseRows {
+    /// The motion space's whole pose, as the paper: (x, y, angle) in the plane, position and
+    /// orientation (6) in space.
+    #[default]
+    Full,
+    /// The finger frame's position only: (x, y) in the plane, (x, y, z) in space. A sharp
+    /// fingertip touches the object at one point, so the contact depends on its position alone
+    /// (the pad angles θ are passive contact variables); a finger with fewer joints than the
+    /// full pose has coordinates (four in space) is then regulated without an over-determined
+    /// J_i, and Λ_i = (J_i M⁻¹ J_iᵀ)⁻¹ of Theorem 1's bounds exists.
+    Position,
+}
+
+impl PoseRows {
+    /// The twist rows (0-2 linear, 3-5 angular) this selection keeps of `space`'s.
+    pub fn of(self, space: MotionSpace) -> &'static [usize] {
+        match (self, space) {
+            (PoseRows::Full, _) => space.twist_rows(),
+            (PoseRows::Position, MotionSpace::Planar) => &[0, 1],
+            (PoseRows::Position, MotionSpace::Spatial) => &[0, 1, 2],
+        }
+    }
+}
+
 /// The gains and frames of (40) for one finger.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ParallelForcePosition {
@@ -68,13 +94,15 @@ pub struct ParallelForcePosition {
     pub desired_force: f64,
     /// The orientation length L of x̄ (m).
     pub orientation_length: f64,
+    /// Which pose coordinates x_i are regulated.
+    pub rows: PoseRows,
 }
 
 /// The terms of (40) at the last control step, for one finger (records and analysis). Arrays
-/// hold the motion space's rows (planar: 3), in Σ_h's axes.
+/// hold the law's pose rows ([`PoseRows`]: planar 3 or 2, spatial 6 or 3), in Σ_h's axes.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct FingerTerms {
-    /// Number of pose coordinates used (3 planar, 6 spatial).
+    /// Number of pose coordinates used (the law's [`PoseRows`]).
     pub dim: usize,
     /// Δx̄ = x̄_d − x̄ (m): position error, then L times the orientation error.
     pub pose_error: [f64; 6],
@@ -130,7 +158,7 @@ impl ParallelForcePosition {
         terms: &mut FingerTerms,
         tau: &mut DVector<f64>,
     ) {
-        let rows = inp.space.twist_rows();
+        let rows = self.rows.of(inp.space);
         let l = self.orientation_length;
         self.relative_jacobian(inp.model, inp.kin, jac);
         self.relative_jacobian(inp.model, inp.kin_d, jac_d);

@@ -2,7 +2,8 @@
 //! result, but the controller holds its torques over a control period T. Linearised at a
 //! configuration (no contact, gravity compensated), the joint-space closed loop is
 //! `M q̈ = −K q − D q̇` with `K = Σ_i J̄_iᵀ K̄_P J̄_i + K_pd`, `D = Σ_i J̄_iᵀ K̄_D J̄_i + D_pd` (J̄_i the
-//! fingers' scaled Jacobians of (40) on their joints, the joint PD on the others). With the
+//! fingers' scaled Jacobians of (40) on their joints; K_pd, D_pd the joint PD on the others and
+//! the posture PD on the finger joints). With the
 //! torques held over T (zero-order hold) the exact sampled system is
 //! `[q; q̇]⁺ = (Φ − Γ [K D]) [q; q̇]`, `Φ = [I T I; 0 I]`, `Γ = [T²/2 M⁻¹; T M⁻¹]`; it is stable iff
 //! its spectral radius is below 1. Two effects the continuous analysis does not see: a damping
@@ -54,9 +55,14 @@ pub fn spectral_radius(
             }
         }
     }
-    for j in &controller.joint_pd.joints {
-        k[(j.0, j.0)] += controller.joint_pd.kp;
-        d[(j.0, j.0)] += controller.joint_pd.kd;
+    for j in 0..n {
+        let (kp, kd) = if controller.joint_pd.joints.iter().any(|p| p.0 == j) {
+            (controller.joint_pd.kp, controller.joint_pd.kd)
+        } else {
+            (controller.posture.kp, controller.posture.kd)
+        };
+        k[(j, j)] += kp;
+        d[(j, j)] += kd;
     }
     let Some(m_inv) = data.mass_matrix.clone().try_inverse() else {
         return Ok(f64::INFINITY);

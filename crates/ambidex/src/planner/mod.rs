@@ -20,5 +20,5 @@ pub use clik::{
 pub use main_task_qr::MainTaskQr;
 pub use plan::{log_step_hazards, plan, plan_columns, PlanRecord, PlanRow};
 pub use row_space::RowSpace;
-pub use trajectory::ObjectTrajectory;
+pub use trajectory::{desired_placement, ObjectTrajectory};
 pub use transition::{TaskStatus, TransitionProfile};

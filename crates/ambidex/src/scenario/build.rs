@@ -116,7 +116,11 @@ impl Check<'_> {
         Ok(())
     }
 
-    fn origin(&self, field: &str, o: &OriginSection) -> Result<Placement, ScenarioError> {
+    pub(super) fn origin(
+        &self,
+        field: &str,
+        o: &OriginSection,
+    ) -> Result<Placement, ScenarioError> {
         self.finite_all(&format!("{field}.xyz"), &o.xyz)?;
         self.finite_all(&format!("{field}.rpy"), &o.rpy)?;
         Ok(origin_placement(o))

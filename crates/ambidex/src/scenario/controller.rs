@@ -5,7 +5,8 @@ use super::build::Check;
 use super::file::OnHazardName;
 use super::{Scenario, ScenarioError};
 use crate::control::{
-    Controller, JointPd, ParallelForcePosition, FORCE_FILTER_TIME, ORIENTATION_LENGTH,
+    Controller, JointPd, ParallelForcePosition, PoseRows, Posture, FORCE_FILTER_TIME,
+    ORIENTATION_LENGTH,
 };
 use crate::hazards::{HazardPolicy, OnHazard};
 use crate::model::JointId;
@@ -139,6 +140,18 @@ impl Scenario {
         if let Some(limit) = s.torque_limit {
             c.positive("controller.torque_limit", limit)?;
         }
+        c.non_negative("controller.posture_kp", s.posture_kp)?;
+        c.non_negative("controller.posture_kd", s.posture_kd)?;
+        let rows =
+            match s.pose.as_str() {
+                "full" => PoseRows::Full,
+                "position" => PoseRows::Position,
+                other => return Err(c.invalid(
+                    "controller.pose",
+                    format!("\"{other}\""),
+                    "\"full\" (the motion space's pose) or \"position\" (the fingertip's position)",
+                )),
+            };
         let period = self.simulation_settings()?.control_period;
 
         let mut finger_joints: Vec<JointId> = Vec::new();
@@ -179,6 +192,7 @@ impl Scenario {
                 integral_gain: s.integral_gain,
                 desired_force: self.desired_forces[i].abs(),
                 orientation_length: ORIENTATION_LENGTH,
+                rows,
             });
         }
         let others = (0..self.model.nq())
@@ -191,6 +205,10 @@ impl Scenario {
                 joints: others,
                 kp: s.arm_kp,
                 kd: s.arm_kd,
+            },
+            posture: Posture {
+                kp: s.posture_kp,
+                kd: s.posture_kd,
             },
             motion_space: self.grasp.motion_space,
             gravity: self.gravity,

@@ -178,9 +178,28 @@ pub struct ObjectSection {
     pub inertia: Option<[f64; 3]>,
     /// Initial pose of Σ_o in Σ_b; also the desired pose unless `trajectory` says otherwise.
     pub pose: OriginSection,
+    /// The desired object motion (T_od, v_od) of (26); without it the object is held at `pose`.
+    #[serde(default)]
+    pub trajectory: Option<TrajectorySection>,
     /// Coulomb friction coefficient between pads and object.
     #[serde(default = "default_friction")]
     pub friction: f64,
+}
+
+/// A desired object motion.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum TrajectorySection {
+    /// From `object.pose` to `goal` over [start_time, end_time] along the minimum-jerk profile
+    /// of the pose coordinates (position and the motion space's angles), then held.
+    MinimumJerk {
+        /// The pose to reach.
+        goal: OriginSection,
+        /// When the motion starts (s).
+        start_time: f64,
+        /// When it ends (s), at most the planner's duration.
+        end_time: f64,
+    },
 }
 
 fn default_friction() -> f64 {
@@ -324,6 +343,10 @@ fn tips() -> String {
     "tips".to_string()
 }
 
+fn full() -> String {
+    "full".to_string()
+}
+
 fn augmented() -> String {
     "augmented".to_string()
 }
@@ -451,6 +474,16 @@ pub struct ControllerSection {
     /// Optional |τ| limit applied to every joint (N m).
     #[serde(default)]
     pub torque_limit: Option<f64>,
+    /// Which pose coordinates (40) regulates: "full" (the motion space's pose, the paper's) or
+    /// "position" (the finger frame's position alone).
+    #[serde(default = "full")]
+    pub pose: String,
+    /// Posture PD on the finger joints, added to (40): stiffness (N m/rad).
+    #[serde(default)]
+    pub posture_kp: f64,
+    /// Posture PD on the finger joints: damping (N m s/rad).
+    #[serde(default)]
+    pub posture_kd: f64,
 }
 
 /// The simulation.

@@ -3,8 +3,9 @@
 use nalgebra::DVector;
 
 use super::build::{number, Check};
-use super::file::{ConstraintSection, TaskSection};
+use super::file::{ConstraintSection, TaskSection, TrajectorySection};
 use super::{Scenario, ScenarioError};
+use crate::kinematics::MotionSpace;
 use crate::planner::constraints::{Constraint, FingerCollision, FingerPoints, JointLimitCost};
 use crate::planner::tasks::{
     FrictionlessEquilibrium, Manipulability, ManipulabilityIndex, SecondaryTask, SymmetricPlacement,
@@ -12,6 +13,7 @@ use crate::planner::tasks::{
 use crate::planner::{
     ObjectTrajectory, Planner, PriorityScheme, SupervisorSettings, TransitionProfile,
 };
+use crate::spatial::wrap_angle;
 
 impl Scenario {
     /// [`Self::planner`] for a task of `duration` s instead of `planner.duration` (checked: a
@@ -131,9 +133,79 @@ impl Scenario {
             },
             tasks,
             constraints,
-            trajectory: ObjectTrajectory::hold(self.grasp.motion_space, &self.object_pose),
+            trajectory: self.object_trajectory(&c, p.duration)?,
             pad_references: self.pad_references.clone(),
             hazards: self.hazard_policy(),
+        })
+    }
+
+    /// The desired object motion of `object.trajectory` (held at `object.pose` without one). A
+    /// goal's angles are taken within π of the start's, so the motion turns the short way; in
+    /// the planar motion space the goal must stay in the plane (same z, roll and pitch), since
+    /// the planar pose coordinates (x, y, ψ) could not follow anything else.
+    fn object_trajectory(
+        &self,
+        c: &Check,
+        duration: f64,
+    ) -> Result<ObjectTrajectory, ScenarioError> {
+        let space = self.grasp.motion_space;
+        let Some(TrajectorySection::MinimumJerk {
+            goal,
+            start_time,
+            end_time,
+        }) = &self.file.object.trajectory
+        else {
+            return Ok(ObjectTrajectory::hold(space, &self.object_pose));
+        };
+        let field = "object.trajectory";
+        let goal_pose = c.origin(&format!("{field}.goal"), goal)?;
+        c.non_negative(format!("{field}.start_time"), *start_time)?;
+        if !(end_time.is_finite() && end_time > start_time) {
+            return Err(c.invalid(
+                format!("{field}.end_time"),
+                number(*end_time),
+                format!("a time after start_time = {} s", number(*start_time)),
+            ));
+        }
+        if *end_time > duration + 1e-12 {
+            return Err(c.invalid(
+                format!("{field}.end_time"),
+                number(*end_time),
+                format!(
+                    "a time within planner.duration = {} s (or a longer duration)",
+                    number(duration)
+                ),
+            ));
+        }
+        if space == MotionSpace::Planar {
+            let pose = &self.file.object.pose;
+            let off_plane = (goal.xyz[2] - pose.xyz[2]).abs() > 1e-12
+                || (0..2).any(|k| wrap_angle(goal.rpy[k] - pose.rpy[k]).abs() > 1e-12);
+            if off_plane {
+                return Err(c.invalid(
+                    format!("{field}.goal"),
+                    format!("{{ xyz = {:?}, rpy = {:?} }}", goal.xyz, goal.rpy),
+                    format!(
+                        "a pose in the plane of object.pose (z = {}, roll = {}, pitch = {}): the planar motion space moves only x, y and the angle about z",
+                        number(pose.xyz[2]),
+                        number(pose.rpy[0]),
+                        number(pose.rpy[1])
+                    ),
+                ));
+            }
+        }
+        let mut start = vec![0.0; space.dim()];
+        let mut end = vec![0.0; space.dim()];
+        space.pose_coordinates(&self.object_pose, &mut start);
+        space.pose_coordinates(&goal_pose, &mut end);
+        let mut delta = vec![0.0; space.dim()];
+        space.pose_error(&end, &start, &mut delta);
+        let goal = start.iter().zip(&delta).map(|(s, d)| s + d).collect();
+        Ok(ObjectTrajectory::MinimumJerk {
+            start,
+            goal,
+            t0: *start_time,
+            t1: *end_time,
         })
     }
 

@@ -26,7 +26,7 @@ use super::{forward, step, SimData, SimError, SimEvent, SimState, SimulationSett
 use crate::control::{ControlError, Controller, Measurement, Reference, TipForce};
 use crate::hazards::{Hazard, HazardLog, HazardStop};
 use crate::kinematics::MotionSpace;
-use crate::planner::{log_step_hazards, ObjectTrajectory, Planner, PlannerError, StackEvent};
+use crate::planner::{desired_placement, log_step_hazards, Planner, PlannerError, StackEvent};
 use crate::record::TimeSeries;
 use crate::scenario::{Scenario, ScenarioError};
 use crate::spatial::Placement;
@@ -186,8 +186,9 @@ pub enum ClosedLoopError {
         /// What is accepted.
         expected: &'static str,
     },
-    /// The planner's trajectory cannot take object feedback.
-    #[error("object feedback needs a planner trajectory with a pose to correct")]
+    /// The planner's trajectory is not of the kind it was planned with, so object feedback
+    /// cannot shift it.
+    #[error("object feedback needs the planner's object trajectory to keep its kind and size")]
     Feedback,
 }
 
@@ -343,8 +344,10 @@ pub fn run_with_progress(
     let mut plan_row_stale = true;
     let space = grasp.motion_space;
     let dim = space.dim();
+    // The desired object motion as planned; object feedback shifts the planner's copy.
+    let nominal = planner.trajectory.clone();
     let mut x_od = vec![0.0; dim];
-    space.pose_coordinates(&scenario.object_pose, &mut x_od);
+    let mut x_od_dot = vec![0.0; dim];
     let mut correction = vec![0.0; dim];
     let mut x_sim = vec![0.0; dim];
     let mut x_err = vec![0.0; dim];
@@ -389,12 +392,15 @@ pub fn run_with_progress(
         if c % controls_per_plan == 0 {
             progress(t);
             if let Some(gain) = options.object_feedback {
+                nominal.sample(t, &mut x_od, &mut x_od_dot);
                 space.pose_coordinates(&data.sensors.object_pose, &mut x_sim);
                 space.pose_error(&x_od, &x_sim, &mut x_err);
                 for k in 0..dim {
                     correction[k] += planner.period * gain * x_err[k];
                 }
-                set_desired_pose(&mut planner.trajectory, &x_od, &correction)?;
+                if !planner.trajectory.shift_from(&nominal, &correction) {
+                    return Err(ClosedLoopError::Feedback);
+                }
             }
             plan_before.copy_from(&plan_state);
             let plan_t0 = plan_state.t;
@@ -494,7 +500,16 @@ pub fn run_with_progress(
                 plan_row_stale = false;
             }
             row[0] = t;
-            fill_sim_columns(&data, &ctrl_ws, &tau, scenario, &mut row[planned..]);
+            nominal.sample(t, &mut x_od, &mut x_od_dot);
+            let desired = desired_placement(space, &x_od, &scenario.object_pose);
+            fill_sim_columns(
+                &data,
+                &ctrl_ws,
+                &tau,
+                scenario,
+                &desired,
+                &mut row[planned..],
+            );
             series.push_row(&row);
         }
         if c == controls {
@@ -510,7 +525,9 @@ pub fn run_with_progress(
     let wall_time = started.elapsed();
 
     let final_force_errors = ctrl_ws.fingers.iter().map(|f| f.force_error).collect();
-    let final_object_error = object_error(space, &scenario.object_pose, &data.sensors.object_pose);
+    nominal.sample(state.t, &mut x_od, &mut x_od_dot);
+    let desired = desired_placement(space, &x_od, &scenario.object_pose);
+    let final_object_error = object_error(space, &desired, &data.sensors.object_pose);
     let contact_events = data.events.clone();
     let (mut releases, mut contact_breaks) = (Vec::new(), Vec::new());
     for e in &contact_events {
@@ -685,24 +702,6 @@ impl Actuators {
     }
 }
 
-/// Shifts the planner's desired object pose to `x_od + correction` (a held pose, or both ends of
-/// a minimum-jerk motion by the same amount). Allocates nothing.
-fn set_desired_pose(
-    trajectory: &mut ObjectTrajectory,
-    x_od: &[f64],
-    correction: &[f64],
-) -> Result<(), ClosedLoopError> {
-    match trajectory {
-        ObjectTrajectory::Hold { pose } => {
-            for k in 0..pose.len().min(x_od.len()) {
-                pose[k] = x_od[k] + correction[k];
-            }
-            Ok(())
-        }
-        ObjectTrajectory::MinimumJerk { .. } => Err(ClosedLoopError::Feedback),
-    }
-}
-
 /// The simulated object's position (m) and orientation (rad) error w.r.t. the desired pose:
 /// `|o_o − o_od|` and the angle of `R_odᵀ R_o` (planar: |ψ − ψ_d| wrapped).
 pub fn object_error(space: MotionSpace, desired: &Placement, actual: &Placement) -> (f64, f64) {
@@ -724,6 +723,7 @@ fn fill_sim_columns(
     ctrl_ws: &crate::control::ControllerWorkspace,
     tau: &DVector<f64>,
     scenario: &Scenario,
+    desired: &Placement,
     row: &mut [f64],
 ) {
     let grasp = &scenario.grasp;
@@ -757,11 +757,7 @@ fn fill_sim_columns(
     put(p.x);
     put(p.y);
     put(p.z);
-    let (pos, ori) = object_error(
-        grasp.motion_space,
-        &scenario.object_pose,
-        &sensors.object_pose,
-    );
+    let (pos, ori) = object_error(grasp.motion_space, desired, &sensors.object_pose);
     put(pos);
     put(ori);
 }
