@@ -148,7 +148,11 @@ impl Scenario {
                 )
             })
             .map_err(|e| value_error(format!("{}: planner: {e}", scenario.name)))?;
-        let claims = planner_claims(&record.series, &record.events, &ClaimSettings::paper());
+        let claims = planner_claims(
+            &record.series,
+            &record.events,
+            &ClaimSettings::for_scenario(scenario),
+        );
         Ok(Run {
             series: record.series,
             events: record.events,

@@ -6,6 +6,7 @@
 use ambidex::grasp::Grasp;
 use ambidex::kinematics::{forward_kinematics, KinematicsData};
 use ambidex::model::Model;
+use ambidex::planner::{desired_placement, ObjectTrajectory};
 use ambidex::record::TimeSeries;
 use ambidex::scenario::Scenario;
 use ambidex::spatial::Placement;
@@ -16,15 +17,18 @@ use crate::ReportError;
 
 /// What the drawing needs from the scenario: the robot, the grasp (object shape, fingers'
 /// tip frames and pads) and the object's initial (desired) pose.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct SceneGeometry<'a> {
     /// The robot.
     pub model: &'a Model,
     /// The grasp.
     pub grasp: &'a Grasp,
-    /// The object pose drawn when the time history has no simulated object position
-    /// (`obj_sim_x`, `obj_sim_y`): the planner holds the object at its desired pose.
+    /// The object's initial pose.
     pub object_pose: Placement,
+    /// The desired object motion (T_od, v_od) of (26): drawn when the time history has no
+    /// simulated object position (`obj_sim_x`, `obj_sim_y`), as the planner moves the object
+    /// along it. `None`: held at `object_pose`.
+    pub trajectory: Option<ObjectTrajectory>,
 }
 
 impl<'a> SceneGeometry<'a> {
@@ -34,6 +38,7 @@ impl<'a> SceneGeometry<'a> {
             model: &scenario.model,
             grasp: &scenario.grasp,
             object_pose: scenario.object_pose,
+            trajectory: scenario.planner().ok().map(|p| p.trajectory),
         }
     }
 }
@@ -267,6 +272,10 @@ pub fn scene_frames(
     let mut data = KinematicsData::new(model);
     let mut q = DVector::zeros(nq);
     let mut snapshots = Vec::new();
+    let (mut x_od, mut x_od_dot) = (
+        vec![0.0; grasp.motion_space.dim()],
+        vec![0.0; grasp.motion_space.dim()],
+    );
     for r in frame_rows(&t, frames_per_second) {
         let row = series.row(r);
         for (j, &c) in q_cols.iter().enumerate() {
@@ -289,7 +298,13 @@ pub fn scene_frames(
                 let z = geometry.object_pose.translation.vector.z;
                 Placement::from_parts(Translation3::new(row[x], row[y], z), rotation)
             }
-            _ => geometry.object_pose,
+            _ => match &geometry.trajectory {
+                Some(trajectory) => {
+                    trajectory.sample(row[t_col], &mut x_od, &mut x_od_dot);
+                    desired_placement(grasp.motion_space, &x_od, &geometry.object_pose)
+                }
+                None => geometry.object_pose,
+            },
         };
         let mut points: Vec<[f64; 2]> = data
             .joint_placements

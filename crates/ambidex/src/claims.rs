@@ -3,8 +3,10 @@
 //! table says what the tests assert.
 
 use crate::contact::PadReference;
+use crate::model::JointLimits;
 use crate::planner::StackEvent;
 use crate::record::TimeSeries;
+use crate::scenario::file::TaskSection;
 use crate::scenario::Scenario;
 use crate::sim::closed_loop::ClosedLoopRecord;
 use crate::sim::SimEvent;
@@ -27,14 +29,12 @@ pub struct Claim {
 pub struct ClaimSettings {
     /// Desired manipulabilities w_di of the manipulability task.
     pub desired_manipulability: Vec<f64>,
-    /// Mechanical joint limit (rad).
-    pub mechanical_limit: f64,
+    /// Each joint's mechanical range and effort, in the model's order.
+    pub joints: Vec<JointLimits>,
     /// Smallest tip-to-tip distance allowed (m).
     pub clearance: f64,
-    /// Desired normal forces f_d per finger (N, the paper's signs).
+    /// Desired normal forces f_d per finger (N; their magnitudes are used).
     pub desired_forces: Vec<f64>,
-    /// Largest |τ| a servo delivers (N m).
-    pub torque_limit: f64,
     /// A hand-to-hand passing's schedule, if the scenario has one (then its claims are checked
     /// too).
     pub passing: Option<PassingSettings>,
@@ -82,26 +82,48 @@ impl ClaimSettings {
     pub fn paper() -> Self {
         Self {
             desired_manipulability: vec![1.80, 1.30, 1.80, 1.30],
-            mechanical_limit: 1.74,
+            joints: vec![
+                JointLimits {
+                    lower: -1.74,
+                    upper: 1.74,
+                    effort: 1.5,
+                    velocity: 6.0,
+                };
+                14
+            ],
             clearance: 0.02,
             desired_forces: vec![2.0, -2.0, 0.2, -0.2],
-            torque_limit: 1.5,
             passing: None,
         }
     }
 
-    /// The case study's numbers, but the forces and the passing of `scenario`: Fig. 8's force
-    /// errors are measured against the scenario's own f_d (on a passing, each finger's final f_d,
-    /// or the force it let go from), not against the paper's.
+    /// The claims' numbers from `scenario` itself: its w_d (of a manipulability task), its
+    /// robot's joint ranges and efforts, its physical clearance (the paper's 0.02 m if it sets
+    /// none), its f_d (on a passing, each finger's final f_d, or the force it let go from) and its
+    /// passing. For the case study they are the paper's numbers.
     pub fn for_scenario(scenario: &Scenario) -> Self {
+        let paper = Self::paper();
+        let planner = scenario.file.planner.as_ref();
+        let desired_manipulability = planner
+            .into_iter()
+            .flat_map(|p| &p.tasks)
+            .find_map(|t| match t {
+                TaskSection::Manipulability { desired, .. } => Some(desired.clone()),
+                _ => None,
+            })
+            .unwrap_or_default();
         Self {
+            desired_manipulability,
+            joints: scenario.model.joints.iter().map(|j| j.limits).collect(),
+            clearance: planner
+                .and_then(|p| p.physical_clearance)
+                .unwrap_or(paper.clearance),
             desired_forces: scenario
                 .pad_references
                 .iter()
                 .map(PadReference::reference_force)
                 .collect(),
             passing: PassingSettings::of(scenario),
-            ..Self::paper()
         }
     }
 }
@@ -250,23 +272,67 @@ pub fn planner_claims(
             w.iter().all(|(w, wd)| *w >= wd - 0.01),
         ));
     }
-    let joints: Vec<f64> = (1..).map_while(|j| c.abs_max(&format!("q_{j}"))).collect();
-    if let Some(min_d) = c
-        .get("min_finger_distance")
-        .map(|v| v.iter().copied().fold(f64::INFINITY, f64::min))
-    {
-        let q_max = joints.iter().copied().fold(0.0, f64::max);
+    if let (Some(min_d), Some((range, measured, within))) = (
+        c.get("min_finger_distance")
+            .map(|v| v.iter().copied().fold(f64::INFINITY, f64::min)),
+        joint_range_check(&c, "q", &settings.joints),
+    ) {
         out.push(claim(
             "no violation",
             format!(
-                "no joint passes ±{} rad, tips never closer than {} m",
-                settings.mechanical_limit, settings.clearance
+                "no joint passes {range}, tips never closer than {} m",
+                settings.clearance
             ),
-            format!("max |q| {q_max:.3} rad, min tip distance {min_d:.4} m"),
-            q_max < settings.mechanical_limit && min_d > settings.clearance,
+            format!("{measured}, min tip distance {min_d:.4} m"),
+            within && min_d > settings.clearance,
         ));
     }
     out
+}
+
+/// Whether the recorded joints `{prefix}_1`, `{prefix}_2`, ... stay inside their mechanical
+/// ranges: (what the range is, what was measured, whether they do), or `None` without such
+/// columns. One symmetric range shared by every joint (the case study's ±1.74 rad) is checked
+/// on max |q|; otherwise each joint against its own, on the smallest margin.
+fn joint_range_check(
+    c: &Columns,
+    prefix: &str,
+    joints: &[JointLimits],
+) -> Option<(String, String, bool)> {
+    let columns: Vec<Vec<f64>> = (1..=joints.len())
+        .map_while(|j| c.get(&format!("{prefix}_{j}")))
+        .collect();
+    if columns.is_empty() {
+        return None;
+    }
+    let limit = joints[0].upper;
+    if joints.iter().all(|l| l.upper == limit && l.lower == -limit) {
+        let q_max = columns
+            .iter()
+            .flatten()
+            .fold(0.0_f64, |m, q| m.max(q.abs()));
+        return Some((
+            format!("±{limit} rad"),
+            format!("max |q| {q_max:.3} rad"),
+            q_max < limit,
+        ));
+    }
+    let (margin, joint) = columns
+        .iter()
+        .zip(joints)
+        .enumerate()
+        .map(|(j, (q, l))| {
+            let m = q
+                .iter()
+                .fold(f64::INFINITY, |m, q| m.min(q - l.lower).min(l.upper - q));
+            (m, j + 1)
+        })
+        .fold((f64::INFINITY, 0), |a, b| if b.0 < a.0 { b } else { a });
+    Some((
+        "its own mechanical range (the model's limits)".into(),
+        format!("smallest margin {margin:.3} rad (joint {joint})"),
+        margin > 0.0,
+    ))
 }
 
 /// Every claim of a closed-loop run: the planner's (Figs. 5-6) on the plan its online planner
@@ -407,14 +473,23 @@ fn force_error_claim(
     if errs.is_empty() {
         return None;
     }
+    // A finger with f_d = 0 is measured in newtons against 5 % of the grasp's largest f_d.
+    let largest = errs.iter().map(|(_, fd)| *fd).fold(0.0, f64::max);
+    let scale = |fd: f64| if fd > 0.0 { fd } else { largest };
     Some(claim(
         figure,
         statement,
         errs.iter()
-            .map(|(e, fd)| format!("{:.1}%", 100.0 * e / fd))
+            .map(|(e, fd)| {
+                if *fd > 0.0 {
+                    format!("{:.1}%", 100.0 * e / fd)
+                } else {
+                    format!("{e:.3} N (f_d = 0)")
+                }
+            })
             .collect::<Vec<_>>()
             .join(", "),
-        errs.iter().all(|(e, fd)| *e < 0.05 * fd),
+        errs.iter().all(|(e, fd)| *e < 0.05 * scale(*fd)),
     ))
 }
 
@@ -475,35 +550,49 @@ pub fn closed_loop_claims(
             p < 5e-3 && a < 0.05 && dp <= 0.1 * p.max(1e-9) && da <= 0.1 * a.max(1e-9),
         ));
     }
-    let taus: Vec<f64> = (1..)
-        .map_while(|j| c.abs_max(&format!("tau_{j}")))
-        .collect();
-    if !taus.is_empty() {
-        let max = taus.iter().copied().fold(0.0, f64::max);
-        out.push(claim(
-            "Fig. 9",
-            format!(
-                "joint torques within a servo's range (|τ| ≤ {} N m)",
-                settings.torque_limit
-            ),
-            format!("max |τ| {max:.3} N m"),
-            max <= settings.torque_limit,
-        ));
-    }
-    let q_sim: Vec<f64> = (1..)
-        .map_while(|j| c.abs_max(&format!("q_sim_{j}")))
-        .collect();
-    if !q_sim.is_empty() {
-        let max = q_sim.iter().copied().fold(0.0, f64::max);
+    out.extend(torque_claim(&c, &settings.joints));
+    if let Some((range, measured, within)) = joint_range_check(&c, "q_sim", &settings.joints) {
         out.push(claim(
             "no violation",
-            format!(
-                "no simulated joint passes ±{} rad",
-                settings.mechanical_limit
-            ),
-            format!("max |q| {max:.3} rad"),
-            max < settings.mechanical_limit,
+            format!("no simulated joint passes {range}"),
+            measured,
+            within,
         ));
     }
     out
+}
+
+/// Fig. 9: the applied torques within the actuators' efforts: one effort shared by every joint
+/// (the case study's AX-12 servos, 1.5 N m) on max |τ|, otherwise each joint against its own
+/// (joints without a finite effort are not checked).
+fn torque_claim(c: &Columns, joints: &[JointLimits]) -> Option<Claim> {
+    let taus: Vec<f64> = (1..=joints.len())
+        .map_while(|j| c.abs_max(&format!("tau_{j}")))
+        .collect();
+    if taus.is_empty() || !joints.iter().any(|l| l.effort.is_finite()) {
+        return None;
+    }
+    let effort = joints[0].effort;
+    if joints.iter().all(|l| l.effort == effort) {
+        let max = taus.iter().copied().fold(0.0, f64::max);
+        return Some(claim(
+            "Fig. 9",
+            format!("joint torques within a servo's range (|τ| ≤ {effort} N m)"),
+            format!("max |τ| {max:.3} N m"),
+            max <= effort,
+        ));
+    }
+    let (ratio, joint) = taus
+        .iter()
+        .zip(joints)
+        .enumerate()
+        .filter(|(_, (_, l))| l.effort.is_finite() && l.effort > 0.0)
+        .map(|(j, (t, l))| (t / l.effort, j + 1))
+        .fold((0.0, 0), |a, b| if b.0 > a.0 { b } else { a });
+    Some(claim(
+        "Fig. 9",
+        "every joint torque within its actuator's effort (the model's limits)",
+        format!("largest |τ_j| / effort_j {ratio:.3} (joint {joint})"),
+        ratio <= 1.0,
+    ))
 }

@@ -8,6 +8,9 @@
 use std::path::Path;
 use std::sync::OnceLock;
 
+mod common;
+
+use ambidex::claims::{run_claims, Claim, ClaimSettings};
 use ambidex::control::{
     evaluate_gain_conditions, GainConditionOptions, GainConditionReport, Measurement, Reference,
     TipForce,
@@ -178,7 +181,8 @@ fn theorem_1_conditions_hold_in_3d_on_the_position_rows() {
         .max_tracking_norm;
     let report = gain_report(&half, &phi_half);
     assert!(report.fingers[2].check.rho_interval.is_none());
-    // On the full pose rows J̄ has more rows (6) than the finger joints, so M̄ does not exist.
+    // On the full pose rows J̄ has more rows (6) than the finger joints (5), so M̄ does not
+    // exist: the bounds must be taken on the law's own rows.
     let report = gain_report(&with(&[("controller.pose", "\"full\"")]), phi);
     assert!(report
         .fingers
@@ -290,7 +294,7 @@ fn the_posture_pd_adds_its_stiffness_on_the_finger_joints_alone() {
 #[test]
 fn a_bad_pose_selection_or_posture_gain_is_refused_with_the_field_and_the_fix() {
     for (field, value, fix) in [
-        ("controller.pose", "\"orientation\"", "\"full\""),
+        ("controller.pose", "\"orientation\"", "full"),
         ("controller.posture_kp", "-1.0", ">= 0"),
         ("controller.posture_kd", "nan", ">= 0"),
     ] {
@@ -311,4 +315,77 @@ fn a_bad_pose_selection_or_posture_gain_is_refused_with_the_field_and_the_fix() 
             "{field} = {value}: {e}"
         );
     }
+}
+
+#[test]
+fn a_3d_control_step_on_the_position_rows_with_the_posture_pd_allocates_nothing() {
+    let s = carry();
+    let controller = s.controller().unwrap();
+    let world = s.world().unwrap();
+    let mut data = SimData::new(&world);
+    let mut state = SimState::at_rest(&world, &s.initial_state.q, &s.object_pose);
+    forward(&world, &mut data, &mut state).unwrap();
+    let tips: Vec<TipForce> = data.sensors.contacts.iter().map(TipForce::from).collect();
+    let mut ws = controller.workspace(&s.model);
+    let mut cs = controller.initial_state();
+    let mut tau = DVector::zeros(s.model.nq());
+    let q_d = s.initial_state.q.add_scalar(1e-3);
+    let v_d = DVector::from_element(s.model.nq(), 0.01);
+    let n = common::allocations_in(|| {
+        for _ in 0..100 {
+            let refs = Reference {
+                q: &q_d,
+                v: &v_d,
+                forces: None,
+            };
+            let measured = Measurement {
+                q: &data.sensors.q,
+                v: &data.sensors.v,
+                tips: &tips,
+            };
+            controller
+                .step(&s.model, &mut ws, &mut cs, &refs, &measured, &mut tau)
+                .unwrap();
+        }
+    });
+    assert_eq!(n, 0, "{n} allocations in 100 control steps");
+}
+
+#[test]
+fn the_claims_take_the_hands_own_joint_ranges_and_efforts() {
+    let r = run();
+    let own = run_claims(r, &ClaimSettings::for_scenario(carry()));
+    let paper = run_claims(r, &ClaimSettings::paper());
+    let find = |claims: &[Claim], figure: &str, what: &str| {
+        claims
+            .iter()
+            .find(|c| c.figure == figure && c.statement.contains(what))
+            .cloned()
+            .unwrap_or_else(|| panic!("no {figure} claim on {what}"))
+    };
+    // The arm's joints reach 2.09 rad, inside their own ±2.8 rad but past the case study's
+    // ±1.74; the arm's torques reach 22 N m, within its efforts but not an AX-12's 1.5 N m.
+    for (figure, what) in [("no violation", "simulated"), ("Fig. 9", "torque")] {
+        let (ours, theirs) = (find(&own, figure, what), find(&paper, figure, what));
+        assert!(ours.pass, "{ours:?}");
+        assert!(!theirs.pass, "{theirs:?}");
+        assert!(ours.statement.contains("the model's limits"), "{ours:?}");
+    }
+    assert!(find(&own, "Fig. 8", "force").pass);
+}
+
+#[test]
+fn a_trajectory_through_the_euler_singularity_is_refused() {
+    let o = [FieldOverride {
+        path: "object.trajectory".into(),
+        value: r#"{ kind = "minimum_jerk", goal = { xyz = [0.59, 0.0, 0.55], rpy = [0.0, 1.56, 0.0] }, start_time = 0.5, end_time = 2.0 }"#.into(),
+    }];
+    let e = match Scenario::from_path_with(&path(), &o).map(|s| s.planner().err()) {
+        Ok(e) => e.map(|e| e.to_string()).unwrap_or_default(),
+        Err(e) => e.to_string(),
+    };
+    assert!(
+        e.contains("object.trajectory.goal.rpy") && e.contains("±π/2"),
+        "{e}"
+    );
 }

@@ -62,7 +62,8 @@ pub struct Controller {
     pub fingers: Vec<ParallelForcePosition>,
     /// The joint PD of every joint that is no finger's.
     pub joint_pd: JointPd,
-    /// The posture PD added to (40) on every finger joint (zero: the paper's law alone).
+    /// The posture PD added to (40) on every joint the joint PD does not drive (the finger
+    /// joints, for a scenario's controller; zero: the paper's law alone).
     pub posture: Posture,
     /// The pose coordinates of (40): planar (x, y, angle) or spatial.
     pub motion_space: MotionSpace,

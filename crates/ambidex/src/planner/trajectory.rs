@@ -88,7 +88,7 @@ impl ObjectTrajectory {
                     goal: g0,
                     ..
                 },
-            ) if start.len() == s0.len() && offset.len() == s0.len() => {
+            ) if start.len() == s0.len() && goal.len() == g0.len() && offset.len() == s0.len() => {
                 shift(start, s0);
                 shift(goal, g0);
                 true

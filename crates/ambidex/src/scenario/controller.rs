@@ -2,7 +2,7 @@
 //! `[controller]`, `[simulation]` and `[hazards]` tables, every value checked.
 
 use super::build::Check;
-use super::file::OnHazardName;
+use super::file::{OnHazardName, PoseName};
 use super::{Scenario, ScenarioError};
 use crate::control::{
     Controller, JointPd, ParallelForcePosition, PoseRows, Posture, FORCE_FILTER_TIME,
@@ -142,16 +142,10 @@ impl Scenario {
         }
         c.non_negative("controller.posture_kp", s.posture_kp)?;
         c.non_negative("controller.posture_kd", s.posture_kd)?;
-        let rows =
-            match s.pose.as_str() {
-                "full" => PoseRows::Full,
-                "position" => PoseRows::Position,
-                other => return Err(c.invalid(
-                    "controller.pose",
-                    format!("\"{other}\""),
-                    "\"full\" (the motion space's pose) or \"position\" (the fingertip's position)",
-                )),
-            };
+        let rows = match s.pose {
+            PoseName::Full => PoseRows::Full,
+            PoseName::Position => PoseRows::Position,
+        };
         let period = self.simulation_settings()?.control_period;
 
         let mut finger_joints: Vec<JointId> = Vec::new();

@@ -197,7 +197,8 @@ pub enum TrajectorySection {
         goal: OriginSection,
         /// When the motion starts (s).
         start_time: f64,
-        /// When it ends (s), at most the planner's duration.
+        /// When it ends (s), within `planner.duration` (a shorter `--duration` ends the run
+        /// partway along the motion).
         end_time: f64,
     },
 }
@@ -343,10 +344,6 @@ fn tips() -> String {
     "tips".to_string()
 }
 
-fn full() -> String {
-    "full".to_string()
-}
-
 fn augmented() -> String {
     "augmented".to_string()
 }
@@ -476,14 +473,25 @@ pub struct ControllerSection {
     pub torque_limit: Option<f64>,
     /// Which pose coordinates (40) regulates: "full" (the motion space's pose, the paper's) or
     /// "position" (the finger frame's position alone).
-    #[serde(default = "full")]
-    pub pose: String,
+    #[serde(default)]
+    pub pose: PoseName,
     /// Posture PD on the finger joints, added to (40): stiffness (N m/rad).
     #[serde(default)]
     pub posture_kp: f64,
     /// Posture PD on the finger joints: damping (N m s/rad).
     #[serde(default)]
     pub posture_kd: f64,
+}
+
+/// The pose rows of (40), see [`crate::control::PoseRows`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PoseName {
+    /// The motion space's whole pose.
+    #[default]
+    Full,
+    /// The finger frame's position.
+    Position,
 }
 
 /// The simulation.

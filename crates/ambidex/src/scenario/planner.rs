@@ -15,6 +15,9 @@ use crate::planner::{
 };
 use crate::spatial::wrap_angle;
 
+/// How far (rad) an object trajectory's XYZ Euler pitch must keep from ±π/2.
+const GIMBAL_MARGIN: f64 = 0.05;
+
 impl Scenario {
     /// [`Self::planner`] for a task of `duration` s instead of `planner.duration` (checked: a
     /// finite number of seconds > 0).
@@ -139,10 +142,13 @@ impl Scenario {
         })
     }
 
-    /// The desired object motion of `object.trajectory` (held at `object.pose` without one). A
-    /// goal's angles are taken within π of the start's, so the motion turns the short way; in
-    /// the planar motion space the goal must stay in the plane (same z, roll and pitch), since
-    /// the planar pose coordinates (x, y, ψ) could not follow anything else.
+    /// The desired object motion of `object.trajectory` (held at `object.pose` without one).
+    /// Each goal coordinate is taken within π of the start's (an angle turns the short way
+    /// about its own axis); the XYZ Euler angles of (26) must keep away from the pitch ±π/2 where
+    /// their rate map is singular, at the start and the goal (the pitch moves linearly between
+    /// them). In the planar motion space the goal must stay in the plane (same z, roll and
+    /// pitch), since the planar pose coordinates (x, y, ψ) could not follow anything else. A run
+    /// shorter than the motion (`--duration`) ends partway along it.
     fn object_trajectory(
         &self,
         c: &Check,
@@ -172,7 +178,7 @@ impl Scenario {
                 format!("{field}.end_time"),
                 number(*end_time),
                 format!(
-                    "a time within planner.duration = {} s (or a longer duration)",
+                    "a time within planner.duration = {} s (or a longer planner.duration)",
                     number(duration)
                 ),
             ));
@@ -198,6 +204,19 @@ impl Scenario {
         let mut end = vec![0.0; space.dim()];
         space.pose_coordinates(&self.object_pose, &mut start);
         space.pose_coordinates(&goal_pose, &mut end);
+        if space == MotionSpace::Spatial {
+            for (name, x) in [("object.pose", &start), ("object.trajectory.goal", &end)] {
+                if x[4].abs() > std::f64::consts::FRAC_PI_2 - GIMBAL_MARGIN {
+                    return Err(c.invalid(
+                        format!("{name}.rpy"),
+                        format!("a rotation with XYZ Euler pitch {}", number(x[4])),
+                        format!(
+                            "a rotation whose XYZ Euler pitch keeps {GIMBAL_MARGIN} rad from ±π/2, where the pose coordinates of (26) are singular"
+                        ),
+                    ));
+                }
+            }
+        }
         let mut delta = vec![0.0; space.dim()];
         space.pose_error(&end, &start, &mut delta);
         let goal = start.iter().zip(&delta).map(|(s, d)| s + d).collect();

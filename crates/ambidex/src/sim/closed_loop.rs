@@ -346,6 +346,11 @@ pub fn run_with_progress(
     let dim = space.dim();
     // The desired object motion as planned; object feedback shifts the planner's copy.
     let nominal = planner.trajectory.clone();
+    // T_od(t), the pose the simulated object's error is measured against.
+    let desired_at = |t: f64, x: &mut [f64], x_dot: &mut [f64]| {
+        nominal.sample(t, x, x_dot);
+        desired_placement(space, x, &scenario.object_pose)
+    };
     let mut x_od = vec![0.0; dim];
     let mut x_od_dot = vec![0.0; dim];
     let mut correction = vec![0.0; dim];
@@ -500,8 +505,7 @@ pub fn run_with_progress(
                 plan_row_stale = false;
             }
             row[0] = t;
-            nominal.sample(t, &mut x_od, &mut x_od_dot);
-            let desired = desired_placement(space, &x_od, &scenario.object_pose);
+            let desired = desired_at(t, &mut x_od, &mut x_od_dot);
             fill_sim_columns(
                 &data,
                 &ctrl_ws,
@@ -525,8 +529,7 @@ pub fn run_with_progress(
     let wall_time = started.elapsed();
 
     let final_force_errors = ctrl_ws.fingers.iter().map(|f| f.force_error).collect();
-    nominal.sample(state.t, &mut x_od, &mut x_od_dot);
-    let desired = desired_placement(space, &x_od, &scenario.object_pose);
+    let desired = desired_at(state.t, &mut x_od, &mut x_od_dot);
     let final_object_error = object_error(space, &desired, &data.sensors.object_pose);
     let contact_events = data.events.clone();
     let (mut releases, mut contact_breaks) = (Vec::new(), Vec::new());
