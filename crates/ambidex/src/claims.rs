@@ -413,8 +413,9 @@ fn holding_force_claim(c: &Columns, passing: &PassingSettings) -> Claim {
         .unwrap_or_else(|| claim("Passing", statement, "no finger holds on".into(), false))
 }
 
-/// From the start of the passing the simulated object moves less than 1 mm and its orientation
-/// error grows less than 0.01 rad; `None` without the object's columns (a plan alone).
+/// From the start of the passing the simulated object's error against the planned pose x_od(t)
+/// grows less than 1 mm and 0.01 rad (held, or carried on by the taking hand); `None` without
+/// the object's columns (a plan alone).
 fn held_object_claim(c: &Columns, passing: &PassingSettings) -> Option<Claim> {
     let t = c.get("t").unwrap_or_default();
     let since_start = |name: &str| -> Vec<f64> {
@@ -426,22 +427,17 @@ fn held_object_claim(c: &Columns, passing: &PassingSettings) -> Option<Claim> {
             .map(|(x, _)| x)
             .collect()
     };
-    let [x, y, z] = ["obj_sim_x", "obj_sim_y", "obj_sim_z"].map(since_start);
+    let pos = since_start("obj_sim_err_pos");
     let ori = since_start("obj_sim_err_ori");
-    if x.is_empty() || ori.is_empty() {
+    if pos.is_empty() || ori.is_empty() {
         return None;
     }
-    let moved = (0..x.len())
-        .map(|k| {
-            let d = [x[k] - x[0], y[k] - y[0], z[k] - z[0]];
-            (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
-        })
-        .fold(0.0, f64::max);
-    let turned = ori.iter().map(|a| a - ori[0]).fold(0.0, f64::max);
+    let grown = |v: &[f64]| v.iter().map(|e| e - v[0]).fold(0.0, f64::max);
+    let (moved, turned) = (grown(&pos), grown(&ori));
     Some(claim(
         "Passing",
-        "the object stays held: from the start of the passing it moves < 1 mm and its orientation error grows < 0.01 rad",
-        format!("moved {moved:.2e} m, orientation error +{turned:.2e} rad"),
+        "the object stays held: from the start of the passing its pose error (against the planned x_od(t)) grows < 1 mm and < 0.01 rad",
+        format!("position error +{moved:.2e} m, orientation error +{turned:.2e} rad"),
         moved < 1e-3 && turned < 0.01,
     ))
 }

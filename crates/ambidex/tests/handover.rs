@@ -242,3 +242,72 @@ fn the_robustness_table_measures_the_holding_fingers_against_their_final_force()
     assert!(r.contacts_held, "{r:?}");
     assert!(e.iter().all(|x| *x < 0.005), "{e:?}");
 }
+
+/// `scenarios/handover_carry.toml`: the passing completed, gripper 2 carrying the box away.
+fn carry_path() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/handover_carry.toml")
+}
+
+#[test]
+fn after_the_passing_gripper_two_carries_the_box_away_and_gripper_one_stays() {
+    let s = Scenario::from_path(&carry_path()).unwrap();
+    assert_eq!(s.pad_references[0].detach_time(), Some(5.5));
+    assert_eq!(s.pad_references[2].detach_time(), None);
+    let r = closed_loop::run(&s, &ClosedLoopOptions::default()).unwrap();
+    assert!(r.contact_breaks.is_empty(), "{:?}", r.contact_breaks);
+    for c in run_claims(&r, &ClaimSettings::for_scenario(&s))
+        .iter()
+        .filter(|c| c.figure == "Passing" || c.figure == "Fig. 8")
+    {
+        assert!(c.pass, "{}: {}", c.statement, c.measured);
+    }
+    let t = column(&r.series, "t");
+    let after = |name: &str, from: f64| -> Vec<f64> {
+        column(&r.series, name)
+            .into_iter()
+            .zip(&t)
+            .filter(|(_, ti)| **ti >= from)
+            .map(|(x, _)| x)
+            .collect()
+    };
+    // Gripper 1's planned joints stay where its fingers let go (measured: within 0.6 µrad),
+    // while the box goes 10 mm: were its fingers still tied to the box, they would follow it.
+    for j in 1..=7 {
+        let q = after(&format!("q_{j}"), 5.5);
+        let span = q.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b))
+            - q.iter().fold(f64::INFINITY, |a, &b| a.min(b));
+        assert!(span < 1e-5, "joint {j} moved {span} rad after detaching");
+    }
+    // The simulated box ends 10 mm up (measured 9.63 mm: gripper 2's compliance under its
+    // weight), and the planned object pose error through gripper 2's fingers stays < 1 µm.
+    let x = column(&r.series, "obj_sim_x");
+    assert!((x[x.len() - 1] - 0.01).abs() < 1e-3, "{}", x[x.len() - 1]);
+    for i in [3, 4] {
+        let e = after(&format!("obj_err_pos_{i}"), 5.5);
+        assert!(e.iter().all(|e| e.abs() < 1e-6));
+    }
+    // With object feedback gripper 2 brings it to the goal (measured 6e-7 m).
+    let fed = closed_loop::run(&s, &ClosedLoopOptions::with_object_feedback()).unwrap();
+    assert!(fed.contact_breaks.is_empty());
+    assert!(
+        fed.final_object_error.0 < 1e-5,
+        "{:?}",
+        fed.final_object_error
+    );
+}
+
+#[test]
+fn a_motion_across_a_detachment_is_refused() {
+    let sets = [FieldOverride {
+        path: "object.trajectory".into(),
+        value: r#"{ kind = "minimum_jerk", goal = { xyz = [0.01, 0.1, 0.0] }, start_time = 5.0, end_time = 6.0 }"#.into(),
+    }];
+    let e = match Scenario::from_path_with(&carry_path(), &sets).map(|s| s.planner().err()) {
+        Ok(e) => e.map(|e| e.to_string()).unwrap_or_default(),
+        Err(e) => e.to_string(),
+    };
+    assert!(
+        e.contains("object.trajectory.start_time") && e.contains("detachment at 5.5 s"),
+        "{e}"
+    );
+}

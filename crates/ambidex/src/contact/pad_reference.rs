@@ -111,6 +111,18 @@ impl PadReference {
         )
     }
 
+    /// The time the finger is detached, if it is: the end of a stand-off that leaves its pad off
+    /// the object (its last knot, with a value > 0). From then on the finger no longer moves with
+    /// the object: its extended finger holds the object pose it had (see
+    /// [`crate::planner::Planner`]'s main task).
+    pub fn detach_time(&self) -> Option<f64> {
+        if self.standoff.final_value() > 0.0 {
+            self.standoff.last_time()
+        } else {
+            None
+        }
+    }
+
     /// The time the finger starts to let go, if it does: the last knot with a nonzero force,
     /// after which the force falls to zero for good.
     pub fn release_time(&self) -> Option<f64> {

@@ -479,13 +479,22 @@ impl Planner {
 
     /// b = Gᵀ Γ̃(x̃_o) (ẋ̃_od + K_o ẽ_o) − J_Δl Δl̇_d of (26), and ẽ_o. The last term is zero
     /// in the paper (constant Δl_d); with a pad reference that moves it keeps the object where
-    /// it is while the pad's length changes, by (23).
+    /// it is while the pad's length changes, by (23). A finger detached from the object (its
+    /// stand-off done, [`PadReference::detach_time`]) keeps the object pose of that instant,
+    /// x_od(t_detach) with zero rate: it stays where it let go while the object moves on.
     fn main_task_rhs(&self, grasp: &Grasp, ws: &mut PlannerWorkspace, t: f64) {
         let space = grasp.motion_space;
         let d = space.dim();
-        self.trajectory.sample(t, &mut ws.x_od, &mut ws.x_od_dot);
         let mut rate = [0.0f64; 6];
         for i in 0..grasp.fingers.len() {
+            match self.pad_references[i].detach_time() {
+                Some(detach) if t > detach => {
+                    self.trajectory
+                        .sample(detach, &mut ws.x_od, &mut ws.x_od_dot);
+                    ws.x_od_dot.fill(0.0);
+                }
+                _ => self.trajectory.sample(t, &mut ws.x_od, &mut ws.x_od_dot),
+            }
             let x = &ws.kinematics.x_o.as_slice()[d * i..d * (i + 1)];
             space.pose_error(&ws.x_od, x, &mut ws.e_o.as_mut_slice()[d * i..d * (i + 1)]);
             let gamma = space.pose_rate_map(x);

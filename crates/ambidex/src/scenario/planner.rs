@@ -147,8 +147,10 @@ impl Scenario {
     /// about its own axis); the XYZ Euler angles of (26) must keep away from the pitch ±π/2 where
     /// their rate map is singular, at the start and the goal (the pitch moves linearly between
     /// them). In the planar motion space the goal must stay in the plane (same z, roll and
-    /// pitch), since the planar pose coordinates (x, y, ψ) could not follow anything else. A run
-    /// shorter than the motion (`--duration`) ends partway along it.
+    /// pitch), since the planar pose coordinates (x, y, ψ) could not follow anything else. A
+    /// finger detached from the object (its stand-off done) keeps the pose of that instant, so
+    /// no detachment may fall inside the motion. A run shorter than the motion (`--duration`)
+    /// ends partway along it.
     fn object_trajectory(
         &self,
         c: &Check,
@@ -182,6 +184,21 @@ impl Scenario {
                     number(duration)
                 ),
             ));
+        }
+        for (i, r) in self.pad_references.iter().enumerate() {
+            if let Some(detach) = r
+                .detach_time()
+                .filter(|t| (*start_time..*end_time).contains(t) && t > start_time)
+            {
+                return Err(c.invalid(
+                    format!("{field}.start_time"),
+                    number(*start_time),
+                    format!(
+                        "a motion that does not overlap contacts[{i}]'s detachment at {} s (the end of its standoff_schedule): start at or after it, or end by it",
+                        number(detach)
+                    ),
+                ));
+            }
         }
         if space == MotionSpace::Planar {
             let pose = &self.file.object.pose;
