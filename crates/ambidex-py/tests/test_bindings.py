@@ -105,6 +105,20 @@ class ClosedLoopRun(unittest.TestCase):
         self.assertEqual(r["f_n_1"][-1], 0.0)
         self.assertAlmostEqual(r["f_n_3"][-1], 2.0, delta=0.02)
 
+    def test_the_3d_hand_carries_the_ball_and_feedback_brings_it_to_the_goal(self):
+        s = ambidex.Scenario.from_file(str(REPO / "scenarios" / "ball_carry.toml"))
+        plain, fed = s.run(), s.run(object_feedback=True)
+        self.assertEqual(plain.contact_breaks, [])
+        moved = math.dist(
+            [plain[k][0] for k in ("obj_sim_x", "obj_sim_y", "obj_sim_z")],
+            [plain[k][-1] for k in ("obj_sim_x", "obj_sim_y", "obj_sim_z")],
+        )
+        self.assertAlmostEqual(moved, 0.0938, delta=0.003)  # 80 mm up, 49 mm sideways
+        self.assertLess(max(plain["obj_sim_err_pos"]), 5e-3)
+        self.assertLess(fed["obj_sim_err_pos"][-1], 0.5e-3)
+        violations = [c for c in plain.claims if c["figure"] == "no violation"]
+        self.assertTrue(all(c["pass"] for c in violations), violations)
+
     def test_object_feedback_changes_the_plan(self):
         s = ambidex.Scenario.paper()
         plain, fed = s.run(duration=0.1), s.run(duration=0.1, object_feedback=True)

@@ -2,7 +2,10 @@
 //! `sim/rk4_step` (one RK4 step of the world, four evaluations of the robot's and the object's
 //! dynamics with the pads), `control/step` (one step of (40) for the four fingers and the arm
 //! PD), `closed_loop/case_study` (the 4 s task: 4000 planner steps, 20 000 control and RK4 steps,
-//! recording). Run: `cargo bench -p ambidex --bench sim`.
+//! recording); and the same three on the 3D hand carrying a ball (`scenarios/ball_carry.toml`,
+//! 23 joints, the general dynamics): `sim/rk4_step_3d`, `control/step_3d`,
+//! `closed_loop/ball_carry` (2.5 s: 2500 planner, 12 500 control and RK4 steps). Run:
+//! `cargo bench -p ambidex --bench sim`.
 
 // `criterion_group!` defines an undocumented public function.
 #![allow(missing_docs)]
@@ -17,15 +20,24 @@ use ambidex::sim::{forward, step, SimData, SimState};
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::DVector;
 
-fn scenario() -> Scenario {
-    match Scenario::paper() {
+fn benches(c: &mut Criterion) {
+    let paper = match Scenario::paper() {
         Ok(s) => s,
         Err(e) => panic!("{e}"),
-    }
+    };
+    bench_scenario(c, &paper, ["rk4_step", "step", "case_study"]);
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/ball_carry.toml");
+    let carry = match Scenario::from_path(&path) {
+        Ok(s) => s,
+        Err(e) => panic!("{e}"),
+    };
+    bench_scenario(c, &carry, ["rk4_step_3d", "step_3d", "ball_carry"]);
 }
 
-fn benches(c: &mut Criterion) {
-    let s = scenario();
+/// The three benchmarks on scenario `s`, named `sim/{names[0]}`, `control/{names[1]}`,
+/// `closed_loop/{names[2]}`.
+fn bench_scenario(c: &mut Criterion, s: &Scenario, names: [&str; 3]) {
     let world = match s.world() {
         Ok(w) => w,
         Err(e) => panic!("{e}"),
@@ -35,7 +47,7 @@ fn benches(c: &mut Criterion) {
         Err(e) => panic!("{e}"),
     };
 
-    // sim/rk4_step: from the initial grasp, under the controller's torques at that state (held),
+    // sim: an RK4 step from the initial grasp, under the controller's torques at that state (held),
     // restarting every 1000 steps so the state stays in the grasp.
     let mut data = SimData::new(&world);
     let start = SimState::at_rest(&world, &s.initial_state.q, &s.object_pose);
@@ -66,7 +78,7 @@ fn benches(c: &mut Criterion) {
     }
     let mut group = c.benchmark_group("sim");
     let mut n = 0;
-    group.bench_function("rk4_step", |b| {
+    group.bench_function(names[0], |b| {
         b.iter(|| {
             n += 1;
             if n % 1000 == 0 {
@@ -78,9 +90,9 @@ fn benches(c: &mut Criterion) {
     });
     group.finish();
 
-    // control/step: the whole controller at the initial grasp.
+    // control: the whole controller at the initial grasp.
     let mut group = c.benchmark_group("control");
-    group.bench_function("step", |b| {
+    group.bench_function(names[1], |b| {
         b.iter(|| {
             let _ = controller.step(
                 &s.model,
@@ -94,14 +106,14 @@ fn benches(c: &mut Criterion) {
     });
     group.finish();
 
-    // closed_loop/case_study: the whole 4 s run (set-up of the planner, controller and world
+    // closed_loop: the whole run (set-up of the planner, controller and world
     // included, about 1 % of it).
     let mut group = c.benchmark_group("closed_loop");
     group.sample_size(10);
     group.measurement_time(Duration::from_secs(8));
-    group.bench_function("case_study", |b| {
+    group.bench_function(names[2], |b| {
         b.iter(|| {
-            let r = run(black_box(&s), &ClosedLoopOptions::default());
+            let r = run(black_box(s), &ClosedLoopOptions::default());
             assert!(r.is_ok());
         })
     });
