@@ -1,11 +1,18 @@
 """MuJoCo timing for tools/speed/run.sh: 20 000 RK4 steps of the shared MJCF, the loop in C.
 
     python mujoco_bench.py MJCF [RUNS]
+    python mujoco_bench.py --robot URDF [RUNS]
 
 Each run resets the data to the model's first keyframe (`grip`: the two grippers holding the box,
 controls at their targets), then times one `mujoco.mj_step(m, d, nstep=20000)` (4 s of model time
 at 0.2 ms) with time.perf_counter. One untimed run first. Prints `bench mujoco/rk4_20000 MEDIAN_NS
 MIN_NS MAX_NS` over the runs and a `check` line (model time, contacts, box pose at the end).
+
+With --robot, the robot of a URDF alone (MuJoCo's own importer; contacts, constraints, springs
+and dampers disabled, as in tools/crosscheck/mujoco_side.py), RK4 at 0.2 ms, falling under
+gravity from q = 0 for 1000 steps (0.2 s of model time) per timed run, and prints
+`bench mujoco/rk4_robot_step` as the time of one step, the counterpart of ambidex's
+`sim/rk4_step_robot_arm_hand`.
 """
 
 import math
@@ -18,7 +25,43 @@ import mujoco
 STEPS = 20_000
 
 
+ROBOT_STEPS = 1000
+DISABLED = (mujoco.mjtDisableBit.mjDSBL_CONTACT | mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
+            | mujoco.mjtDisableBit.mjDSBL_SPRING | mujoco.mjtDisableBit.mjDSBL_DAMPER)
+
+
+def robot(path: str, runs: int) -> int:
+    m = mujoco.MjModel.from_xml_path(path)
+    d = mujoco.MjData(m)
+    m.opt.disableflags |= DISABLED
+    m.opt.timestep = 2e-4
+    m.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    m.opt.gravity[:] = [0.0, 0.0, -9.81]
+
+    def one() -> float:
+        mujoco.mj_resetData(m, d)
+        t0 = time.perf_counter()
+        mujoco.mj_step(m, d, nstep=ROBOT_STEPS)
+        return time.perf_counter() - t0
+
+    one()
+    times = sorted(one() for _ in range(runs))
+    if not all(math.isfinite(x) for x in d.qpos):
+        print("mujoco_bench: the state is not finite after the run", file=sys.stderr)
+        return 1
+    print(f"version mujoco {mujoco.__version__} timestep {m.opt.timestep} nq {m.nq}")
+    print(f"check model_time {d.time:.4f} q0 {d.qpos[0]:.6f}")
+    ns = [t * 1e9 / ROBOT_STEPS for t in times]
+    print(f"bench mujoco/rk4_robot_step {statistics.median(ns):.0f} {ns[0]:.0f} {ns[-1]:.0f}")
+    return 0
+
+
 def main() -> int:
+    if len(sys.argv) >= 2 and sys.argv[1] == "--robot":
+        if len(sys.argv) not in (3, 4):
+            print(__doc__, file=sys.stderr)
+            return 2
+        return robot(sys.argv[2], int(sys.argv[3]) if len(sys.argv) == 4 else 7)
     if len(sys.argv) not in (2, 3):
         print(__doc__, file=sys.stderr)
         return 2

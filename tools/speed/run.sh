@@ -26,7 +26,7 @@ show_log() {  # the tail of a failed step's log
     tail -n 30 "$1" >&2 || true
 }
 
-for f in two_gripper.urdf dual_arm_hand.urdf two_gripper_box_planar_rk4.xml; do
+for f in two_gripper.urdf dual_arm_hand.urdf arm_hand.urdf two_gripper_box_planar_rk4.xml; do
     [[ -f "$models/$f" ]] || die "missing $models/$f (set SHARED_MODELS)"
 done
 command -v g++ >/dev/null || die "g++ not found"
@@ -111,12 +111,14 @@ if [[ -z "$mujoco_skip" ]]; then
     echo "speed: timing MuJoCo" >&2
     "$py" "$here/mujoco_bench.py" "$models/two_gripper_box_planar_rk4.xml" >"$out/mujoco.txt" 2>"$out/mujoco.err" \
         || { show_log "$out/mujoco.err"; die "the MuJoCo benchmark failed"; }
+    "$py" "$here/mujoco_bench.py" --robot "$models/arm_hand.urdf" >>"$out/mujoco.txt" 2>>"$out/mujoco.err" \
+        || { show_log "$out/mujoco.err"; die "the MuJoCo robot benchmark failed"; }
 else
     echo "$mujoco_skip" >"$out/mujoco.txt"
 fi
 echo "speed: timing ambidex (benches/sim.rs)" >&2
 (cd "$root" && cargo bench -j 1 -p ambidex --bench sim -- --output-format bencher \
-    '^(sim/rk4_step|closed_loop/case_study)$') \
+    '^(sim/rk4_step|sim/rk4_step_robot_arm_hand|closed_loop/case_study)$') \
     >"$out/ambidex_sim.txt" 2>"$out/ambidex_sim.err" \
     || { show_log "$out/ambidex_sim.err"; die "cargo bench --bench sim failed"; }
 

@@ -41,6 +41,8 @@ ROWS = [
      "MuJoCo", [f"mujoco/rk4_{RK4_STEPS}"], 0.64e9),
     ("closed_loop/case_study (4 s task)", "closed_loop/case_study", 1,
      "MuJoCo", [f"mujoco/rk4_{RK4_STEPS}"], 0.64e9),
+    ("sim/rk4_step_robot_arm_hand (arm_hand.urdf alone, one RK4 step)", "sim/rk4_step_robot_arm_hand", 1,
+     "MuJoCo", ["mujoco/rk4_robot_step"], None),
 ]
 
 VARIANTS = {

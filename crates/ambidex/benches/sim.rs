@@ -4,7 +4,9 @@
 //! PD), `closed_loop/case_study` (the 4 s task: 4000 planner steps, 20 000 control and RK4 steps,
 //! recording); and the same three on the 3D hand carrying a ball (`scenarios/ball_carry.toml`,
 //! 23 joints, the general dynamics): `sim/rk4_step_3d`, `control/step_3d`,
-//! `closed_loop/ball_carry` (2.5 s: 2500 planner, 12 500 control and RK4 steps). Run:
+//! `closed_loop/ball_carry` (2.5 s: 2500 planner, 12 500 control and RK4 steps); and
+//! `sim/rk4_step_robot_arm_hand`, one RK4 step of the shared arm_hand.urdf alone
+//! (`World::robot_only`, gravity, no torques; MuJoCo's counterpart in tools/speed). Run:
 //! `cargo bench -p ambidex --bench sim`.
 
 // `criterion_group!` defines an undocumented public function.
@@ -14,11 +16,13 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use ambidex::control::{Measurement, Reference, TipForce};
+use ambidex::model::model_from_urdf_file;
 use ambidex::scenario::Scenario;
 use ambidex::sim::closed_loop::{run, ClosedLoopOptions};
-use ambidex::sim::{forward, step, SimData, SimState};
+use ambidex::sim::{forward, step, SimData, SimState, World};
+use ambidex::spatial::Placement;
 use criterion::{criterion_group, criterion_main, Criterion};
-use nalgebra::DVector;
+use nalgebra::{DVector, Vector3};
 
 fn benches(c: &mut Criterion) {
     let paper = match Scenario::paper() {
@@ -33,6 +37,42 @@ fn benches(c: &mut Criterion) {
         Err(e) => panic!("{e}"),
     };
     bench_scenario(c, &carry, ["rk4_step_3d", "step_3d", "ball_carry"]);
+    bench_robot_alone(c);
+}
+
+/// `sim/rk4_step_robot_arm_hand`: the robot of scenarios/arm_hand.urdf (a copy of the shared
+/// model) falling under gravity from q = 0, restarted every 1000 steps (0.2 s).
+fn bench_robot_alone(c: &mut Criterion) {
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/arm_hand.urdf");
+    let urdf = match model_from_urdf_file(&path) {
+        Ok(u) => u,
+        Err(e) => panic!("{e}"),
+    };
+    let world = match World::robot_only(urdf.model, Vector3::new(0.0, 0.0, -9.81), 2e-4) {
+        Ok(w) => w,
+        Err(e) => panic!("{e}"),
+    };
+    let nq = world.model.nq();
+    let mut data = SimData::new(&world);
+    let start = SimState::at_rest(&world, &DVector::zeros(nq), &Placement::identity());
+    let mut state = start.clone();
+    if let Err(e) = forward(&world, &mut data, &mut state) {
+        panic!("{e}");
+    }
+    let tau = DVector::zeros(nq);
+    let mut group = c.benchmark_group("sim");
+    let mut n = 0;
+    group.bench_function("rk4_step_robot_arm_hand", |b| {
+        b.iter(|| {
+            n += 1;
+            if n % 1000 == 0 {
+                state.clone_from(&start);
+            }
+            let _ = step(&world, &mut data, black_box(&mut state), &tau);
+        })
+    });
+    group.finish();
 }
 
 /// The three benchmarks on scenario `s`, named `sim/{names[0]}`, `control/{names[1]}`,

@@ -302,7 +302,8 @@ fn joint_range_check(
     let columns: Vec<Vec<f64>> = (1..=joints.len())
         .map_while(|j| c.get(&format!("{prefix}_{j}")))
         .collect();
-    if columns.is_empty() {
+    let bounded = |l: &JointLimits| l.lower.is_finite() || l.upper.is_finite();
+    if columns.is_empty() || !joints.iter().any(bounded) {
         return None;
     }
     let limit = joints[0].upper;
@@ -321,6 +322,7 @@ fn joint_range_check(
         .iter()
         .zip(joints)
         .enumerate()
+        .filter(|(_, (_, l))| bounded(l))
         .map(|(j, (q, l))| {
             let m = q
                 .iter()
@@ -330,7 +332,7 @@ fn joint_range_check(
         .fold((f64::INFINITY, 0), |a, b| if b.0 < a.0 { b } else { a });
     Some((
         "its own mechanical range (the model's limits)".into(),
-        format!("smallest margin {margin:.3} rad (joint {joint})"),
+        format!("smallest margin {margin:.3} (rad or m, joint {joint})"),
         margin > 0.0,
     ))
 }
@@ -352,8 +354,8 @@ pub fn run_claims(record: &ClosedLoopRecord, settings: &ClaimSettings) -> Vec<Cl
 
 /// The claims of a hand-to-hand passing (with Fig. 8's "every contact holds", which counts the
 /// contacts lost except the planned releases): each releasing finger lets go and stays off,
-/// the holding fingers reach their final forces, and the object stays where it was when the
-/// passing began.
+/// the holding fingers reach their final forces, and the object keeps to its planned pose
+/// x_od(t) as well as it did when the passing began.
 pub fn passing_claims(record: &ClosedLoopRecord, passing: &PassingSettings) -> Vec<Claim> {
     let c = Columns(&record.series);
     let mut out = vec![
@@ -472,6 +474,11 @@ fn force_error_claim(
     // A finger with f_d = 0 is measured in newtons against 5 % of the grasp's largest f_d.
     let largest = errs.iter().map(|(_, fd)| *fd).fold(0.0, f64::max);
     let scale = |fd: f64| if fd > 0.0 { fd } else { largest };
+    let statement = if errs.iter().any(|(_, fd)| *fd == 0.0) {
+        format!("{statement} (a finger with f_d = 0: below 5 % of the largest |f_d|)")
+    } else {
+        statement.to_string()
+    };
     Some(claim(
         figure,
         statement,

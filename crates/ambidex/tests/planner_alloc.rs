@@ -44,6 +44,7 @@ fn phases(s: &Scenario, p: &Planner, st: &PlannerState) -> String {
         grasp,
         state: &st.grasp,
         kinematics: &gk,
+        object_targets: &[],
     };
     for t in &p.tasks {
         let mut sigma = vec![0.0; t.dim()];

@@ -98,6 +98,7 @@ fn task_eval(
         grasp,
         state,
         kinematics: &gk,
+        object_targets: &[],
     };
     let mut sigma = vec![f64::NAN; task.dim()];
     let mut jac = DMatrix::zeros(task.dim(), grasp.n_tilde());
@@ -118,6 +119,7 @@ fn constraint_eval(
         grasp,
         state,
         kinematics: &gk,
+        object_targets: &[],
     };
     let mut g = DVector::zeros(grasp.n_tilde());
     c.add_gradient(&ctx, 1.0, &mut g);
@@ -307,6 +309,7 @@ fn simplified_manipulability_jacobian_matches_differences_and_formula_73() {
                     grasp: &s.grasp,
                     state: &st,
                     kinematics: &gk,
+                    object_targets: &[],
                 },
                 &mut rec,
             );
@@ -374,6 +377,7 @@ fn full_manipulability_jacobian_matches_differences_and_formula_72() {
                 grasp: &s.grasp,
                 state: &st,
                 kinematics: &gk,
+                object_targets: &[],
             },
             &mut rec,
         );
@@ -585,6 +589,7 @@ fn joint_limit_gradient_matches_differences_past_the_safe_bounds() {
             grasp: &s.grasp,
             state: &st,
             kinematics: &gk,
+            object_targets: &[],
         },
         0.25,
         &mut g2,
@@ -717,6 +722,7 @@ fn finger_collision_gradient_matches_differences_inside_the_safety_distance() {
             grasp: &s.grasp,
             state: &st,
             kinematics: &gk,
+            object_targets: &[],
         };
         let min_tips = (0..4)
             .flat_map(|i| (i + 1..4).map(move |k| (i, k)))
@@ -737,7 +743,10 @@ fn on_object_finger_collision_gradient_matches_differences_in_the_sliding_coordi
     let p = s.planner().unwrap();
     let c = p.constraints[1].as_ref();
     assert_eq!(c.name(), "collision");
-    let on_object = collision(s, FingerPoints::OnObject(s.object_pose));
+    let on_object = collision(
+        s,
+        FingerPoints::on_object(s.grasp.motion_space, s.object_pose),
+    );
     let (u3, u4) = (u_column(&s.grasp, 2), u_column(&s.grasp, 3));
     for seed in [51u64, 52, 53] {
         let st = perturbed(s, seed, 0.02, 0.002);
@@ -825,6 +834,7 @@ fn on_object_finger_collision_gradient_matches_differences_in_the_sliding_coordi
             grasp: &s.grasp,
             state: &st,
             kinematics: &gk,
+            object_targets: &[],
         };
         let min = (0..4)
             .flat_map(|i| (i + 1..4).map(move |k| (i, k)))
@@ -843,7 +853,8 @@ fn on_object_finger_collision_gradient_matches_differences_in_the_sliding_coordi
                 model: &s.model,
                 grasp: &s.grasp,
                 state: &moved,
-                kinematics: &gk
+                kinematics: &gk,
+                object_targets: &[],
             }) > min
         );
     }
@@ -888,6 +899,7 @@ fn constraint_costs_need_only_the_finger_frames() {
                 grasp: &s.grasp,
                 state: &b,
                 kinematics: kin,
+                object_targets: &[],
             })
         };
         let cf = cost_with(&full);
@@ -905,6 +917,7 @@ fn constraint_costs_need_only_the_finger_frames() {
             grasp: &s.grasp,
             state: &b,
             kinematics: &full,
+            object_targets: &[],
         };
         assert_eq!(c.add_gradient(&ctx, 1.0, &mut g), cf, "{}", c.name());
     }
@@ -917,12 +930,14 @@ fn constraint_costs_need_only_the_finger_frames() {
         grasp: &s.grasp,
         state: &a,
         kinematics: &kinematics(&s.model, &s.grasp, &a),
+        object_targets: &[],
     });
     let cb = p.constraints[1].cost(&TaskContext {
         model: &s.model,
         grasp: &s.grasp,
         state: &b,
         kinematics: &full,
+        object_targets: &[],
     });
     assert!(
         ca > 0.0 && cb > 0.0 && (ca - cb).abs() > 1e-6,
@@ -1427,6 +1442,7 @@ fn stack_jacobians(s: &Scenario, p: &Planner, st: &PlannerState) -> Vec<DMatrix<
         grasp: &s.grasp,
         state: &st.grasp,
         kinematics: &gk,
+        object_targets: &[],
     };
     let mut jacs = vec![gk.j_tilde.clone()];
     for t in &p.tasks {
@@ -1781,6 +1797,7 @@ fn metric(p: &Planner, model: &Model, grasp: &Grasp, st: &GraspState, h: usize) 
         grasp,
         state: st,
         kinematics: &gk,
+        object_targets: &[],
     };
     let mut g = DVector::zeros(grasp.n_tilde());
     for c in &p.constraints {
@@ -2027,4 +2044,46 @@ fn smooth_transitions_keep_the_planned_velocity_continuous_at_stack_changes() {
     let max = *sorted.last().unwrap();
     assert!(max > 20.0 * BOUND, "instant jumps {:?}", instant.jumps);
     assert!(median > 4.0 * BOUND, "instant jumps {:?}", instant.jumps);
+}
+
+#[test]
+fn on_object_finger_points_follow_each_fingers_own_object_target() {
+    // Finger i's point is placed on the object at its own main-task target T_od,i: moving every
+    // target alike moves every point alike (distances, hence (77), unchanged); moving one
+    // finger's target (a detached finger staying behind) moves its point alone.
+    let s = scenario();
+    let c = FingerCollision {
+        safety_distance: 0.05,
+        gain: 1.0,
+        weight: 1.0,
+        points: FingerPoints::on_object(s.grasp.motion_space, s.object_pose),
+    };
+    let st = &s.initial_state;
+    let gk = kinematics(&s.model, &s.grasp, st);
+    let held = [0.0, 0.1, 0.0].repeat(4);
+    let min_at = |targets: &[f64]| {
+        let ctx = TaskContext {
+            model: &s.model,
+            grasp: &s.grasp,
+            state: st,
+            kinematics: &gk,
+            object_targets: targets,
+        };
+        (c.min_point_distance(&ctx), c.cost(&ctx))
+    };
+    let (d0, cost0) = min_at(&held);
+    assert_eq!((d0, cost0), min_at(&[]));
+    // All four targets 10 mm along +x: the same distances (to round-off).
+    let moved: Vec<f64> = [0.01, 0.1, 0.0].repeat(4);
+    let (d1, cost1) = min_at(&moved);
+    assert!((d1 - d0).abs() < 1e-15 && (cost1 - cost0).abs() < 1e-12 * cost0);
+    // Tips 3 and 4 (gripper 2) carried 10 mm along +x, tips 1 and 2 left behind: the closest
+    // pair, tip 4 beside tip 2 on the bottom face, goes from 42 mm to 52 mm (10 mm along x;
+    // their pads' compressions differ by 1.8 mm across it).
+    let mut apart = held.clone();
+    for i in [2, 3] {
+        apart[3 * i] = 0.01;
+    }
+    let (d2, _) = min_at(&apart);
+    assert!(d2 > d0 + 0.0099 && d2 < d0 + 0.01, "{d0} -> {d2}");
 }

@@ -116,6 +116,10 @@ pub struct PlannerState {
     pub q_tilde_dot: DVector<f64>,
     /// Stack status per secondary task.
     pub tasks: Vec<TaskStatus>,
+    /// Per finger, the object pose coordinates its main-task rows keep once it is detached
+    /// ([`PadReference::detach_time`]): x_od at its first step past the detachment, the object
+    /// feedback's correction of that instant included; `None` while it moves with the object.
+    pub detached: Vec<Option<[f64; 6]>>,
 }
 
 impl PlannerState {
@@ -126,6 +130,7 @@ impl PlannerState {
         self.q_tilde.copy_from(&other.q_tilde);
         self.q_tilde_dot.copy_from(&other.q_tilde_dot);
         self.tasks.copy_from_slice(&other.tasks);
+        self.detached.copy_from_slice(&other.detached);
     }
 }
 
@@ -227,6 +232,9 @@ pub struct PlannerWorkspace {
     /// x_od, ẋ_od (dim).
     x_od: Vec<f64>,
     x_od_dot: Vec<f64>,
+    /// Each finger's main-task x_od at this step (fingers × dim): the object's, or a detached
+    /// finger's own (for the finger points of the collision cost (77)).
+    pub object_targets: Vec<f64>,
     /// Per task: σ, J (dim × n), the W-scaled J by rows, `(J W^{-1/2})ᵀ` (n × dim: row k of
     /// the scaled J is column k, contiguous), e = σ_d − σ.
     pub sigma: Vec<DVector<f64>>,
@@ -290,6 +298,7 @@ impl PlannerWorkspace {
             e_o: DVector::zeros(m),
             x_od: vec![0.0; grasp.motion_space.dim()],
             x_od_dot: vec![0.0; grasp.motion_space.dim()],
+            object_targets: vec![0.0; grasp.fingers.len() * grasp.motion_space.dim()],
             sigma: dims.iter().map(|d| DVector::zeros(*d)).collect(),
             jac: dims.iter().map(|d| DMatrix::zeros(*d, n)).collect(),
             jac_scaled: dims.iter().map(|d| DMatrix::zeros(n, *d)).collect(),
@@ -325,6 +334,7 @@ impl Planner {
             q_tilde_dot: DVector::zeros(q_tilde.len()),
             q_tilde,
             tasks: vec![TaskStatus::inserted_at_start(); self.tasks.len()],
+            detached: vec![None; grasp.fingers.len()],
         }
     }
 
@@ -346,7 +356,7 @@ impl Planner {
         let mut report = StepReport::default();
         ws.kinematics.update(model, grasp, &st.grasp)?;
         self.check_charts(grasp, st)?;
-        self.main_task_rhs(grasp, ws, st.t);
+        self.main_task_rhs(grasp, ws, st);
         self.evaluate_tasks(model, grasp, ws, st);
         report.cost = self.compose(model, grasp, ws, st, &mut report);
         let mut locked = false;
@@ -480,26 +490,36 @@ impl Planner {
     /// b = Gᵀ Γ̃(x̃_o) (ẋ̃_od + K_o ẽ_o) − J_Δl Δl̇_d of (26), and ẽ_o. The last term is zero
     /// in the paper (constant Δl_d); with a pad reference that moves it keeps the object where
     /// it is while the pad's length changes, by (23). A finger detached from the object (its
-    /// stand-off done, [`PadReference::detach_time`]) keeps the object pose of that instant,
-    /// x_od(t_detach) with zero rate: it stays where it let go while the object moves on.
-    fn main_task_rhs(&self, grasp: &Grasp, ws: &mut PlannerWorkspace, t: f64) {
+    /// stand-off done, [`PadReference::detach_time`]) keeps the object pose of its first step past
+    /// the detachment ([`PlannerState::detached`]) with zero rate: it stays where it let go while
+    /// the object moves on. Each finger's x_od goes to [`PlannerWorkspace::object_targets`].
+    fn main_task_rhs(&self, grasp: &Grasp, ws: &mut PlannerWorkspace, st: &mut PlannerState) {
         let space = grasp.motion_space;
         let d = space.dim();
+        let t = st.t;
+        self.trajectory.sample(t, &mut ws.x_od, &mut ws.x_od_dot);
         let mut rate = [0.0f64; 6];
         for i in 0..grasp.fingers.len() {
-            match self.pad_references[i].detach_time() {
-                Some(detach) if t > detach => {
-                    self.trajectory
-                        .sample(detach, &mut ws.x_od, &mut ws.x_od_dot);
-                    ws.x_od_dot.fill(0.0);
-                }
-                _ => self.trajectory.sample(t, &mut ws.x_od, &mut ws.x_od_dot),
+            let (mut x_od, mut x_od_dot) = ([0.0; 6], [0.0; 6]);
+            x_od[..d].copy_from_slice(&ws.x_od);
+            x_od_dot[..d].copy_from_slice(&ws.x_od_dot);
+            let past_detach = self.pad_references[i]
+                .detach_time()
+                .is_some_and(|detach| t > detach);
+            if past_detach {
+                x_od = *st.detached[i].get_or_insert(x_od);
+                x_od_dot = [0.0; 6];
             }
+            ws.object_targets[d * i..d * (i + 1)].copy_from_slice(&x_od[..d]);
             let x = &ws.kinematics.x_o.as_slice()[d * i..d * (i + 1)];
-            space.pose_error(&ws.x_od, x, &mut ws.e_o.as_mut_slice()[d * i..d * (i + 1)]);
+            space.pose_error(
+                &x_od[..d],
+                x,
+                &mut ws.e_o.as_mut_slice()[d * i..d * (i + 1)],
+            );
             let gamma = space.pose_rate_map(x);
             for (r, rate_r) in rate.iter_mut().enumerate().take(d) {
-                *rate_r = ws.x_od_dot[r] + self.object_gain * ws.e_o[d * i + r];
+                *rate_r = x_od_dot[r] + self.object_gain * ws.e_o[d * i + r];
             }
             // v_i = Γ(x_oi) ẋ (planar Γ = I); then b_i = G_iᵀ v_i (the reduced block).
             let mut v = [0.0f64; 6];
@@ -529,6 +549,7 @@ impl Planner {
             grasp,
             state: &st.grasp,
             kinematics: &ws.kinematics,
+            object_targets: &ws.object_targets,
         };
         for (h, task) in self.tasks.iter().enumerate() {
             ws.jac[h].as_mut_slice().fill(0.0);
@@ -622,7 +643,14 @@ impl Planner {
             }
         }
         // Constraints (31): −k_∇ N(J^A_{m+1}) ∇C_Σᵀ, i.e. −k_∇ P W^{1/2} ∇C_Σ when scaled.
-        let cost = self.constraint_gradient(model, grasp, &ws.kinematics, &st.grasp, &mut ws.grad);
+        let cost = self.constraint_gradient(
+            model,
+            grasp,
+            &ws.kinematics,
+            &st.grasp,
+            &ws.object_targets,
+            &mut ws.grad,
+        );
         let u = ws.u.as_mut_slice().iter_mut();
         for ((u, w), g) in u.zip(ws.w_sqrt.as_slice()).zip(ws.grad.as_slice()) {
             *u = w * g;
@@ -696,6 +724,7 @@ impl Planner {
         grasp: &Grasp,
         kinematics: &GraspKinematics,
         state: &GraspState,
+        object_targets: &[f64],
         grad: &mut DVector<f64>,
     ) -> f64 {
         let ctx = TaskContext {
@@ -703,6 +732,7 @@ impl Planner {
             grasp,
             state,
             kinematics,
+            object_targets,
         };
         grad.as_mut_slice().fill(0.0);
         let mut cost = 0.0;
@@ -753,6 +783,7 @@ impl Planner {
             grasp,
             state: &ws.predicted,
             kinematics: &ws.prediction,
+            object_targets: &ws.object_targets,
         };
         Ok(self
             .constraints

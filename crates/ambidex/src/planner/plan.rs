@@ -244,6 +244,7 @@ impl PlanRow {
             grasp,
             state: &at.grasp,
             kinematics: &ws.kinematics,
+            object_targets: &ws.object_targets,
         };
         for k in &planner.constraints {
             put(k.cost(&ctx));

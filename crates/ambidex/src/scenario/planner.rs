@@ -15,8 +15,23 @@ use crate::planner::{
 };
 use crate::spatial::wrap_angle;
 
-/// How far (rad) an object trajectory's XYZ Euler pitch must keep from ±π/2.
+/// How far (rad) an object pose's XYZ Euler pitch must keep from ±π/2.
 const GIMBAL_MARGIN: f64 = 0.05;
+
+/// In the spatial motion space, the pose coordinates `x` (of the pose in `field`) keep their XYZ
+/// Euler pitch [`GIMBAL_MARGIN`] from ±π/2, where the rate map Γ of (26) is singular.
+fn check_pitch(c: &Check, space: MotionSpace, field: &str, x: &[f64]) -> Result<(), ScenarioError> {
+    if space == MotionSpace::Spatial && x[4].abs() > std::f64::consts::FRAC_PI_2 - GIMBAL_MARGIN {
+        return Err(c.invalid(
+            format!("{field}.rpy"),
+            format!("a rotation with XYZ Euler pitch {}", number(x[4])),
+            format!(
+                "a rotation whose XYZ Euler pitch keeps {GIMBAL_MARGIN} rad from ±π/2, where the pose coordinates of (26) are singular"
+            ),
+        ));
+    }
+    Ok(())
+}
 
 impl Scenario {
     /// [`Self::planner`] for a task of `duration` s instead of `planner.duration` (checked: a
@@ -143,10 +158,10 @@ impl Scenario {
     }
 
     /// The desired object motion of `object.trajectory` (held at `object.pose` without one).
-    /// Each goal coordinate is taken within π of the start's (an angle turns the short way
-    /// about its own axis); the XYZ Euler angles of (26) must keep away from the pitch ±π/2 where
-    /// their rate map is singular, at the start and the goal (the pitch moves linearly between
-    /// them). In the planar motion space the goal must stay in the plane (same z, roll and
+    /// Each goal coordinate is taken within π of the start's (each Euler angle turns the short
+    /// way; near the pitch ±π/2 that is not the shortest rotation); the XYZ Euler angles of (26)
+    /// must keep away from the pitch ±π/2 where their rate map is singular, for the object's
+    /// pose (held or at the start) and the goal (the pitch moves linearly between them). In the planar motion space the goal must stay in the plane (same z, roll and
     /// pitch), since the planar pose coordinates (x, y, ψ) could not follow anything else. A
     /// finger detached from the object (its stand-off done) keeps the pose of that instant, so
     /// no detachment may fall inside the motion. A run shorter than the motion (`--duration`)
@@ -157,6 +172,9 @@ impl Scenario {
         duration: f64,
     ) -> Result<ObjectTrajectory, ScenarioError> {
         let space = self.grasp.motion_space;
+        let mut start = vec![0.0; space.dim()];
+        space.pose_coordinates(&self.object_pose, &mut start);
+        check_pitch(c, space, "object.pose", &start)?;
         let Some(TrajectorySection::MinimumJerk {
             goal,
             start_time,
@@ -217,23 +235,9 @@ impl Scenario {
                 ));
             }
         }
-        let mut start = vec![0.0; space.dim()];
         let mut end = vec![0.0; space.dim()];
-        space.pose_coordinates(&self.object_pose, &mut start);
         space.pose_coordinates(&goal_pose, &mut end);
-        if space == MotionSpace::Spatial {
-            for (name, x) in [("object.pose", &start), ("object.trajectory.goal", &end)] {
-                if x[4].abs() > std::f64::consts::FRAC_PI_2 - GIMBAL_MARGIN {
-                    return Err(c.invalid(
-                        format!("{name}.rpy"),
-                        format!("a rotation with XYZ Euler pitch {}", number(x[4])),
-                        format!(
-                            "a rotation whose XYZ Euler pitch keeps {GIMBAL_MARGIN} rad from ±π/2, where the pose coordinates of (26) are singular"
-                        ),
-                    ));
-                }
-            }
-        }
+        check_pitch(c, space, "object.trajectory.goal", &end)?;
         let mut delta = vec![0.0; space.dim()];
         space.pose_error(&end, &start, &mut delta);
         let goal = start.iter().zip(&delta).map(|(s, d)| s + d).collect();
@@ -536,7 +540,9 @@ impl Scenario {
                 c.positive(format!("{field}.weight"), *weight)?;
                 let points = match points.as_str() {
                     "tips" => FingerPoints::TipFrames,
-                    "on_object" => FingerPoints::OnObject(self.object_pose),
+                    "on_object" => {
+                        FingerPoints::on_object(self.grasp.motion_space, self.object_pose)
+                    }
                     other => {
                         return Err(c.invalid(
                             format!("{field}.points"),

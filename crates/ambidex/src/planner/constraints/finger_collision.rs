@@ -1,6 +1,8 @@
 use nalgebra::{DVector, Matrix3x2, Point3, Vector2, Vector3};
 
 use super::Constraint;
+use crate::kinematics::MotionSpace;
+use crate::planner::desired_placement;
 use crate::planner::tasks::TaskContext;
 use crate::spatial::Placement;
 
@@ -9,12 +11,33 @@ use crate::spatial::Placement;
 pub enum FingerPoints {
     /// The finger frame origins o_{f_i} from the robot's forward kinematics: functions of q.
     TipFrames,
-    /// The finger frame origins as the contact variables place them on the object at this pose
-    /// (the desired pose, held in the case study): `T_o (c°(ξ_i) + (l_i − Δl_i) n̂°(ξ_i))`, equal
-    /// to o_{f_i} wherever the main task holds, but functions of the chart coordinates ξ: the
-    /// cost then pulls on the sliding contacts, so the supervisor's metric (35) sees which
-    /// sliding task drives fingers together.
-    OnObject(Placement),
+    /// The finger frame origins as the contact variables place them on the object at its desired
+    /// pose: `T_od,i (c°(ξ_i) + (l_i − Δl_i) n̂°(ξ_i))`, equal to o_{f_i} wherever the main task
+    /// holds, but functions of the chart coordinates ξ: the cost then pulls on the sliding
+    /// contacts, so the supervisor's metric (35) sees which sliding task drives fingers together.
+    /// T_od,i is finger i's main-task target ([`TaskContext::object_targets`]: the object's
+    /// x_od(t), or a detached finger's own), `initial` where the context has none.
+    OnObject {
+        /// The object's initial pose (the desired one while it is held, as in the case study).
+        initial: Placement,
+        /// Its pose coordinates in the motion space (the first dim entries).
+        coordinates: [f64; 6],
+        /// The motion space.
+        space: MotionSpace,
+    },
+}
+
+impl FingerPoints {
+    /// [`FingerPoints::OnObject`] for an object starting at `initial`.
+    pub fn on_object(space: MotionSpace, initial: Placement) -> Self {
+        let mut coordinates = [0.0; 6];
+        space.pose_coordinates(&initial, &mut coordinates[..space.dim()]);
+        FingerPoints::OnObject {
+            initial,
+            coordinates,
+            space,
+        }
+    }
 }
 
 /// A finger's point and, for [`FingerPoints::OnObject`], its derivative with respect to ξ_i.
@@ -81,7 +104,17 @@ impl FingerCollision {
     fn point(&self, ctx: &TaskContext, i: usize) -> FingerPoint {
         match &self.points {
             FingerPoints::TipFrames => (ctx.kinematics.fingers[i].finger_position, None),
-            FingerPoints::OnObject(object) => {
+            FingerPoints::OnObject {
+                initial,
+                coordinates,
+                space,
+            } => {
+                let d = space.dim();
+                // Finger i's T_od: the initial pose unless its target has moved from it.
+                let object = match ctx.object_targets.get(d * i..d * (i + 1)) {
+                    Some(x) if x != &coordinates[..d] => desired_placement(*space, x, initial),
+                    _ => *initial,
+                };
                 let f = &ctx.grasp.fingers[i];
                 let Some(chart) = ctx.grasp.object.chart(f.chart) else {
                     return (ctx.kinematics.fingers[i].finger_position, None);

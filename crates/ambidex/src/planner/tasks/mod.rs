@@ -26,6 +26,10 @@ pub struct TaskContext<'a> {
     pub state: &'a GraspState,
     /// The grasp kinematics at `state`.
     pub kinematics: &'a GraspKinematics,
+    /// Each finger's desired object pose coordinates x_od of the main task (26) at this step
+    /// (fingers × dim; a detached finger's own): where points placed on the object are. Empty:
+    /// the object held at its initial pose.
+    pub object_targets: &'a [f64],
 }
 
 /// A secondary task σ_t(q̃) of (28).
