@@ -30,6 +30,24 @@ DISABLED = (mujoco.mjtDisableBit.mjDSBL_CONTACT | mujoco.mjtDisableBit.mjDSBL_CO
             | mujoco.mjtDisableBit.mjDSBL_SPRING | mujoco.mjtDisableBit.mjDSBL_DAMPER)
 
 
+def timed(m, d, reset, steps: int, runs: int):
+    """The sorted wall times (s) of `runs` runs of `steps` steps from `reset()`, after one
+    untimed run; None (with a message) if the state is not finite at the end."""
+
+    def one() -> float:
+        reset()
+        t0 = time.perf_counter()
+        mujoco.mj_step(m, d, nstep=steps)
+        return time.perf_counter() - t0
+
+    one()
+    times = sorted(one() for _ in range(runs))
+    if not all(math.isfinite(x) for x in d.qpos):
+        print("mujoco_bench: the state is not finite after the run", file=sys.stderr)
+        return None
+    return times
+
+
 def robot(path: str, runs: int) -> int:
     m = mujoco.MjModel.from_xml_path(path)
     d = mujoco.MjData(m)
@@ -38,16 +56,8 @@ def robot(path: str, runs: int) -> int:
     m.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
     m.opt.gravity[:] = [0.0, 0.0, -9.81]
 
-    def one() -> float:
-        mujoco.mj_resetData(m, d)
-        t0 = time.perf_counter()
-        mujoco.mj_step(m, d, nstep=ROBOT_STEPS)
-        return time.perf_counter() - t0
-
-    one()
-    times = sorted(one() for _ in range(runs))
-    if not all(math.isfinite(x) for x in d.qpos):
-        print("mujoco_bench: the state is not finite after the run", file=sys.stderr)
+    times = timed(m, d, lambda: mujoco.mj_resetData(m, d), ROBOT_STEPS, runs)
+    if times is None:
         return 1
     print(f"version mujoco {mujoco.__version__} timestep {m.opt.timestep} nq {m.nq}")
     print(f"check model_time {d.time:.4f} q0 {d.qpos[0]:.6f}")
@@ -76,16 +86,8 @@ def main() -> int:
         print(f"mujoco_bench: {path}: no keyframe to start from", file=sys.stderr)
         return 1
 
-    def one() -> float:
-        mujoco.mj_resetDataKeyframe(m, d, 0)
-        t0 = time.perf_counter()
-        mujoco.mj_step(m, d, nstep=STEPS)
-        return time.perf_counter() - t0
-
-    one()
-    times = sorted(one() for _ in range(runs))
-    if not all(math.isfinite(x) for x in d.qpos):
-        print("mujoco_bench: the state is not finite after the run", file=sys.stderr)
+    times = timed(m, d, lambda: mujoco.mj_resetDataKeyframe(m, d, 0), STEPS, runs)
+    if times is None:
         return 1
     print(f"version mujoco {mujoco.__version__} timestep {m.opt.timestep} nq {m.nq}")
     print(

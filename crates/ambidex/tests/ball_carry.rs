@@ -190,8 +190,15 @@ fn theorem_1_conditions_hold_in_3d_on_the_position_rows() {
         .all(|f| f.bounds.lambda_max.0.is_infinite()));
 }
 
-/// The controller's torques at the carry's initial grasp, at rest, with the planned q_d = q + δ.
-fn torques_for(s: &Scenario, delta: &DVector<f64>) -> (DVector<f64>, usize) {
+/// `steps` steps of the controller at the carry's initial grasp, at rest, with the planned
+/// q_d = q + δ and q̇_d = `v_d`: the last torques, the first finger's pose rows and the number
+/// of allocations the steps made.
+fn control_steps(
+    s: &Scenario,
+    delta: &DVector<f64>,
+    v_d: &DVector<f64>,
+    steps: usize,
+) -> (DVector<f64>, usize, usize) {
     let controller = s.controller().unwrap();
     let world = s.world().unwrap();
     let mut data = SimData::new(&world);
@@ -202,21 +209,31 @@ fn torques_for(s: &Scenario, delta: &DVector<f64>) -> (DVector<f64>, usize) {
     let mut cs = controller.initial_state();
     let mut tau = DVector::zeros(s.model.nq());
     let q_d = &data.sensors.q + delta;
-    let v_d = DVector::zeros(s.model.nq());
-    let refs = Reference {
-        q: &q_d,
-        v: &v_d,
-        forces: None,
-    };
-    let measured = Measurement {
-        q: &data.sensors.q,
-        v: &data.sensors.v,
-        tips: &tips,
-    };
-    controller
-        .step(&s.model, &mut ws, &mut cs, &refs, &measured, &mut tau)
-        .unwrap();
-    (tau, ws.fingers[0].dim)
+    let allocations = common::allocations_in(|| {
+        for _ in 0..steps {
+            let refs = Reference {
+                q: &q_d,
+                v: v_d,
+                forces: None,
+            };
+            let measured = Measurement {
+                q: &data.sensors.q,
+                v: &data.sensors.v,
+                tips: &tips,
+            };
+            controller
+                .step(&s.model, &mut ws, &mut cs, &refs, &measured, &mut tau)
+                .unwrap();
+        }
+    });
+    (tau, ws.fingers[0].dim, allocations)
+}
+
+/// The controller's torques at the carry's initial grasp, at rest, with q_d = q + δ, and the
+/// first finger's pose rows.
+fn torques_for(s: &Scenario, delta: &DVector<f64>) -> (DVector<f64>, usize) {
+    let (tau, dim, _) = control_steps(s, delta, &DVector::zeros(s.model.nq()), 1);
+    (tau, dim)
 }
 
 /// A motion of the index finger's own four joints (not the wrist, which carries every finger)
@@ -320,34 +337,14 @@ fn a_bad_pose_selection_or_posture_gain_is_refused_with_the_field_and_the_fix() 
 #[test]
 fn a_3d_control_step_on_the_position_rows_with_the_posture_pd_allocates_nothing() {
     let s = carry();
-    let controller = s.controller().unwrap();
-    let world = s.world().unwrap();
-    let mut data = SimData::new(&world);
-    let mut state = SimState::at_rest(&world, &s.initial_state.q, &s.object_pose);
-    forward(&world, &mut data, &mut state).unwrap();
-    let tips: Vec<TipForce> = data.sensors.contacts.iter().map(TipForce::from).collect();
-    let mut ws = controller.workspace(&s.model);
-    let mut cs = controller.initial_state();
-    let mut tau = DVector::zeros(s.model.nq());
-    let q_d = s.initial_state.q.add_scalar(1e-3);
-    let v_d = DVector::from_element(s.model.nq(), 0.01);
-    let n = common::allocations_in(|| {
-        for _ in 0..100 {
-            let refs = Reference {
-                q: &q_d,
-                v: &v_d,
-                forces: None,
-            };
-            let measured = Measurement {
-                q: &data.sensors.q,
-                v: &data.sensors.v,
-                tips: &tips,
-            };
-            controller
-                .step(&s.model, &mut ws, &mut cs, &refs, &measured, &mut tau)
-                .unwrap();
-        }
-    });
+    let nq = s.model.nq();
+    let (_, dim, n) = control_steps(
+        s,
+        &DVector::from_element(nq, 1e-3),
+        &DVector::from_element(nq, 0.01),
+        100,
+    );
+    assert_eq!(dim, 3);
     assert_eq!(n, 0, "{n} allocations in 100 control steps");
 }
 
