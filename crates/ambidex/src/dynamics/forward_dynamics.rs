@@ -9,6 +9,23 @@ use super::rnea::{newton_euler, Output};
 use super::{DynamicsData, DynamicsError};
 use crate::model::Model;
 
+/// M(q) (CRBA) into `data.mass_matrix` and b(q, q̇) = C(q, q̇) q̇ + g(q) (RNEA with q̈ = 0) into
+/// `data.bias`, on one pass of the placements: what [`forward_dynamics`] needs before it
+/// factorizes M, for a caller with its own factorization (the simulator's). Allocates nothing.
+pub fn mass_matrix_and_bias(
+    model: &Model,
+    data: &mut DynamicsData,
+    q: &DVector<f64>,
+    v: &DVector<f64>,
+    gravity: &Vector3<f64>,
+) -> Result<(), DynamicsError> {
+    model.check_len("v", v.len())?;
+    update_placements(model, data, q)?;
+    mass_matrix_stage(model, data);
+    newton_euler(data, Some(v), None, gravity, Output::Bias);
+    Ok(())
+}
+
 /// `q̈ = M(q)⁻¹ (τ − b(q, q̇))` for joint efforts `tau` (N m or N) and the gravity vector
 /// `gravity` (m/s², in Σ_b). Writes `data.ddq`, and on the way `data.mass_matrix` (CRBA),
 /// `data.bias` (RNEA with q̈ = 0) and `data.mass_matrix_factor` (the tree-sparse `Lᵀ D L`
@@ -25,11 +42,8 @@ pub fn forward_dynamics(
     tau: &DVector<f64>,
     gravity: &Vector3<f64>,
 ) -> Result<(), DynamicsError> {
-    model.check_len("v", v.len())?;
     model.check_len("tau", tau.len())?;
-    update_placements(model, data, q)?;
-    mass_matrix_stage(model, data);
-    newton_euler(data, Some(v), None, gravity, Output::Bias);
+    mass_matrix_and_bias(model, data, q, v, gravity)?;
     data.mass_matrix_factor
         .as_mut_slice()
         .copy_from_slice(data.mass_matrix.as_slice());

@@ -26,7 +26,7 @@ pub use coriolis::coriolis_matrix;
 pub use crba::crba;
 pub use data::DynamicsData;
 pub use error::DynamicsError;
-pub use forward_dynamics::forward_dynamics;
+pub use forward_dynamics::{forward_dynamics, mass_matrix_and_bias};
 pub use operational_space::{
     operational_space_inertia, OperationalSpaceInertia, DAMPING_RATIO, SINGULAR_RATIO,
 };

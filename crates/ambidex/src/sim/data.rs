@@ -55,8 +55,6 @@ pub struct SimData {
     pub(crate) q: DVector<f64>,
     /// q̇ of a stage.
     pub(crate) v: DVector<f64>,
-    /// A zero torque (n), the input of the free evaluation.
-    pub(crate) zero: DVector<f64>,
     /// Scratch for M⁻¹ τ (n).
     pub(crate) scratch: DVector<f64>,
 
@@ -100,7 +98,6 @@ impl SimData {
             k: std::array::from_fn(|_| DVector::zeros(m)),
             q: DVector::zeros(n),
             v: DVector::zeros(n),
-            zero: DVector::zeros(n),
             scratch: DVector::zeros(n),
             cached_rhs: DVector::zeros(n),
             cached_factor: DMatrix::zeros(n, n),

@@ -1,5 +1,5 @@
 //! The robot's stages: the position and velocity of each finger point, M(q) and b(q, q̇) (from
-//! [`crate::dynamics::forward_dynamics`], or from [`super::planar_tree`] when every joint turns
+//! [`crate::dynamics::mass_matrix_and_bias`], or from [`super::planar_tree`] when every joint turns
 //! about ±ẑ), the joint torques of the contact forces, and the tree-sparse factor of M that turns
 //! `τ + τ_c − b` into q̈.
 
@@ -9,7 +9,7 @@ use super::contact::ContactState;
 use super::planar_tree::{PlanarData, PlanarTree};
 use super::world::{EndStops, TipMount, World};
 use super::SimData;
-use crate::dynamics::{forward_dynamics, DynamicsData, DynamicsError, Force};
+use crate::dynamics::{mass_matrix_and_bias, DynamicsData, DynamicsError, Force};
 
 /// Which implementation of the robot's dynamics the simulator uses (the same M and b).
 #[derive(Debug, Clone, PartialEq)]
@@ -52,14 +52,7 @@ pub(crate) fn robot_stage(
 ) -> Result<(), DynamicsError> {
     match &world.engine {
         Engine::General => {
-            forward_dynamics(
-                &world.model,
-                &mut data.dynamics,
-                q,
-                v,
-                &data.zero,
-                &world.gravity,
-            )?;
+            mass_matrix_and_bias(&world.model, &mut data.dynamics, q, v, &world.gravity)?;
             factor_mass_matrix(world, &data.dynamics.mass_matrix, &mut data.factor)
         }
         Engine::Planar(tree) => {
@@ -240,8 +233,14 @@ mod tests {
             let q = DVector::from_fn(n, |i, _| 0.3 * (i as f64 + 1.0).sin());
             let v = DVector::from_fn(n, |i, _| 0.2 * (i as f64).cos());
             let zero = DVector::zeros(n);
-            if let Err(e) = forward_dynamics(&world.model, &mut data, &q, &v, &zero, &world.gravity)
-            {
+            if let Err(e) = crate::dynamics::forward_dynamics(
+                &world.model,
+                &mut data,
+                &q,
+                &v,
+                &zero,
+                &world.gravity,
+            ) {
                 panic!("{e}");
             }
             let mut factor = DMatrix::zeros(n, n);
