@@ -344,6 +344,7 @@ pub fn run_claims(record: &ClosedLoopRecord, settings: &ClaimSettings) -> Vec<Cl
     claims.extend(closed_loop_claims(
         &record.series,
         record.contact_breaks.len(),
+        record.saturated_steps,
         settings,
     ));
     if let Some(passing) = &settings.passing {
@@ -500,6 +501,7 @@ fn force_error_claim(
 pub fn closed_loop_claims(
     series: &TimeSeries,
     contact_breaks: usize,
+    saturated_steps: usize,
     settings: &ClaimSettings,
 ) -> Vec<Claim> {
     let c = Columns(series);
@@ -553,7 +555,7 @@ pub fn closed_loop_claims(
             p < 5e-3 && a < 0.05 && dp <= 0.1 * p.max(1e-9) && da <= 0.1 * a.max(1e-9),
         ));
     }
-    out.extend(torque_claim(&c, &settings.joints));
+    out.extend(torque_claim(&c, &settings.joints, saturated_steps));
     if let Some((range, measured, within)) = joint_range_check(&c, "q_sim", &settings.joints) {
         out.push(claim(
             "no violation",
@@ -567,8 +569,23 @@ pub fn closed_loop_claims(
 
 /// Fig. 9: the applied torques within the actuators' efforts: one effort shared by every joint
 /// (the case study's AX-12 servos, 1.5 N m) on max |τ|, otherwise each joint against its own
-/// (joints without a finite effort are not checked).
-fn torque_claim(c: &Columns, joints: &[JointLimits]) -> Option<Claim> {
+/// (joints without a finite effort are not checked). The applied torques cannot exceed a
+/// controller's torque limit, so a command the limit clipped (`saturated_steps` control steps)
+/// fails the claim too.
+fn torque_claim(c: &Columns, joints: &[JointLimits], saturated_steps: usize) -> Option<Claim> {
+    let mut claim = efforts_claim(c, joints)?;
+    if saturated_steps > 0 {
+        claim.measured = format!(
+            "{}; the torque limit clipped the command in {saturated_steps} control steps",
+            claim.measured
+        );
+        claim.pass = false;
+    }
+    Some(claim)
+}
+
+/// The applied torques `tau_j` against the joints' efforts, for [`torque_claim`].
+fn efforts_claim(c: &Columns, joints: &[JointLimits]) -> Option<Claim> {
     let taus: Vec<f64> = (1..=joints.len())
         .map_while(|j| c.abs_max(&format!("tau_{j}")))
         .collect();

@@ -11,9 +11,42 @@ use ambidex::sim::closed_loop::{self, ClosedLoopOptions};
 fn every_closed_loop_claim_holds_on_the_case_study() {
     let s = Scenario::paper().unwrap();
     let r = closed_loop::run(&s, &ClosedLoopOptions::default()).unwrap();
-    let claims = closed_loop_claims(&r.series, r.contact_breaks.len(), &ClaimSettings::paper());
+    let claims = closed_loop_claims(
+        &r.series,
+        r.contact_breaks.len(),
+        r.saturated_steps,
+        &ClaimSettings::paper(),
+    );
     assert_eq!(claims.len(), 5, "{claims:#?}");
     for c in &claims {
         assert!(c.pass, "{c:?}");
     }
+}
+
+#[test]
+fn a_clipped_torque_command_fails_fig_9_although_the_applied_torques_stay_within_the_limit() {
+    // At 0.3 N m the limit clips the case study's commands (they reach 0.56 N m): the applied
+    // torques never pass 1.5 N m, the claim's bound, but the controller did not get its way.
+    let o = [ambidex::scenario::FieldOverride {
+        path: "controller.torque_limit".into(),
+        value: "0.3".into(),
+    }];
+    let s = Scenario::paper_with(&o).unwrap();
+    let r = closed_loop::run(
+        &s,
+        &ClosedLoopOptions {
+            duration: Some(0.5),
+            ..ClosedLoopOptions::default()
+        },
+    )
+    .unwrap();
+    assert!(r.saturated_steps > 0);
+    let claims = closed_loop_claims(
+        &r.series,
+        r.contact_breaks.len(),
+        r.saturated_steps,
+        &ClaimSettings::paper(),
+    );
+    let fig9 = claims.iter().find(|c| c.figure == "Fig. 9").unwrap();
+    assert!(!fig9.pass && fig9.measured.contains("clipped"), "{fig9:?}");
 }
