@@ -162,7 +162,9 @@ def main():
         print("- MuJoCo: one `mj_step(m, d, nstep=20000)` from the `grip` keyframe (position "
               "actuators held at their keyframe targets); ambidex's sim/rk4_step is one step "
               "under held torques, ×20000; closed_loop/case_study adds the planner, the "
-              "controller and recording over the same 20000 steps.")
+              "controller and recording over the same 20000 steps. mujoco/rk4_robot_step: "
+              "arm_hand.urdf alone, one RK4 step (contacts and constraints off), the median "
+              "over runs of 1000 steps; ambidex's sim/rk4_step_robot_arm_hand is the same.")
     if missing:
         print()
         print("Missing: " + ", ".join(missing), file=sys.stderr)

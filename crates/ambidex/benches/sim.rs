@@ -68,6 +68,7 @@ fn bench_robot_alone(c: &mut Criterion) {
             n += 1;
             if n % 1000 == 0 {
                 state.clone_from(&start);
+                let _ = forward(&world, &mut data, &mut state);
             }
             let _ = step(&world, &mut data, black_box(&mut state), &tau);
         })

@@ -103,7 +103,7 @@ pub struct Planner {
     pub hazards: HazardPolicy,
 }
 
-/// The planner's state: time, q̃_d and the stack.
+/// The planner's state: time, q̃_d, the stack and the poses detached fingers keep.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlannerState {
     /// Time (s).
@@ -235,6 +235,8 @@ pub struct PlannerWorkspace {
     /// Each finger's main-task x_od at this step (fingers × dim): the object's, or a detached
     /// finger's own (for the finger points of the collision cost (77)).
     pub object_targets: Vec<f64>,
+    /// The same one planner period ahead, for the supervisor's prediction (32), (36).
+    predicted_targets: Vec<f64>,
     /// Per task: σ, J (dim × n), the W-scaled J by rows, `(J W^{-1/2})ᵀ` (n × dim: row k of
     /// the scaled J is column k, contiguous), e = σ_d − σ.
     pub sigma: Vec<DVector<f64>>,
@@ -265,6 +267,14 @@ pub struct PlannerWorkspace {
     /// Scratch: the Gram matrix of the damped main task (m × m) and a solve vector (max(m, dim)).
     main_gram: DMatrix<f64>,
     solve: DVector<f64>,
+}
+
+/// Every finger's x_od(0) (fingers × dim), the targets before the first step.
+fn held_targets(grasp: &Grasp, planner: &Planner) -> Vec<f64> {
+    let d = grasp.motion_space.dim();
+    let (mut x, mut x_dot) = (vec![0.0; d], vec![0.0; d]);
+    planner.trajectory.sample(0.0, &mut x, &mut x_dot);
+    x.repeat(grasp.fingers.len())
 }
 
 impl PlannerWorkspace {
@@ -298,7 +308,8 @@ impl PlannerWorkspace {
             e_o: DVector::zeros(m),
             x_od: vec![0.0; grasp.motion_space.dim()],
             x_od_dot: vec![0.0; grasp.motion_space.dim()],
-            object_targets: vec![0.0; grasp.fingers.len() * grasp.motion_space.dim()],
+            object_targets: held_targets(grasp, planner),
+            predicted_targets: held_targets(grasp, planner),
             sigma: dims.iter().map(|d| DVector::zeros(*d)).collect(),
             jac: dims.iter().map(|d| DMatrix::zeros(*d, n)).collect(),
             jac_scaled: dims.iter().map(|d| DMatrix::zeros(n, *d)).collect(),
@@ -533,6 +544,16 @@ impl Planner {
                     .map(|c| ws.kinematics.grasp_transpose[(d * i + r, d * i + c)] * v[c])
                     .sum::<f64>()
                     - j_delta_l[row] * pad_rate;
+            }
+        }
+        // One period ahead: the object's x_od(t + T), a detached finger's kept pose.
+        self.trajectory
+            .sample(t + self.period, &mut ws.x_od, &mut ws.x_od_dot);
+        for i in 0..grasp.fingers.len() {
+            let target = &mut ws.predicted_targets[d * i..d * (i + 1)];
+            match &st.detached[i] {
+                Some(kept) => target.copy_from_slice(&kept[..d]),
+                None => target.copy_from_slice(&ws.x_od),
             }
         }
     }
@@ -783,7 +804,7 @@ impl Planner {
             grasp,
             state: &ws.predicted,
             kinematics: &ws.prediction,
-            object_targets: &ws.object_targets,
+            object_targets: &ws.predicted_targets,
         };
         Ok(self
             .constraints

@@ -10,7 +10,7 @@
 //! [`SimEvent`]s in [`SimData::events`], never errors.
 //!
 //! Per evaluation of the dynamics: the robot's positions, twists, M(q) and b(q, q̇) (from
-//! [`crate::dynamics::forward_dynamics`], or [`planar_tree`] when every joint turns about ±ẑ —
+//! [`crate::dynamics::mass_matrix_and_bias`], or [`planar_tree`] when every joint turns about ±ẑ —
 //! the same numbers, a quarter of the work), the pads' forces, the object's Newton-Euler
 //! equations, then `q̈ = M⁻¹ (τ + τ_c − b)` by a tree-sparse factorization of M. The
 //! torque-independent part at the end of a step is what the sensors read and what the next
