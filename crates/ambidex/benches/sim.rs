@@ -54,23 +54,29 @@ fn bench_robot_alone(c: &mut Criterion) {
         Err(e) => panic!("{e}"),
     };
     let nq = world.model.nq();
-    let mut data = SimData::new(&world);
     let start = SimState::at_rest(&world, &DVector::zeros(nq), &Placement::identity());
+    let tau = DVector::zeros(nq);
+    rk4_bench(c, "rk4_step_robot_arm_hand", &world, &start, &tau);
+}
+
+/// `sim/{name}`: one RK4 step of `world` under the held torques `tau`, from `start`, restarted
+/// every 1000 steps so the state stays near it.
+fn rk4_bench(c: &mut Criterion, name: &str, world: &World, start: &SimState, tau: &DVector<f64>) {
+    let mut data = SimData::new(world);
     let mut state = start.clone();
-    if let Err(e) = forward(&world, &mut data, &mut state) {
+    if let Err(e) = forward(world, &mut data, &mut state) {
         panic!("{e}");
     }
-    let tau = DVector::zeros(nq);
     let mut group = c.benchmark_group("sim");
     let mut n = 0;
-    group.bench_function("rk4_step_robot_arm_hand", |b| {
+    group.bench_function(name, |b| {
         b.iter(|| {
             n += 1;
             if n % 1000 == 0 {
-                state.clone_from(&start);
-                let _ = forward(&world, &mut data, &mut state);
+                state.clone_from(start);
+                let _ = forward(world, &mut data, &mut state);
             }
-            let _ = step(&world, &mut data, black_box(&mut state), &tau);
+            let _ = step(world, &mut data, black_box(&mut state), tau);
         })
     });
     group.finish();
@@ -117,19 +123,7 @@ fn bench_scenario(c: &mut Criterion, s: &Scenario, names: [&str; 3]) {
     if let Err(e) = controller.step(&s.model, &mut ws, &mut cs, &reference, &measured, &mut tau) {
         panic!("{e}");
     }
-    let mut group = c.benchmark_group("sim");
-    let mut n = 0;
-    group.bench_function(names[0], |b| {
-        b.iter(|| {
-            n += 1;
-            if n % 1000 == 0 {
-                state.clone_from(&start);
-                let _ = forward(&world, &mut data, &mut state);
-            }
-            let _ = step(&world, &mut data, black_box(&mut state), &tau);
-        })
-    });
-    group.finish();
+    rk4_bench(c, names[0], &world, &start, &tau);
 
     // control: the whole controller at the initial grasp.
     let mut group = c.benchmark_group("control");

@@ -4,8 +4,7 @@ use nalgebra::{DVector, Vector3};
 
 use super::crba::mass_matrix_stage;
 use super::ltdl;
-use super::placements::update_placements;
-use super::rnea::{newton_euler, Output};
+use super::rnea::bias;
 use super::{DynamicsData, DynamicsError};
 use crate::model::Model;
 
@@ -19,10 +18,8 @@ pub fn mass_matrix_and_bias(
     v: &DVector<f64>,
     gravity: &Vector3<f64>,
 ) -> Result<(), DynamicsError> {
-    model.check_len("v", v.len())?;
-    update_placements(model, data, q)?;
+    bias(model, data, q, v, gravity)?;
     mass_matrix_stage(model, data);
-    newton_euler(data, Some(v), None, gravity, Output::Bias);
     Ok(())
 }
 
