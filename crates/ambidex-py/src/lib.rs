@@ -1,10 +1,10 @@
 //! Python bindings of ambidex (PyO3, built with maturin; see `crates/ambidex-py/README.md`).
 //!
-//! - [`Scenario`]: a scenario file (or the built-in case study), its planner-only run
-//!   (`plan`) and its closed-loop run (`run`), each returning a [`Run`].
-//! - [`Run`]: the recorded time histories by column name (the README's columns), the stack
+//! - `Scenario`: a scenario file (or the built-in case study), its planner-only run
+//!   (`plan`) and its closed-loop run (`run`), each returning a `Run`.
+//! - `Run`: the recorded time histories by column name (the README's columns), the stack
 //!   changes, the case study's claims, the contact breaks and the wall time.
-//! - [`Model`]: a robot (from a URDF, or a scenario's) and its forward kinematics, frame
+//! - `Model`: a robot (from a URDF, or a scenario's) and its forward kinematics, frame
 //!   Jacobians, mass matrix, inverse dynamics, bias and gravity torques, joints in URDF file
 //!   order as `ambidex fk` and `ambidex dynamics` give them.
 //!

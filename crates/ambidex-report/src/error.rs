@@ -16,7 +16,7 @@ pub enum ReportError {
     /// A time-history CSV is malformed.
     #[error("{file}, line {line}: {message}; hint: the file should be a `timeseries.csv` written by `ambidex run`")]
     Csv {
-        /// The file (or "<text>").
+        /// The file (or `"<text>"`).
         file: String,
         /// 1-based line number.
         line: usize,
@@ -28,7 +28,7 @@ pub enum ReportError {
         "{file}: {message}; hint: the file should be a `summary.json` written by `ambidex run`"
     )]
     Summary {
-        /// The file (or "<text>").
+        /// The file (or `"<text>"`).
         file: String,
         /// What is wrong.
         message: String,

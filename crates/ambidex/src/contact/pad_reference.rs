@@ -133,7 +133,7 @@ impl PadReference {
     }
 
     /// Whether losing the contact at `t` is the planned release: the finger is letting go and
-    /// its f_d(t) has fallen to at most [`RELEASED_FRACTION`] of the force it let go from. A
+    /// its f_d(t) has fallen to at most `RELEASED_FRACTION` (10 %) of the force it let go from. A
     /// loss earlier in the unloading, with the pad still meant to press, is a contact break.
     pub fn released_at(&self, t: f64) -> bool {
         self.release_time().is_some_and(|release| {

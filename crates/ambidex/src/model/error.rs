@@ -38,7 +38,7 @@ pub enum ModelError {
     /// The URDF could not be parsed or read.
     #[error("{file}: cannot read URDF: {message}")]
     Urdf {
-        /// The file (or "<string>").
+        /// The file (or `"<string>"`).
         file: String,
         /// The parser's message.
         message: String,
@@ -46,7 +46,7 @@ pub enum ModelError {
     /// A value in a URDF file is out of range or not finite.
     #[error("{file}: {element}: {attribute} is invalid: expected {expected}")]
     BadUrdfValue {
-        /// The file (or "<string>").
+        /// The file (or `"<string>"`).
         file: String,
         /// The element and its name, e.g. "joint 'j1'" or "link 'l1'".
         element: String,

@@ -19,7 +19,7 @@ pub struct PlanRecord {
     /// Every removal and insertion.
     pub events: Vec<StackEvent>,
     /// The hazards met (singular steps, planned joints past their limits), each logged under
-    /// the planner's [`HazardPolicy`] "continue".
+    /// the planner's [`crate::hazards::HazardPolicy`] "continue".
     pub hazards: HazardLog,
     /// The planned q̃_d at every planner sample (n_tilde each), for the controller.
     pub q_tilde: Vec<DVector<f64>>,

@@ -1,5 +1,6 @@
 //! The scenario file format (TOML), as serde structures. Every table rejects unknown fields;
-//! values are range-checked by [`super::validate`]. The README documents each field.
+//! values are range-checked when the scenario is built ([`super::Scenario`]). The README documents
+//! each field.
 
 use std::collections::BTreeMap;
 
