@@ -20,22 +20,20 @@ pub enum FingerPoints {
     OnObject {
         /// The object's initial pose (the desired one while it is held, as in the case study).
         initial: Placement,
-        /// Its pose coordinates in the motion space (the first dim entries).
+        /// Its pose coordinates in the grasp's motion space (the first dim entries).
         coordinates: [f64; 6],
-        /// The motion space.
-        space: MotionSpace,
     },
 }
 
 impl FingerPoints {
-    /// [`FingerPoints::OnObject`] for an object starting at `initial`.
+    /// [`FingerPoints::OnObject`] for an object starting at `initial`, in the grasp's motion
+    /// space `space`.
     pub fn on_object(space: MotionSpace, initial: Placement) -> Self {
         let mut coordinates = [0.0; 6];
         space.pose_coordinates(&initial, &mut coordinates[..space.dim()]);
         FingerPoints::OnObject {
             initial,
             coordinates,
-            space,
         }
     }
 }
@@ -107,12 +105,12 @@ impl FingerCollision {
             FingerPoints::OnObject {
                 initial,
                 coordinates,
-                space,
             } => {
+                let space = ctx.grasp.motion_space;
                 let d = space.dim();
                 // Finger i's T_od: the initial pose unless its target has moved from it.
                 let object = match ctx.object_targets.get(d * i..d * (i + 1)) {
-                    Some(x) if x != &coordinates[..d] => desired_placement(*space, x, initial),
+                    Some(x) if x != &coordinates[..d] => desired_placement(space, x, initial),
                     _ => *initial,
                 };
                 let f = &ctx.grasp.fingers[i];
