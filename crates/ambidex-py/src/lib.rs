@@ -29,10 +29,12 @@ use pyo3::exceptions::{PyKeyError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+mod stepping;
+
 /// Standard gravity along −z (m/s²), the default of `ambidex dynamics`.
 const DEFAULT_GRAVITY: [f64; 3] = [0.0, 0.0, -9.81];
 
-fn value_error(e: impl std::fmt::Display) -> PyErr {
+pub(crate) fn value_error(e: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(e.to_string())
 }
 
@@ -192,6 +194,28 @@ impl Scenario {
             events: record.stack_events,
             claims,
         })
+    }
+
+    /// The planner (39), to step by hand (`Planner.step`), from the initial grasp.
+    fn planner(&self) -> PyResult<stepping::Planner> {
+        stepping::Planner::new(&self.inner)
+    }
+
+    /// The controller's reference generator (`kind` "hermite" or "segment"), at rest at the
+    /// initial q, with the planner's period.
+    #[pyo3(signature = (kind = "hermite"))]
+    fn reference(&self, kind: &str) -> PyResult<stepping::Reference> {
+        stepping::Reference::new(&self.inner, kind)
+    }
+
+    /// The controller (40) with the arms' joint PD, to step by hand (`Controller.step`).
+    fn controller(&self) -> PyResult<stepping::Controller> {
+        stepping::Controller::new(&self.inner)
+    }
+
+    /// The simulated world at rest in the initial grasp, to step by hand (`Simulator.step`).
+    fn simulator(&self) -> PyResult<stepping::Simulator> {
+        stepping::Simulator::new(&self.inner)
     }
 
     fn __repr__(&self) -> String {
@@ -565,5 +589,9 @@ fn ambidex_py(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Scenario>()?;
     m.add_class::<Run>()?;
     m.add_class::<Model>()?;
+    m.add_class::<stepping::Planner>()?;
+    m.add_class::<stepping::Reference>()?;
+    m.add_class::<stepping::Controller>()?;
+    m.add_class::<stepping::Simulator>()?;
     Ok(())
 }
