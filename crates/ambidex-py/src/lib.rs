@@ -196,6 +196,27 @@ impl Scenario {
         })
     }
 
+    /// How the closed loop's periods nest: a dict with `planner_period`, `control_period` and
+    /// `step` (s), `controls_per_plan` (the planner steps at every such control instant),
+    /// `steps_per_control` (RK4 steps per control period) and `record_every` (`ambidex run`
+    /// records every such control instant). A planner period that is no whole multiple of
+    /// the control period raises ValueError, as `run` does.
+    fn timing<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let s = &self.inner;
+        let planner = s.planner().map_err(value_error)?;
+        let settings = s.simulation_settings().map_err(value_error)?;
+        let per_plan = closed_loop::controls_per_plan(planner.period, settings.control_period)
+            .map_err(|e| value_error(format!("{}: {e}", s.name)))?;
+        let d = PyDict::new(py);
+        d.set_item("planner_period", planner.period)?;
+        d.set_item("control_period", settings.control_period)?;
+        d.set_item("step", settings.step)?;
+        d.set_item("controls_per_plan", per_plan)?;
+        d.set_item("steps_per_control", settings.steps_per_control())?;
+        d.set_item("record_every", settings.record_every.max(1))?;
+        Ok(d)
+    }
+
     /// The planner (39), to step by hand (`Planner.step`), from the initial grasp.
     fn planner(&self) -> PyResult<stepping::Planner> {
         stepping::Planner::new(&self.inner)

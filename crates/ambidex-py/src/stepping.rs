@@ -1,10 +1,14 @@
 //! The closed loop's parts one step at a time, for loops composed in Python: the planner (39)
 //! (`Planner`), the reference between its samples (`Reference`), the controller (40)
-//! (`Controller`) and the simulator (`Simulator`). `ambidex run` composes the same parts in the
-//! same order (`ambidex::sim::closed_loop`), so a Python loop of them gives its results bit for
-//! bit, and any one part can be swapped for the user's own (another controller, another
-//! simulator). Joints are in the scenario's q order (`Scenario.joint_names`).
+//! (`Controller`) and the simulator (`Simulator`), with `Scenario.timing()` saying how their
+//! periods nest. `ambidex run` composes the same parts in the same order
+//! (`ambidex::sim::closed_loop`), so a Python loop of them gives its results bit for bit
+//! (without `object_feedback`, which shifts the planner's trajectory inside the loop), and any
+//! one part can be swapped for the user's own (another controller, another simulator). Joints
+//! are in the scenario's q order (`Scenario.joint_names`). The planner applies the scenario's
+//! hazard policy as `Scenario.plan` does; the simulator reports its events and never stops.
 
+use ambidex::contact::PadReference;
 use ambidex::control::{
     Controller as RsController, ControllerState, ControllerWorkspace, Measurement,
     Reference as ControlReference, TipForce,
@@ -65,6 +69,41 @@ fn read_vector3(d: &Bound<'_, PyDict>, i: usize, key: &str) -> PyResult<Vector3<
     }
 }
 
+/// Contact `i`'s dict (finger `name`) as the controller reads it: `force`, `normal` (unit),
+/// `normal_force` (≥ 0) and, if given, `finger` (must be `name`).
+fn read_contact(d: &Bound<'_, PyDict>, i: usize, name: &str) -> PyResult<TipForce> {
+    if let Some(finger) = d.get_item("finger")? {
+        let finger: String = finger.extract()?;
+        if finger != name {
+            return Err(PyValueError::new_err(format!(
+                "contacts[{i}] is finger {finger:?}, expected {name:?}: give the contacts in the \
+                 controller's finger order"
+            )));
+        }
+    }
+    let item = d
+        .get_item("normal_force")?
+        .ok_or_else(|| PyValueError::new_err(format!("contacts[{i}] has no \"normal_force\"")))?;
+    let normal_force: f64 = item.extract()?;
+    if !(normal_force.is_finite() && normal_force >= 0.0) {
+        return Err(PyValueError::new_err(format!(
+            "contacts[{i}][\"normal_force\"] = {normal_force}: expected a finite value ≥ 0 (N)"
+        )));
+    }
+    let normal = read_vector3(d, i, "normal")?;
+    if (normal.norm() - 1.0).abs() > UNIT_TOLERANCE {
+        return Err(PyValueError::new_err(format!(
+            "contacts[{i}][\"normal\"] has length {}: expected a unit vector",
+            normal.norm()
+        )));
+    }
+    Ok(TipForce {
+        force: read_vector3(d, i, "force")?,
+        normal,
+        normal_force,
+    })
+}
+
 /// The planner (39) of a scenario, stepped by hand: each `step()` plans one period from
 /// q̃_d(κ), under the scenario's hazard policy, as `Scenario.plan` does.
 #[pyclass(module = "ambidex")]
@@ -76,7 +115,7 @@ pub(crate) struct Planner {
     state: PlannerState,
     /// The state the last step started from.
     before: PlannerState,
-    hazards: HazardLog,
+    /// Per joint, whether q_d is past its limits (a hazard is logged when it passes one).
     past_limits: Vec<bool>,
 }
 
@@ -89,7 +128,6 @@ impl Planner {
         Ok(Self {
             model: s.model.clone(),
             grasp: s.grasp.clone(),
-            hazards: HazardLog::new(planner.hazards),
             past_limits: vec![false; s.model.nq()],
             before: state.clone(),
             state,
@@ -119,48 +157,63 @@ impl Planner {
         self.state.grasp.q.as_slice().to_vec()
     }
 
+    /// The task duration (s): `done` once the planned time reaches it.
+    #[getter]
+    fn duration(&self) -> f64 {
+        self.planner.duration
+    }
+
+    /// Whether the planned time has reached the task duration (the planner still steps on).
+    #[getter]
+    fn done(&self) -> bool {
+        self.state.t >= self.planner.duration - 0.5 * self.planner.period
+    }
+
     /// One planner step (39) from q̃_d(κ): a dict with `t` (κT, s), `q` (q_d(κ), the state the
     /// step started from), `v` (q̇_d(κ), the step's joint rates), `removed` and `inserted` (a
     /// task's priority number, or None) and `hazards` (what the step met, in words). These
     /// `t`, `q`, `v` are what `Reference.push` takes. A hazard the scenario says to stop on, or
-    /// numerical trouble, raises ValueError naming it and its time.
+    /// numerical trouble, raises ValueError naming it and its time, and leaves the planner at
+    /// q̃_d(κ).
     fn step<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         self.before.copy_from(&self.state);
         let t0 = self.state.t;
-        let report = self
+        let mut log = HazardLog::new(self.planner.hazards);
+        let past = self.past_limits.clone();
+        let stepped = self
             .planner
             .step(&self.model, &self.grasp, &mut self.ws, &mut self.state)
-            .map_err(|e| value_error(format!("planner step at t = {t0} s: {e}")))?;
-        let seen = self.hazards.hazards.len();
-        log_step_hazards(
-            &self.model,
-            &self.grasp,
-            &report,
-            t0,
-            &self.before.grasp.q,
-            &mut self.past_limits,
-            &mut self.hazards,
-        )
-        .map_err(value_error)?;
+            .map_err(|e| value_error(format!("planner step at t = {t0} s: {e}")))
+            .and_then(|report| {
+                log_step_hazards(
+                    &self.model,
+                    &self.grasp,
+                    &report,
+                    t0,
+                    &self.before.grasp.q,
+                    &mut self.past_limits,
+                    &mut log,
+                )
+                .map_err(value_error)?;
+                Ok(report)
+            });
+        let report = match stepped {
+            Ok(report) => report,
+            Err(e) => {
+                self.state.copy_from(&self.before);
+                self.past_limits = past;
+                return Err(e);
+            }
+        };
         let nq = self.model.nq();
         let d = PyDict::new(py);
         d.set_item("t", t0)?;
         d.set_item("q", self.before.grasp.q.as_slice().to_vec())?;
-        d.set_item(
-            "v",
-            self.state
-                .q_tilde_dot
-                .rows(0, nq)
-                .iter()
-                .copied()
-                .collect::<Vec<f64>>(),
-        )?;
+        let v: Vec<f64> = self.state.q_tilde_dot.rows(0, nq).iter().copied().collect();
+        d.set_item("v", v)?;
         d.set_item("removed", report.removed)?;
         d.set_item("inserted", report.inserted)?;
-        let met: Vec<String> = self.hazards.hazards[seen..]
-            .iter()
-            .map(|h| h.to_string())
-            .collect();
+        let met: Vec<String> = log.hazards.iter().map(|h| h.to_string()).collect();
         d.set_item("hazards", met)?;
         Ok(d)
     }
@@ -214,7 +267,8 @@ impl Reference {
         Ok(())
     }
 
-    /// (q_d, q̇_d) at time `t` (s), on the active segment.
+    /// (q_d, q̇_d) at time `t` (s), on the active segment [t_push, t_push + T). Outside it,
+    /// "hermite" holds the segment's end values and "segment" extrapolates its line.
     fn sample(&mut self, t: f64) -> PyResult<(Vec<f64>, Vec<f64>)> {
         if !t.is_finite() {
             return Err(PyValueError::new_err(format!("t = {t} is not finite")));
@@ -237,9 +291,15 @@ pub(crate) struct Controller {
     fingers: Vec<String>,
     buffers: [DVector<f64>; 4],
     tips: Vec<TipForce>,
+    /// The scenario's |f_d(t)| schedules, if any finger has one (a passing).
+    schedules: Option<Vec<PadReference>>,
+    forces: Vec<f64>,
     tau: DVector<f64>,
     saturated: usize,
 }
+
+/// How far a measured normal's length may be from 1.
+const UNIT_TOLERANCE: f64 = 1e-6;
 
 impl Controller {
     pub(crate) fn new(s: &RsScenario) -> PyResult<Self> {
@@ -252,6 +312,12 @@ impl Controller {
             fingers: s.grasp.fingers.iter().map(|f| f.name.clone()).collect(),
             buffers: std::array::from_fn(|_| DVector::zeros(nq)),
             tips: vec![TipForce::default(); s.grasp.fingers.len()],
+            schedules: s
+                .pad_references
+                .iter()
+                .any(|r| r.force.first_time().is_some())
+                .then(|| s.pad_references.clone()),
+            forces: vec![0.0; s.grasp.fingers.len()],
             tau: DVector::zeros(nq),
             saturated: 0,
             model: s.model.clone(),
@@ -286,17 +352,27 @@ impl Controller {
         self.saturated
     }
 
-    /// Back to the initial state (force integrals zero, filters empty).
+    /// Whether the scenario schedules |f_d(t)| (a passing): `step` then needs `t`.
+    #[getter]
+    fn scheduled_forces(&self) -> bool {
+        self.schedules.is_some()
+    }
+
+    /// Back to the initial state (force integrals zero, filters empty, nothing saturated).
     fn reset(&mut self) {
         self.state = self.controller.initial_state();
+        self.saturated = 0;
     }
 
     /// One control step: the joint torques τ from the references `q_d`, `v_d`, the measured `q`,
-    /// `v` and, per finger, a contact dict with `force` (3, N, the tip's force on the object),
-    /// `normal` (3, the object's outward unit normal) and `normal_force` (N): what
-    /// `Simulator.contacts` gives. `forces`: |f_d| per finger (N) for a schedule of them (a
-    /// passing); None, each law's constant f_d.
-    #[pyo3(signature = (q_d, v_d, q, v, contacts, forces = None))]
+    /// `v` and, per finger in `fingers` order, a contact dict with `force` (3, N, the tip's force
+    /// on the object), `normal` (3, the object's outward unit normal), `normal_force` (N, ≥ 0)
+    /// and optionally `finger` (checked against the order): what `Simulator.contacts` gives.
+    /// The desired forces: `forces` (|f_d| per finger, N) if given; else the scenario's
+    /// schedule at `t` (s) if it has one (`scheduled_forces`; `t` is then required); else each
+    /// law's constant f_d.
+    #[pyo3(signature = (q_d, v_d, q, v, contacts, t = None, forces = None))]
+    #[allow(clippy::too_many_arguments)]
     fn step(
         &mut self,
         q_d: Vec<f64>,
@@ -304,6 +380,7 @@ impl Controller {
         q: Vec<f64>,
         v: Vec<f64>,
         contacts: Vec<Bound<'_, PyDict>>,
+        t: Option<f64>,
         forces: Option<Vec<f64>>,
     ) -> PyResult<Vec<f64>> {
         let [bq_d, bv_d, bq, bv] = &mut self.buffers;
@@ -320,33 +397,36 @@ impl Controller {
             )));
         }
         for (i, (tip, d)) in self.tips.iter_mut().zip(&contacts).enumerate() {
-            let item = d.get_item("normal_force")?.ok_or_else(|| {
-                PyValueError::new_err(format!("contacts[{i}] has no \"normal_force\""))
-            })?;
-            let normal_force: f64 = item.extract()?;
-            if !normal_force.is_finite() {
-                return Err(PyValueError::new_err(format!(
-                    "contacts[{i}][\"normal_force\"] = {normal_force} is not finite"
-                )));
-            }
-            *tip = TipForce {
-                force: read_vector3(d, i, "force")?,
-                normal: read_vector3(d, i, "normal")?,
-                normal_force,
-            };
+            *tip = read_contact(d, i, &self.fingers[i])?;
         }
-        if let Some(f) = &forces {
-            if f.len() != n || !f.iter().all(|x| x.is_finite()) {
-                return Err(PyValueError::new_err(format!(
-                    "forces = {f:?}: expected {n} finite values, one per finger ({})",
-                    self.fingers.join(", ")
-                )));
+        let desired = match (&forces, &self.schedules, t) {
+            (Some(f), _, _) => {
+                if f.len() != n || !f.iter().all(|x| x.is_finite() && *x >= 0.0) {
+                    return Err(PyValueError::new_err(format!(
+                        "forces = {f:?}: expected {n} finite values ≥ 0 (N), one per finger ({})",
+                        self.fingers.join(", ")
+                    )));
+                }
+                Some(f.as_slice())
             }
-        }
+            (None, Some(schedules), Some(t)) if t.is_finite() => {
+                for (f, r) in self.forces.iter_mut().zip(schedules) {
+                    *f = r.force_magnitude(t);
+                }
+                Some(self.forces.as_slice())
+            }
+            (None, Some(_), t) => {
+                return Err(PyValueError::new_err(format!(
+                    "t = {t:?}: the scenario schedules the desired forces, so step needs the \
+                     time t (s), finite, or forces=[...]"
+                )))
+            }
+            (None, None, _) => None,
+        };
         let reference = ControlReference {
             q: bq_d,
             v: bv_d,
-            forces: forces.as_deref(),
+            forces: desired,
         };
         let measured = Measurement {
             q: bq,
@@ -377,8 +457,13 @@ pub(crate) struct Simulator {
     data: SimData,
     state: SimState,
     names: Vec<String>,
+    /// The scenario's pad references: which lost contacts are planned releases.
+    pads: Vec<PadReference>,
     tau: DVector<f64>,
 }
+
+/// RK4 steps between two checks for Ctrl-C in `Simulator.step`.
+const STEPS_PER_SIGNAL_CHECK: usize = 5000;
 
 impl Simulator {
     pub(crate) fn new(s: &RsScenario) -> PyResult<Self> {
@@ -388,6 +473,7 @@ impl Simulator {
         forward(&world, &mut data, &mut state).map_err(value_error)?;
         Ok(Self {
             names: s.model.joints.iter().map(|j| j.name.clone()).collect(),
+            pads: s.pad_references.clone(),
             tau: DVector::zeros(s.model.nq()),
             world,
             data,
@@ -464,8 +550,10 @@ impl Simulator {
             .collect()
     }
 
-    /// What happened so far, in time order: dicts with `kind` ("made" or "lost", with `finger`;
-    /// "at_limit", with `joint`) and `t` (s).
+    /// What happened so far, in time order: dicts with `kind` and `t` (s). "made" and "lost"
+    /// name the `finger`; a "lost" says whether it is the scenario's planned `release` (a
+    /// passing) or a break. "at_limit" names the `joint`, its position `q` at that step's end
+    /// and the `limit` it passed.
     #[getter]
     fn events<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
         self.data
@@ -474,20 +562,24 @@ impl Simulator {
             .map(|e| {
                 let d = PyDict::new(py);
                 match *e {
-                    SimEvent::Made { finger, t } | SimEvent::Lost { finger, t } => {
-                        let kind = if matches!(e, SimEvent::Made { .. }) {
-                            "made"
-                        } else {
-                            "lost"
-                        };
-                        d.set_item("kind", kind)?;
+                    SimEvent::Made { finger, t } => {
+                        d.set_item("kind", "made")?;
                         d.set_item("finger", &self.world.contacts[finger].name)?;
                         d.set_item("t", t)?;
                     }
-                    SimEvent::AtLimit { joint, t, .. } => {
+                    SimEvent::Lost { finger, t } => {
+                        d.set_item("kind", "lost")?;
+                        d.set_item("finger", &self.world.contacts[finger].name)?;
+                        d.set_item("t", t)?;
+                        let release = self.pads.get(finger).is_some_and(|r| r.released_at(t));
+                        d.set_item("release", release)?;
+                    }
+                    SimEvent::AtLimit { joint, t, q, limit } => {
                         d.set_item("kind", "at_limit")?;
                         d.set_item("joint", &self.names[joint])?;
                         d.set_item("t", t)?;
+                        d.set_item("q", q)?;
+                        d.set_item("limit", limit)?;
                     }
                 }
                 Ok(d)
@@ -497,7 +589,7 @@ impl Simulator {
 
     /// Advances `steps` RK4 steps under the joint torques `tau` (N m or N), held over them.
     /// Numerical trouble (a non-finite state) raises ValueError with its time; the state stays
-    /// at its last valid value.
+    /// at its last valid value. Ctrl-C interrupts a long call between steps.
     #[pyo3(signature = (tau, steps = 1))]
     fn step(&mut self, py: Python<'_>, tau: Vec<f64>, steps: usize) -> PyResult<()> {
         read_joints("tau", &tau, &self.names, &mut self.tau)?;
@@ -508,12 +600,19 @@ impl Simulator {
             tau,
             ..
         } = self;
-        py.detach(|| {
-            for _ in 0..steps {
-                step(world, data, state, tau)?;
-            }
-            Ok::<_, ambidex::sim::SimError>(())
-        })
-        .map_err(value_error)
+        let mut left = steps;
+        while left > 0 {
+            let chunk = left.min(STEPS_PER_SIGNAL_CHECK);
+            py.detach(|| {
+                for _ in 0..chunk {
+                    step(world, data, state, tau)?;
+                }
+                Ok::<_, ambidex::sim::SimError>(())
+            })
+            .map_err(value_error)?;
+            left -= chunk;
+            py.check_signals()?;
+        }
+        Ok(())
     }
 }

@@ -16,18 +16,17 @@ REPO = Path(__file__).resolve().parents[3]
 
 def python_loop(scenario, duration, controller_step=None):
     """`ambidex run`'s loop, in Python: the planner at its period, the reference, the controller
-    at the control period, `steps` RK4 steps per control period. Records every `every`-th
-    control instant as the closed loop does: (t, q, tau, normal forces)."""
+    at the control period, `steps_per_control` RK4 steps per control period. Records every
+    `record_every`-th control instant as the closed loop does: (t, q, tau, normal forces)."""
     planner, reference = scenario.planner(), scenario.reference()
     controller, sim = scenario.controller(), scenario.simulator()
-    per_plan = round(planner.period / controller.period)
-    steps = round(controller.period / sim.step_size)
-    controls = round(duration / controller.period)
-    every = 5  # the case study's simulation.record_every
+    timing = scenario.timing()
+    controls = round(duration / timing["control_period"])
+    every = timing["record_every"]
     rows, events = [], []
     for c in range(controls + 1):
         t = sim.t
-        if c % per_plan == 0:
+        if c % timing["controls_per_plan"] == 0:
             sample = planner.step()
             reference.push(sample["t"], sample["q"], sample["v"])
             for kind in ("removed", "inserted"):
@@ -36,15 +35,26 @@ def python_loop(scenario, duration, controller_step=None):
         q_d, v_d = reference.sample(t)
         contacts = sim.contacts
         if controller_step is None:
-            tau = controller.step(q_d, v_d, sim.q, sim.v, contacts)
+            tau = controller.step(q_d, v_d, sim.q, sim.v, contacts, t=t)
         else:
             tau = controller_step(q_d, v_d, sim.q, sim.v, contacts)
         if c % every == 0 or c == controls:
             rows.append((t, sim.q, tau, [x["normal_force"] for x in contacts]))
         if c == controls:
             break
-        sim.step(tau, steps)
+        sim.step(tau, timing["steps_per_control"])
     return rows, events, sim
+
+
+def assert_same_history(test, record, rows, nq, nf):
+    """The recorded t, q_sim, tau and f_n of `record` are `rows`, bit for bit."""
+    test.assertEqual(len(rows), len(record))
+    test.assertEqual(record["t"], [r[0] for r in rows])
+    for j in range(nq):
+        test.assertEqual(record[f"q_sim_{j + 1}"], [r[1][j] for r in rows], f"q_sim_{j + 1}")
+        test.assertEqual(record[f"tau_{j + 1}"], [r[2][j] for r in rows], f"tau_{j + 1}")
+    for i in range(nf):
+        test.assertEqual(record[f"f_n_{i + 1}"], [r[3][i] for r in rows], f"f_n_{i + 1}")
 
 
 class SteppedLoop(unittest.TestCase):
@@ -57,21 +67,27 @@ class SteppedLoop(unittest.TestCase):
         cls.rows, cls.events, cls.sim = python_loop(cls.scenario, cls.DURATION)
 
     def test_the_python_loop_is_the_closed_loop_bit_for_bit(self):
-        run, rows = self.record, self.rows
-        self.assertEqual(len(rows), len(run))
-        nq, nf = len(self.scenario.joint_names), 4
-        self.assertEqual(run["t"], [r[0] for r in rows])
-        for j in range(nq):
-            self.assertEqual(run[f"q_sim_{j + 1}"], [r[1][j] for r in rows], f"q_sim_{j + 1}")
-            self.assertEqual(run[f"tau_{j + 1}"], [r[2][j] for r in rows], f"tau_{j + 1}")
-        for i in range(nf):
-            self.assertEqual(run[f"f_n_{i + 1}"], [r[3][i] for r in rows], f"f_n_{i + 1}")
+        assert_same_history(self, self.record, self.rows, len(self.scenario.joint_names), 4)
         # The stack changes of the case study's first 0.1 s, at the same instants.
-        ran = sorted((e["task"], e["kind"], e["t"]) for e in run.events)
+        ran = sorted((e["task"], e["kind"], e["t"]) for e in self.record.events)
         mine = sorted((task, "removal" if kind == "removed" else "insertion", t)
                       for task, kind, t in self.events)
         self.assertEqual(ran, mine)
         self.assertEqual(len(ran), 4)
+
+    def test_the_passing_with_its_force_schedules_is_the_closed_loop_bit_for_bit(self):
+        # handover.toml schedules |f_d(t)| (tips 3-4 load, tips 1-2 unload) and releases
+        # tips 1 and 2: the controller reads the schedule at t, as the closed loop does.
+        s = ambidex.Scenario.from_file(REPO / "scenarios" / "handover.toml")
+        self.assertTrue(s.controller().scheduled_forces)
+        self.assertFalse(self.scenario.controller().scheduled_forces)
+        record = s.run()
+        rows, _, sim = python_loop(s, s.planner().duration)
+        assert_same_history(self, record, rows, len(s.joint_names), 4)
+        lost = [(e["finger"], e["release"]) for e in sim.events if e["kind"] == "lost"]
+        self.assertEqual(sorted(lost), [("finger1", True), ("finger2", True)])
+        self.assertEqual(sorted(f for f, _ in record.releases), ["finger1", "finger2"])
+        self.assertEqual(record.contact_breaks, [])
 
     def test_the_simulator_reads_the_world(self):
         sim = self.sim
@@ -95,12 +111,16 @@ class SteppedLoop(unittest.TestCase):
         self.assertEqual([e for e in sim.events if e["kind"] == "lost"], [])
 
     def test_a_swapped_controller_gives_another_history(self):
-        # Zero torques: the grippers sag under gravity and the pads lose the box.
+        # Zero torques: the grippers sag under gravity, their joints leave the plan by far more
+        # than the controller lets them, and pads lose the box.
         nq = len(self.scenario.joint_names)
         rows, _, sim = python_loop(self.scenario, 0.05,
                                    controller_step=lambda *_: [0.0] * nq)
-        self.assertNotEqual([r[1] for r in rows], [r[1] for r in self.rows[:len(rows)]])
-        self.assertTrue(any(e["kind"] == "lost" for e in sim.events), sim.events)
+        controlled = self.rows[len(rows) - 1][1]
+        drift = max(abs(a - b) for a, b in zip(rows[-1][1], controlled))
+        self.assertGreater(drift, 0.05)
+        self.assertTrue(any(e["kind"] == "lost" and not e["release"] for e in sim.events),
+                        sim.events)
 
     def test_stepping_is_deterministic(self):
         rows, events, _ = python_loop(self.scenario, 0.02)
@@ -109,7 +129,7 @@ class SteppedLoop(unittest.TestCase):
         self.assertEqual(events, events_again)
 
 
-class SteppingErrors(unittest.TestCase):
+class SteppingParts(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         cls.scenario = ambidex.Scenario.paper()
@@ -126,27 +146,62 @@ class SteppingErrors(unittest.TestCase):
             ctrl.step(q[:-1], v, q, v, contacts)
         with self.assertRaisesRegex(ValueError, r"contacts has 3 entries, the controller has 4"):
             ctrl.step(q, v, q, v, contacts[:3])
-        bad = [dict(c) for c in contacts]
-        del bad[1]["normal"]
-        with self.assertRaisesRegex(ValueError, r"contacts\[1\] has no \"normal\""):
-            ctrl.step(q, v, q, v, bad)
-        bad = [dict(c) for c in contacts]
-        bad[0]["force"] = [1.0, 2.0]
-        with self.assertRaisesRegex(ValueError, r"contacts\[0\]\[\"force\"\].*3 finite values"):
-            ctrl.step(q, v, q, v, bad)
         with self.assertRaisesRegex(ValueError, r"forces = .*expected 4 finite values"):
             ctrl.step(q, v, q, v, contacts, forces=[1.0])
-        with self.assertRaisesRegex(ValueError, r"reference kind 'cubic'|reference kind \"cubic\""):
+        with self.assertRaisesRegex(ValueError, r"forces = .*≥ 0"):
+            ctrl.step(q, v, q, v, contacts, forces=[1.0, -2.0, 0.2, 0.2])
+        with self.assertRaisesRegex(ValueError, r"reference kind \"cubic\""):
             self.scenario.reference("cubic")
+        ref = self.scenario.reference()
         with self.assertRaisesRegex(ValueError, r"t = inf is not finite"):
-            self.scenario.reference().sample(math.inf)
+            ref.sample(math.inf)
+        with self.assertRaisesRegex(ValueError, r"v has 2 values"):
+            ref.push(0.0, q, [0.0, 0.0])
 
-    def test_a_rejected_step_leaves_the_state(self):
+    def test_bad_contact_readings_are_refused_by_name(self):
+        sim, ctrl = self.scenario.simulator(), self.scenario.controller()
+        q, v = sim.q, sim.v
+
+        def refused(pattern, edit):
+            contacts = [dict(c) for c in sim.contacts]
+            edit(contacts)
+            with self.assertRaisesRegex(ValueError, pattern):
+                ctrl.step(q, v, q, v, contacts)
+
+        refused(r"contacts\[1\] has no \"normal\"", lambda c: c[1].pop("normal"))
+        refused(r"contacts\[0\]\[\"force\"\].*3 finite values",
+                lambda c: c[0].update(force=[1.0, 2.0]))
+        refused(r"contacts\[2\]\[\"normal\"\] has length 2.*unit",
+                lambda c: c[2].update(normal=[0.0, 2.0, 0.0]))
+        refused(r"contacts\[3\]\[\"normal_force\"\] = -0.1.*≥ 0",
+                lambda c: c[3].update(normal_force=-0.1))
+        refused(r"contacts\[0\] is finger \"finger4\", expected \"finger1\"",
+                lambda c: c.reverse())
+        # Without the `finger` key the order is the caller's word.
+        contacts = [{k: x for k, x in c.items() if k != "finger"} for c in sim.contacts]
+        self.assertEqual(ctrl.step(q, v, q, v, contacts),
+                         self.scenario.controller().step(q, v, q, v, sim.contacts))
+
+    def test_a_scheduled_force_needs_the_time(self):
+        s = ambidex.Scenario.from_file(REPO / "scenarios" / "handover.toml")
+        sim, ctrl = s.simulator(), s.controller()
+        q, v = sim.q, sim.v
+        with self.assertRaisesRegex(ValueError, r"schedules the desired forces.*time t"):
+            ctrl.step(q, v, q, v, sim.contacts)
+        # At t = 4.75 s tips 1 and 2 are half unloaded (2 N → 0 over 4.5-5 s): the force terms
+        # of (40) differ from those at t = 0.
+        at_start = s.controller().step(q, v, q, v, sim.contacts, t=0.0)
+        later = s.controller().step(q, v, q, v, sim.contacts, t=4.75)
+        explicit = s.controller().step(q, v, q, v, sim.contacts, forces=[1.0, 1.0, 2.0, 2.0])
+        self.assertNotEqual(at_start, later)
+        self.assertEqual(later, explicit)
+
+    def test_a_diverging_step_raises_and_leaves_the_state(self):
         sim = self.scenario.simulator()
-        before = (sim.t, sim.q, sim.v)
-        with self.assertRaises(ValueError):
-            sim.step([math.inf] * len(self.scenario.joint_names))
-        self.assertEqual((sim.t, sim.q, sim.v), before)
+        before = (sim.t, sim.q, sim.v, sim.object_position)
+        with self.assertRaisesRegex(ValueError, r"non-finite|not finite"):
+            sim.step([1e300] * len(self.scenario.joint_names))
+        self.assertEqual((sim.t, sim.q, sim.v, sim.object_position), before)
 
     def test_the_controller_resets_its_force_integrals(self):
         sim, ctrl = self.scenario.simulator(), self.scenario.controller()
@@ -158,7 +213,20 @@ class SteppingErrors(unittest.TestCase):
         self.assertTrue(all(abs(x) > 0 for x in ctrl.force_integrals), ctrl.force_integrals)
         ctrl.reset()
         self.assertEqual(ctrl.force_integrals, [0.0] * 4)
+        self.assertEqual(ctrl.saturated, 0)
         self.assertEqual(ctrl.fingers, ["finger1", "finger2", "finger3", "finger4"])
+
+    def test_the_timing_nests_as_the_closed_loop_requires(self):
+        t = self.scenario.timing()
+        self.assertEqual((t["controls_per_plan"], t["steps_per_control"], t["record_every"]),
+                         (5, 1, 5))
+        self.assertEqual((t["planner_period"], t["control_period"], t["step"]),
+                         (0.001, 0.0002, 0.0002))
+        bad = ambidex.Scenario.paper(set={"planner.period": 0.0015})
+        with self.assertRaisesRegex(ValueError, r"0.0015 s is not a whole multiple of the control"):
+            bad.timing()
+        with self.assertRaisesRegex(ValueError, r"not a whole multiple"):
+            bad.run(duration=0.01)
 
     def test_an_indeterminate_grasp_is_refused_by_the_planner(self):
         # Every finger sliding: the grasp is indeterminate (test_bindings), and the planner
@@ -171,15 +239,44 @@ class SteppingErrors(unittest.TestCase):
 
     def test_the_planner_starts_at_the_initial_grasp_and_advances_one_period(self):
         planner = self.scenario.planner()
+        self.assertEqual((planner.duration, planner.done), (4.0, False))
         first = planner.step()
         self.assertEqual((first["t"], first["q"]), (0.0, self.scenario.initial_q))
         self.assertEqual(first["hazards"], [])
         self.assertAlmostEqual(planner.t, planner.period, places=15)
         second = planner.step()
-        planner_q = second["q"]
         # q_d(κ+1) = q_d(κ) + T q̇_d(κ): the planner's Euler step.
-        for q1, q0, v0 in zip(planner_q, first["q"], first["v"]):
+        for q1, q0, v0 in zip(second["q"], first["q"], first["v"]):
             self.assertAlmostEqual(q1, q0 + planner.period * v0, places=14)
+        # The "segment" reference is that Euler line; "hermite" passes through the samples
+        # one period late.
+        segment, hermite = self.scenario.reference("segment"), self.scenario.reference()
+        for r in (segment, hermite):
+            r.push(first["t"], first["q"], first["v"])
+        q, v = segment.sample(0.0004)
+        self.assertEqual(v, first["v"])
+        for a, q0, v0 in zip(q, first["q"], first["v"]):
+            self.assertAlmostEqual(a, q0 + 0.0004 * v0, places=15)
+        hermite.push(second["t"], second["q"], second["v"])
+        self.assertEqual(hermite.sample(second["t"])[0], first["q"])
+
+    def test_planner_hazards_are_reported_and_a_stop_leaves_the_planner_where_it_was(self):
+        # j10 reaches 1.626 rad in the plan: with its limit at 1.62 rad the planner meets a
+        # planned joint-limit hazard, which the case study continues on.
+        limit = {"robot.joints[9].limits.upper": 1.62}
+        planner = ambidex.Scenario.paper(set=limit).planner()
+        met = []
+        while not planner.done and not met:
+            met = planner.step()["hazards"]
+        self.assertEqual(len(met), 1)
+        self.assertRegex(met[0], r"j10.*1\.62")
+        stop = ambidex.Scenario.paper(set=dict(limit, **{"hazards.joint_limit": '"stop"'}))
+        planner = stop.planner()
+        with self.assertRaisesRegex(ValueError, r"hazards.joint_limit = \"stop\""):
+            while not planner.done:
+                t, q = planner.t, planner.q
+                planner.step()
+        self.assertEqual((planner.t, planner.q), (t, q))
 
 
 if __name__ == "__main__":

@@ -314,14 +314,7 @@ pub fn run_with_progress(
     let n_fingers = grasp.fingers.len();
 
     // Timing: planner period = P control periods, control period = S integration steps.
-    let plan_ratio = planner.period / settings.control_period;
-    if plan_ratio < 1.0 - 1e-9 || (plan_ratio - plan_ratio.round()).abs() > 1e-6 * plan_ratio {
-        return Err(ClosedLoopError::Periods {
-            planner: planner.period,
-            control: settings.control_period,
-        });
-    }
-    let controls_per_plan = plan_ratio.round() as usize;
+    let controls_per_plan = controls_per_plan(planner.period, settings.control_period)?;
     let steps_per_control = settings.steps_per_control();
     let duration = options.duration.unwrap_or(planner.duration);
     let controls = (duration / settings.control_period).round() as usize;
@@ -562,6 +555,23 @@ pub fn run_with_progress(
         steps,
         wall_time,
     })
+}
+
+/// The control periods in one planner period: the planner runs at every P-th control instant,
+/// so its period must be a whole number P ≥ 1 of control periods, else
+/// [`ClosedLoopError::Periods`].
+pub fn controls_per_plan(
+    planner_period: f64,
+    control_period: f64,
+) -> Result<usize, ClosedLoopError> {
+    let ratio = planner_period / control_period;
+    if !ratio.is_finite() || ratio < 1.0 - 1e-9 || (ratio - ratio.round()).abs() > 1e-6 * ratio {
+        return Err(ClosedLoopError::Periods {
+            planner: planner_period,
+            control: control_period,
+        });
+    }
+    Ok(ratio.round() as usize)
 }
 
 /// Whether finger `finger` losing its contact at `t` is its planned release
