@@ -1,6 +1,9 @@
-//! Beyond the paper: the planner on a curved object with a 3D hand (`scenarios/ball.toml`): an
-//! arm-mounted four-fingered hand, the spatial motion space (24 main-task rows), two
-//! fingertips sliding in both coordinates of a sphere's chart to a frictionless equilibrium.
+//! Beyond the paper: the planner on curved objects with a 3D hand: an arm-mounted
+//! four-fingered hand, the spatial motion space (24 main-task rows).
+//! - `scenarios/ball.toml`: two fingertips slide in both coordinates of a sphere's chart to a
+//!   frictionless equilibrium (the force residual; the moment residual is zero on a sphere).
+//! - `scenarios/egg.toml`: on an ellipsoid, three fingertips slide until both residuals of (68)
+//!   vanish.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -10,10 +13,15 @@ use std::sync::OnceLock;
 use ambidex::planner::{plan, PlanRecord};
 use ambidex::scenario::Scenario;
 
-fn ball() -> &'static (Scenario, PlanRecord) {
-    static RUN: OnceLock<(Scenario, PlanRecord)> = OnceLock::new();
-    RUN.get_or_init(|| {
-        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/ball.toml");
+/// A scenario of `scenarios/` and its planner-only run, planned once per test binary.
+fn planned(
+    cell: &'static OnceLock<(Scenario, PlanRecord)>,
+    file: &str,
+) -> &'static (Scenario, PlanRecord) {
+    cell.get_or_init(|| {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../scenarios")
+            .join(file);
         let s = Scenario::from_path(&path).unwrap();
         let p = s.planner().unwrap();
         let r = plan(&s.model, &s.grasp, &p, &s.initial_state, 1).unwrap();
@@ -21,31 +29,39 @@ fn ball() -> &'static (Scenario, PlanRecord) {
     })
 }
 
-fn column(name: &str) -> Vec<f64> {
-    ball()
-        .1
+fn ball() -> &'static (Scenario, PlanRecord) {
+    static RUN: OnceLock<(Scenario, PlanRecord)> = OnceLock::new();
+    planned(&RUN, "ball.toml")
+}
+
+fn egg() -> &'static (Scenario, PlanRecord) {
+    static RUN: OnceLock<(Scenario, PlanRecord)> = OnceLock::new();
+    planned(&RUN, "egg.toml")
+}
+
+fn column_of(run: &(Scenario, PlanRecord), name: &str) -> Vec<f64> {
+    run.1
         .series
         .column(name)
         .unwrap_or_else(|| panic!("no column {name}"))
 }
 
-/// The unit normal n̂° of the sphere chart at (u, v), in the object frame.
-fn normal(u: f64, v: f64) -> [f64; 3] {
-    [v.cos() * u.cos(), v.cos() * u.sin(), v.sin()]
+fn column(name: &str) -> Vec<f64> {
+    column_of(ball(), name)
 }
 
-#[test]
-fn every_extended_finger_sees_the_held_ball_in_all_six_pose_coordinates() {
-    // The CLIK lag while the tips slide stays below 0.1 mm and 0.1 mrad (the case study's
-    // bound) and ends below 1e-9 (the case study's end bound is 1e-6).
-    let (s, r) = ball();
+/// Every extended finger's object pose error peaks below 1e-4 (m and rad, the case study's
+/// bound) while the tips slide and ends below 1e-9; no step is singular, no hazard met and no
+/// constraint approached.
+fn assert_object_held(run: &(Scenario, PlanRecord)) {
+    let (s, r) = run;
     assert_eq!(s.grasp.task_rows(), 24);
     assert_eq!(s.model.nq(), 23);
     for i in 1..=4 {
         for name in [format!("obj_err_pos_{i}"), format!("obj_err_ori_{i}")] {
-            let v = column(&name);
+            let v = column_of(run, &name);
             let peak = v.iter().copied().fold(0.0, f64::max);
-            assert!(peak < 1e-4, "{name} peaks at {peak}");
+            assert!(peak < 1e-4, "{}: {name} peaks at {peak}", s.name);
             assert!(*v.last().unwrap() < 1e-9, "{name} ends at {:?}", v.last());
         }
     }
@@ -58,9 +74,81 @@ fn every_extended_finger_sees_the_held_ball_in_all_six_pose_coordinates() {
     );
 }
 
+/// Each finger's final chart coordinates: the held fingers' from the scenario, the sliding
+/// ones' from the recorded η.
+fn final_chart_coordinates(run: &(Scenario, PlanRecord), sliding: &[&str]) -> Vec<(f64, f64)> {
+    let s = &run.0;
+    s.grasp
+        .fingers
+        .iter()
+        .enumerate()
+        .map(|(i, f)| {
+            if sliding.contains(&f.name.as_str()) {
+                let last = |c: &str| {
+                    *column_of(run, &format!("eta_{}.{c}", f.name))
+                        .last()
+                        .unwrap()
+                };
+                (last("u"), last("v"))
+            } else {
+                (s.initial_state.eta[i][0], s.initial_state.eta[i][1])
+            }
+        })
+        .collect()
+}
+
+/// How far finger `f`'s chart coordinates (u, v) moved over the run (rad).
+fn chart_travel(run: &(Scenario, PlanRecord), f: &str) -> [f64; 2] {
+    ["u", "v"].map(|coord| {
+        let x = column_of(run, &format!("eta_{f}.{coord}"));
+        (x.last().unwrap() - x[0]).abs()
+    })
+}
+
+/// The sliding fingers move on the surface (0.05 rad at least), away from the poles, the others hold
+/// their points, and every planned joint stays inside its own mechanical range.
+fn assert_sliding(run: &(Scenario, PlanRecord), sliding: &[&str], held: &[&str]) {
+    let (s, r) = run;
+    let columns = r.series.columns();
+    for f in held {
+        assert!(
+            !columns.iter().any(|c| c == &format!("eta_{f}.u")),
+            "{f}'s contact point is held"
+        );
+    }
+    for f in sliding {
+        let moved = chart_travel(run, f);
+        assert!(
+            moved[0].hypot(moved[1]) > 0.05,
+            "{f} moved {moved:?} rad only"
+        );
+        let v = column_of(run, &format!("eta_{f}.v"));
+        let v_max = v.iter().copied().fold(0.0, |m: f64, x| m.max(x.abs()));
+        assert!(v_max < std::f64::consts::FRAC_PI_2 - 0.1, "{f} near a pole");
+    }
+    for (j, joint) in s.model.joints.iter().enumerate() {
+        let q = column_of(run, &format!("q_{}", j + 1));
+        let (lo, hi) = (joint.limits.lower, joint.limits.upper);
+        assert!(
+            q.iter().all(|x| (lo..=hi).contains(x)),
+            "{} leaves [{lo}, {hi}]",
+            joint.name
+        );
+    }
+}
+
+/// The unit normal n̂° of the sphere chart at (u, v), in the object frame.
+fn normal(u: f64, v: f64) -> [f64; 3] {
+    [v.cos() * u.cos(), v.cos() * u.sin(), v.sin()]
+}
+
+#[test]
+fn every_extended_finger_sees_the_held_ball_in_all_six_pose_coordinates() {
+    assert_object_held(ball());
+}
+
 #[test]
 fn the_sliding_fingertips_reach_a_frictionless_equilibrium_on_the_sphere() {
-    let (s, _) = ball();
     let eps = column("eps_f");
     let (first, end) = (eps[0], *eps.last().unwrap());
     assert!(
@@ -68,18 +156,10 @@ fn the_sliding_fingertips_reach_a_frictionless_equilibrium_on_the_sphere() {
         "the normals start far from balance: ε_f = {first}"
     );
     assert!(end < 1e-6 * first, "ε_f {first} → {end}");
-    // Independently: the unit normals of the sphere chart at the final contact points (the
-    // held fingers' from the scenario, the sliding ones' from the recorded η) sum to ~0, and
-    // ε_f is ½|Σ n̂|².
+    // Independently: the unit normals of the sphere chart at the final contact points sum to
+    // ~0, and ε_f is ½|Σ n̂|².
     let mut sum = [0.0; 3];
-    for (i, f) in s.grasp.fingers.iter().enumerate() {
-        let (u, v) = match f.name.as_str() {
-            "middle" | "ring" => (
-                *column(&format!("eta_{}.u", f.name)).last().unwrap(),
-                *column(&format!("eta_{}.v", f.name)).last().unwrap(),
-            ),
-            _ => (s.initial_state.eta[i][0], s.initial_state.eta[i][1]),
-        };
+    for (u, v) in final_chart_coordinates(ball(), &["middle", "ring"]) {
         for (k, n) in normal(u, v).iter().enumerate() {
             sum[k] += n;
         }
@@ -95,35 +175,86 @@ fn the_sliding_fingertips_reach_a_frictionless_equilibrium_on_the_sphere() {
 
 #[test]
 fn only_the_sliding_fingers_slide_and_in_both_directions_within_the_chart() {
-    let (s, _) = ball();
-    let columns = ball().1.series.columns();
-    for held in ["index", "thumb"] {
+    assert_sliding(ball(), &["middle", "ring"], &["index", "thumb"]);
+    for f in ["middle", "ring"] {
+        let moved = chart_travel(ball(), f);
         assert!(
-            !columns.iter().any(|c| c == &format!("eta_{held}.u")),
-            "{held}'s contact point is held"
+            moved.iter().all(|&x| x > 0.05),
+            "{f} moved {moved:?} rad only"
         );
     }
-    for slider in ["middle", "ring"] {
-        for coord in ["u", "v"] {
-            let x = column(&format!("eta_{slider}.{coord}"));
-            let moved = (x.last().unwrap() - x[0]).abs();
-            assert!(moved > 0.05, "{slider}.{coord} moved {moved} rad only");
+}
+
+#[test]
+fn every_extended_finger_sees_the_held_egg_in_all_six_pose_coordinates() {
+    assert_object_held(egg());
+}
+
+#[test]
+fn three_fingertips_slide_on_the_egg_and_the_index_holds_its_point() {
+    assert_sliding(egg(), &["middle", "ring", "thumb"], &["index"]);
+}
+
+/// The ellipsoid's surface point c°(u, v) and outward unit normal n̂° ∝ (x/a², y/b², z/c²), in
+/// the object frame, from its implicit equation (independent of the library's chart).
+fn ellipsoid_point(semi: [f64; 3], u: f64, v: f64) -> ([f64; 3], [f64; 3]) {
+    let c = [
+        semi[0] * v.cos() * u.cos(),
+        semi[1] * v.cos() * u.sin(),
+        semi[2] * v.sin(),
+    ];
+    let g: Vec<f64> = (0..3).map(|k| c[k] / (semi[k] * semi[k])).collect();
+    let norm = g.iter().map(|x| x * x).sum::<f64>().sqrt();
+    (c, [g[0] / norm, g[1] / norm, g[2] / norm])
+}
+
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+#[test]
+fn the_egg_grasp_reaches_a_frictionless_equilibrium_in_force_and_moment() {
+    // (68) in full: off a sphere the normals miss the centre, so the moment residual starts
+    // well away from zero (it is identically zero on ball.toml's sphere), and both converge.
+    let (f, m) = (column_of(egg(), "eps_f"), column_of(egg(), "eps_m"));
+    let (f0, f1, m0, m1) = (f[0], *f.last().unwrap(), m[0], *m.last().unwrap());
+    assert!(f0 > 2.0, "ε_f starts at {f0}");
+    assert!(
+        m0 > 1e-5,
+        "ε_m starts at {m0}: the moment residual is not trivial here"
+    );
+    assert!(f1 < 1e-8 * f0, "ε_f {f0} → {f1}");
+    assert!(m1 < 1e-3 * m0, "ε_m {m0} → {m1}");
+    // Independently, from the final chart coordinates and the ellipsoid's implicit equation:
+    // Σ n̂ and Σ c × n̂ are ~0, and the recorded residuals are ½ of their squared norms.
+    let semi = [0.0469, 0.0469, 0.0400];
+    let (mut sum_n, mut sum_m) = ([0.0; 3], [0.0; 3]);
+    for (u, v) in final_chart_coordinates(egg(), &["middle", "ring", "thumb"]) {
+        let (c, n) = ellipsoid_point(semi, u, v);
+        let moment = cross(c, n);
+        for k in 0..3 {
+            sum_n[k] += n[k];
+            sum_m[k] += moment[k];
         }
-        let v = column(&format!("eta_{slider}.v"));
-        let v_max = v.iter().copied().fold(0.0, |m: f64, x| m.max(x.abs()));
-        assert!(
-            v_max < std::f64::consts::FRAC_PI_2 - 0.1,
-            "{slider} near a pole"
-        );
     }
-    // Every planned joint stays inside its own mechanical range.
-    for (j, joint) in s.model.joints.iter().enumerate() {
-        let q = column(&format!("q_{}", j + 1));
-        let (lo, hi) = (joint.limits.lower, joint.limits.upper);
-        assert!(
-            q.iter().all(|x| (lo..=hi).contains(x)),
-            "{} leaves [{lo}, {hi}]",
-            joint.name
-        );
-    }
+    let half_sq = |x: [f64; 3]| 0.5 * x.iter().map(|e| e * e).sum::<f64>();
+    let (eps_f, eps_m) = (half_sq(sum_n), half_sq(sum_m));
+    assert!(
+        (eps_f - f1).abs() < 1e-6 * f1 + 1e-15,
+        "½|Σ n̂|² = {eps_f} vs ε_f {f1}"
+    );
+    assert!(
+        (eps_m - m1).abs() < 1e-6 * m1 + 1e-15,
+        "½|Σ c × n̂|² = {eps_m} vs ε_m {m1}"
+    );
+    // A moment arm of unit forces below 0.1 mm.
+    assert!(
+        (2.0 * eps_m).sqrt() < 1e-4,
+        "|Σ c × n̂| = {}",
+        (2.0 * eps_m).sqrt()
+    );
 }
