@@ -653,6 +653,39 @@ fn an_indeterminate_grasp_is_classified_but_not_run() {
 }
 
 #[test]
+fn classify_check_gains_and_robustness_take_set_as_run_does() {
+    // Every tip sliding, set on the command line instead of in a file: the same
+    // classification as the edited file above, and the same refusal to plan.
+    let mut args = vec!["classify", "--json"];
+    let sets: Vec<String> = (0..4)
+        .map(|i| format!(r#"contacts[{i}].free=["u", "theta2"]"#))
+        .collect();
+    for set in &sets {
+        args.extend(["--set", set.as_str()]);
+    }
+    let doc = json_output(&args);
+    assert_eq!(doc["indeterminate"], serde_json::json!(true), "{doc}");
+    assert_eq!(doc["indeterminate_dim"], serde_json::json!(1), "{doc}");
+    let mut gains = vec!["check-gains"];
+    let mut robust = vec!["robustness"];
+    for set in &sets {
+        gains.extend(["--set", set.as_str()]);
+        robust.extend(["--set", set.as_str()]);
+    }
+    bad_input(&gains, &["indeterminate: 1 object motion(s)"]);
+    bad_input(&robust, &["indeterminate: 1 object motion(s)"]);
+    // A misspelled field is named, with the valid one.
+    bad_input(
+        &["check-gains", "--set", "controller.kq=1"],
+        &["controller.kq", "did you mean `kp`"],
+    );
+    bad_input(
+        &["classify", "--set", "contacts[0].fre=[]"],
+        &["contacts[0].fre", "did you mean `free`"],
+    );
+}
+
+#[test]
 fn classify_missing_empty_and_garbage_files() {
     bad_input(
         &["classify", s(&fixture("no_such.toml"))],

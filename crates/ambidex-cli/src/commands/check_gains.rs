@@ -3,7 +3,6 @@
 //! and Φ from a closed-loop run; plus the sampled-data check of the controller held over its
 //! control period.
 
-use std::path::PathBuf;
 use std::process::ExitCode;
 
 use ambidex::control::{evaluate_gain_conditions, GainConditionOptions, GainConditionReport};
@@ -13,7 +12,7 @@ use ambidex::sim::closed_loop::{run_with, ClosedLoopOptions, LoopParts};
 use clap::Args;
 use serde_json::json;
 
-use super::classify::load_scenario;
+use super::classify::ScenarioSource;
 use crate::cli_error::CliError;
 
 /// Arguments of `ambidex check-gains`.
@@ -29,8 +28,8 @@ ambidex check-gains --kp 2e5 --kd 150 --ki 10 # the paper's printed gains\n  \
 ambidex check-gains scenarios/paper.toml --json"
 )]
 pub struct CheckGainsArgs {
-    /// A scenario file (default: the built-in case study).
-    scenario: Option<PathBuf>,
+    #[command(flatten)]
+    source: ScenarioSource,
     /// Print JSON instead of text.
     #[arg(long)]
     json: bool,
@@ -56,7 +55,7 @@ pub struct CheckGainsArgs {
 
 /// Runs `ambidex check-gains`.
 pub fn run(args: &CheckGainsArgs) -> Result<ExitCode, CliError> {
-    let scenario = load_scenario(args.scenario.as_ref(), &[])?;
+    let scenario = args.source.load()?;
     for (name, value) in [
         ("kp", args.kp),
         ("kd", args.kd),

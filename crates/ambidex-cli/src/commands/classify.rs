@@ -14,14 +14,40 @@ use crate::cli_error::CliError;
 /// Arguments of `ambidex classify`.
 #[derive(Debug, Args)]
 #[command(
-    after_help = "Examples:\n  ambidex classify                       # the built-in case study\n  ambidex classify scenarios/paper.toml --json"
+    after_help = "Examples:\n  ambidex classify                       # the built-in case study\n  ambidex classify scenarios/paper.toml --json\n  ambidex classify --set 'contacts[0].free=[\"u\", \"theta2\"]'"
 )]
 pub struct ClassifyArgs {
-    /// A scenario file (default: the built-in case study).
-    scenario: Option<PathBuf>,
+    #[command(flatten)]
+    source: ScenarioSource,
     /// Print JSON instead of text.
     #[arg(long)]
     json: bool,
+}
+
+/// The scenario a command works on: a file (or the built-in case study) and the fields to set
+/// first.
+#[derive(Debug, Args, Default)]
+pub struct ScenarioSource {
+    /// A scenario file (default: the built-in case study).
+    pub scenario: Option<PathBuf>,
+    /// FIELD=VALUE: set a field of the scenario first (repeatable; the paths of `ambidex sweep
+    /// --set`, one value each), e.g. --set controller.kp=2e4.
+    #[arg(long = "set", value_name = "FIELD=VALUE")]
+    pub set: Vec<String>,
+}
+
+impl ScenarioSource {
+    /// The scenario, with its `--set` fields overridden; a bad field or value is an error
+    /// naming it.
+    pub fn load(&self) -> Result<Scenario, CliError> {
+        let name = scenario_name(self.scenario.as_ref());
+        let overrides = self
+            .set
+            .iter()
+            .map(|text| FieldOverride::parse(text, &name).map_err(CliError::from))
+            .collect::<Result<Vec<_>, _>>()?;
+        load_scenario(self.scenario.as_ref(), &overrides)
+    }
 }
 
 /// The name messages give the scenario of `path` (the built-in case study without one).
@@ -87,7 +113,7 @@ pub fn describe(s: &Scenario, class: &GraspClass) -> String {
 
 /// Runs `ambidex classify`.
 pub fn run(args: &ClassifyArgs) -> Result<ExitCode, CliError> {
-    let s = load_scenario(args.scenario.as_ref(), &[])?;
+    let s = args.source.load()?;
     let class = s.initial_class()?;
     if args.json {
         let mut doc = serde_json::to_value(&class).map_err(CliError::input)?;

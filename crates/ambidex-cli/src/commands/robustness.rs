@@ -1,14 +1,13 @@
 //! `ambidex robustness`: the case study under faults (sensor noise and bias, model mismatch),
 //! run as a seeded batch on every core, as a table.
 
-use std::path::PathBuf;
 use std::process::ExitCode;
 
 use ambidex::sim::robustness::{run_fault, standard_faults, FaultOutcome};
 use clap::Args;
 use rayon::prelude::*;
 
-use super::classify::load_scenario;
+use super::classify::ScenarioSource;
 use super::run::{prepare, How};
 use crate::cli_error::CliError;
 
@@ -18,8 +17,8 @@ use crate::cli_error::CliError;
     after_help = "Example:\n  ambidex robustness            # the built-in case study, every fault\n  ambidex robustness --seed 7 --threads 2"
 )]
 pub struct RobustnessArgs {
-    /// A scenario file (default: the built-in case study).
-    scenario: Option<PathBuf>,
+    #[command(flatten)]
+    source: ScenarioSource,
     /// Seed of the random faults (the same seed gives the same table).
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -30,7 +29,7 @@ pub struct RobustnessArgs {
 
 /// Runs `ambidex robustness`.
 pub fn run(args: &RobustnessArgs) -> Result<ExitCode, CliError> {
-    let scenario = load_scenario(args.scenario.as_ref(), &[])?;
+    let scenario = args.source.load()?;
     // Refuse what no fault can make runnable before starting the batch.
     prepare(&scenario, &How::default())?;
     let pool = super::worker_pool(args.threads)?;

@@ -9,12 +9,12 @@ use std::time::Instant;
 use ambidex::hazards::HazardLog;
 use ambidex::planner::{plan, Planner, StackEvent};
 use ambidex::record::TimeSeries;
-use ambidex::scenario::{FieldOverride, Scenario};
+use ambidex::scenario::Scenario;
 use anyhow::Context;
 use clap::Args;
 use serde_json::{json, Map, Value};
 
-use super::classify::{load_scenario, scenario_name};
+use super::classify::ScenarioSource;
 use super::report_files;
 use crate::cli_error::CliError;
 use ambidex::claims::{planner_claims, run_claims, Claim, ClaimSettings};
@@ -28,8 +28,8 @@ use ambidex::sim::closed_loop::{
     after_help = "Examples:\n  ambidex run                                  # the paper's case study into out/paper/\n  ambidex run --planner-only --out out/plan    # the planner alone (Figs. 5-6)\n  ambidex run my_scenario.toml --duration 2\n  ambidex run --set controller.kp=2e4 --set planner.supervisor.transition_rate=40"
 )]
 pub struct RunArgs {
-    /// A scenario file (default: the built-in case study).
-    pub scenario: Option<PathBuf>,
+    #[command(flatten)]
+    pub source: ScenarioSource,
     /// Output folder (default: out/<scenario name>).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -46,21 +46,11 @@ pub struct RunArgs {
     /// No progress output.
     #[arg(long)]
     pub quiet: bool,
-    /// FIELD=VALUE: set a field of the scenario first (repeatable; the paths of `ambidex sweep
-    /// --set`, one value each), e.g. --set controller.kp=2e4.
-    #[arg(long)]
-    pub set: Vec<String>,
 }
 
 /// Runs `ambidex run`.
 pub fn run(args: &RunArgs) -> Result<ExitCode, CliError> {
-    let name = scenario_name(args.scenario.as_ref());
-    let overrides = args
-        .set
-        .iter()
-        .map(|text| FieldOverride::parse(text, &name).map_err(CliError::from))
-        .collect::<Result<Vec<_>, _>>()?;
-    let scenario = load_scenario(args.scenario.as_ref(), &overrides)?;
+    let scenario = args.source.load()?;
     let out = args
         .out
         .clone()
