@@ -686,6 +686,49 @@ fn classify_check_gains_and_robustness_take_set_as_run_does() {
 }
 
 #[test]
+fn set_changes_what_the_commands_see() {
+    // check-gains: --set controller.kp is --kp (Φ given, so no closed-loop run).
+    let json_of = |args: &[&str]| {
+        let out = run(args);
+        assert_eq!(out.status.code(), Some(1), "stderr: {}", text(&out.stderr));
+        serde_json::from_slice::<Value>(&out.stdout).unwrap_or_else(|e| panic!("{e}"))
+    };
+    let by_set = json_of(&[
+        "check-gains",
+        "--json",
+        "--phi",
+        "1e-3",
+        "--set",
+        "controller.kp=2e5",
+    ]);
+    let by_flag = json_of(&["check-gains", "--json", "--phi", "1e-3", "--kp", "2e5"]);
+    assert_eq!(by_set, by_flag);
+    assert_eq!(by_set["fingers"][0]["gains"]["kp"], serde_json::json!(2e5));
+    // scenario show prints the overridden field.
+    let out = run(&["scenario", "show", "--set", "controller.kd=30"]);
+    assert_eq!(out.status.code(), Some(0), "stderr: {}", text(&out.stderr));
+    assert!(
+        text(&out.stdout).contains("kd = 30.0"),
+        "{}",
+        text(&out.stdout)
+    );
+    // scenario validate checks the closed loop's period nesting.
+    bad_input(
+        &[
+            "scenario",
+            "validate",
+            s(&paper_toml()),
+            "--set",
+            "planner.period=0.0015",
+        ],
+        &[
+            "planner.period = 0.0015 is invalid",
+            "whole multiple (>= 1) of simulation.control_period = 0.0002 s",
+        ],
+    );
+}
+
+#[test]
 fn classify_missing_empty_and_garbage_files() {
     bad_input(
         &["classify", s(&fixture("no_such.toml"))],

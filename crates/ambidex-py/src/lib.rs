@@ -24,6 +24,7 @@ use ambidex::scenario::{FieldOverride, Scenario as RsScenario};
 use ambidex::sim::closed_loop::{
     self, ClosedLoopError, ClosedLoopOptions, ContactBreak, OBJECT_FEEDBACK_GAIN,
 };
+use ambidex::sim::gain_check::{check_gains, GainCheckOptions};
 use nalgebra::{DVector, Matrix6xX, Vector3};
 use pyo3::exceptions::{PyKeyError, PyValueError};
 use pyo3::prelude::*;
@@ -194,6 +195,37 @@ impl Scenario {
             events: record.stack_events,
             claims,
         })
+    }
+
+    /// Theorem 1's sufficient gain conditions (56) and (65) per finger, and the sampled-data
+    /// check, as `ambidex check-gains --json` gives them: a dict with `scenario`,
+    /// `phi_source`, `conditions_hold`, `fingers` (per finger `gains`, `bounds`, `rho`,
+    /// `condition_56`, `condition_65`, `rho_interval`, `required_kd`), `sampled` and `holds`
+    /// (both conditions for every finger and a stable sampled loop). Φ comes from a closed-loop
+    /// run unless `phi` (m) is given; `rho` fixes ρ; the bounds use every `every`-th planner
+    /// sample. Other gains: override them (`Scenario.paper(set={"controller.kd": 30})`).
+    #[pyo3(signature = (phi = None, rho = None, every = 20))]
+    fn check_gains<'py>(
+        &self,
+        py: Python<'py>,
+        phi: Option<f64>,
+        rho: Option<f64>,
+        every: usize,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let s = &self.inner;
+        let controller = s.controller().map_err(value_error)?;
+        let options = GainCheckOptions {
+            phi,
+            rho,
+            sample_every: every,
+        };
+        let checked = py
+            .detach(|| check_gains(s, &controller, &options))
+            .map_err(value_error)?;
+        let mut doc = checked.to_json();
+        doc["holds"] = checked.holds().into();
+        let text = serde_json::to_string(&doc).map_err(value_error)?;
+        py.import("json")?.call_method1("loads", (text,))
     }
 
     /// How the closed loop's periods nest: a dict with `planner_period`, `control_period` and

@@ -4,6 +4,7 @@ AMBIDEX_BIN, when set, is the `ambidex` binary: the bindings' plan must then wri
 timeseries.csv as `ambidex run --planner-only`, byte for byte.
 """
 
+import json
 import math
 import os
 import subprocess
@@ -123,6 +124,44 @@ class ClosedLoopRun(unittest.TestCase):
         s = ambidex.Scenario.paper()
         plain, fed = s.run(duration=0.1), s.run(duration=0.1, object_feedback=True)
         self.assertNotEqual(plain["q_1"], fed["q_1"])
+
+
+class GainCheck(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.check = ambidex.Scenario.paper().check_gains(phi=1e-3)
+
+    def test_the_check_is_the_cli_check(self):
+        doc = dict(self.check)
+        holds = doc.pop("holds")
+        self.assertEqual(holds, doc["conditions_hold"] and doc["sampled"]["stable"])
+        binary = os.environ.get("AMBIDEX_BIN")
+        if not binary:
+            self.skipTest("AMBIDEX_BIN is not set (test.sh sets it)")
+        cli = subprocess.run([binary, "check-gains", "--json", "--phi", "1e-3"],
+                             capture_output=True, text=True)
+        self.assertEqual(cli.returncode, 0 if holds else 1, cli.stderr)
+        self.assertEqual(json.loads(cli.stdout), doc)
+
+    def test_the_case_study_gains_meet_theorem_1_for_finger_3_only(self):
+        # README, "ambidex check-gains": with the reconstruction's gains (56) and (65) hold
+        # for finger 3 only (a failure of these sufficient conditions proves nothing).
+        fingers = {f["finger"]: f for f in self.check["fingers"]}
+        self.assertEqual([name for name, f in fingers.items() if f["rho_interval"]],
+                         ["finger3"])
+        self.assertFalse(self.check["conditions_hold"])
+        self.assertTrue(self.check["sampled"]["stable"])
+        self.assertEqual(self.check["phi_source"], "given (--phi)")
+        # Raising K_D to the smallest value the check asks for makes finger 1's hold.
+        kd = fingers["finger1"]["required_kd"]
+        raised = ambidex.Scenario.paper(set={"controller.kd": 1.01 * kd}).check_gains(phi=1e-3)
+        self.assertTrue(raised["fingers"][0]["rho_interval"], raised["fingers"][0])
+
+    def test_bad_options_name_themselves(self):
+        with self.assertRaisesRegex(ValueError, r"rho = -1 is invalid: expected a finite number > 0"):
+            ambidex.Scenario.paper().check_gains(rho=-1.0)
+        with self.assertRaisesRegex(ValueError, r"phi = nan is invalid|phi = NaN is invalid"):
+            ambidex.Scenario.paper().check_gains(phi=math.nan)
 
 
 class ScenarioErrors(unittest.TestCase):

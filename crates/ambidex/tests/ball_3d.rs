@@ -11,6 +11,7 @@ use std::path::Path;
 use std::sync::OnceLock;
 
 use ambidex::planner::{plan, PlanRecord};
+use ambidex::scenario::file::ShapeSection;
 use ambidex::scenario::Scenario;
 
 /// A scenario of `scenarios/` and its planner-only run, planned once per test binary.
@@ -105,8 +106,8 @@ fn chart_travel(run: &(Scenario, PlanRecord), f: &str) -> [f64; 2] {
     })
 }
 
-/// The sliding fingers move on the surface (0.05 rad at least), away from the poles, the others hold
-/// their points, and every planned joint stays inside its own mechanical range.
+/// The sliding fingers move on the surface (0.05 rad at least), away from the poles; the
+/// others hold their points; every planned joint stays inside its own mechanical range.
 fn assert_sliding(run: &(Scenario, PlanRecord), sliding: &[&str], held: &[&str]) {
     let (s, r) = run;
     let columns = r.series.columns();
@@ -195,17 +196,23 @@ fn three_fingertips_slide_on_the_egg_and_the_index_holds_its_point() {
     assert_sliding(egg(), &["middle", "ring", "thumb"], &["index"]);
 }
 
-/// The ellipsoid's surface point c°(u, v) and outward unit normal n̂° ∝ (x/a², y/b², z/c²), in
-/// the object frame, from its implicit equation (independent of the library's chart).
+/// The ellipsoid's surface point c°(u, v) = (a cos v cos u, b cos v sin u, c sin v) and its
+/// outward unit normal, from the parametrisation alone: n̂ ∝ ∂c/∂u × ∂c/∂v, oriented away from
+/// the centre (independent of the library's chart, which takes n̂ from the implicit equation).
 fn ellipsoid_point(semi: [f64; 3], u: f64, v: f64) -> ([f64; 3], [f64; 3]) {
-    let c = [
-        semi[0] * v.cos() * u.cos(),
-        semi[1] * v.cos() * u.sin(),
-        semi[2] * v.sin(),
-    ];
-    let g: Vec<f64> = (0..3).map(|k| c[k] / (semi[k] * semi[k])).collect();
-    let norm = g.iter().map(|x| x * x).sum::<f64>().sqrt();
-    (c, [g[0] / norm, g[1] / norm, g[2] / norm])
+    let [a, b, c] = semi;
+    let (su, cu, sv, cv) = (u.sin(), u.cos(), v.sin(), v.cos());
+    let point = [a * cv * cu, b * cv * su, c * sv];
+    let c_u = [-a * cv * su, b * cv * cu, 0.0];
+    let c_v = [-a * sv * cu, -b * sv * su, c * cv];
+    let n = cross(c_u, c_v);
+    let outward = if (0..3).map(|k| n[k] * point[k]).sum::<f64>() < 0.0 {
+        -1.0
+    } else {
+        1.0
+    };
+    let norm = n.iter().map(|x| x * x).sum::<f64>().sqrt();
+    (point, n.map(|x| outward * x / norm))
 }
 
 fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
@@ -214,6 +221,40 @@ fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
         a[2] * b[0] - a[0] * b[2],
         a[0] * b[1] - a[1] * b[0],
     ]
+}
+
+/// ε_f = ½|Σ n̂_i|² and ε_m = ½|Σ c_i × n̂_i|² of (68) (about the object frame's origin, the
+/// ellipsoid's centre) from each finger's chart coordinates.
+fn residuals(semi: [f64; 3], coordinates: &[(f64, f64)]) -> (f64, f64) {
+    let (mut sum_n, mut sum_m) = ([0.0; 3], [0.0; 3]);
+    for &(u, v) in coordinates {
+        let (c, n) = ellipsoid_point(semi, u, v);
+        let moment = cross(c, n);
+        for k in 0..3 {
+            sum_n[k] += n[k];
+            sum_m[k] += moment[k];
+        }
+    }
+    let half_sq = |x: [f64; 3]| 0.5 * x.iter().map(|e| e * e).sum::<f64>();
+    (half_sq(sum_n), half_sq(sum_m))
+}
+
+/// Each finger's chart coordinates at the first recorded sample.
+fn initial_chart_coordinates(run: &(Scenario, PlanRecord), sliding: &[&str]) -> Vec<(f64, f64)> {
+    let s = &run.0;
+    s.grasp
+        .fingers
+        .iter()
+        .enumerate()
+        .map(|(i, f)| {
+            if sliding.contains(&f.name.as_str()) {
+                let first = |c: &str| column_of(run, &format!("eta_{}.{c}", f.name))[0];
+                (first("u"), first("v"))
+            } else {
+                (s.initial_state.eta[i][0], s.initial_state.eta[i][1])
+            }
+        })
+        .collect()
 }
 
 #[test]
@@ -229,32 +270,37 @@ fn the_egg_grasp_reaches_a_frictionless_equilibrium_in_force_and_moment() {
     );
     assert!(f1 < 1e-8 * f0, "ε_f {f0} → {f1}");
     assert!(m1 < 1e-3 * m0, "ε_m {m0} → {m1}");
-    // Independently, from the final chart coordinates and the ellipsoid's implicit equation:
-    // Σ n̂ and Σ c × n̂ are ~0, and the recorded residuals are ½ of their squared norms.
-    let semi = [0.0469, 0.0469, 0.0400];
-    let (mut sum_n, mut sum_m) = ([0.0; 3], [0.0; 3]);
-    for (u, v) in final_chart_coordinates(egg(), &["middle", "ring", "thumb"]) {
-        let (c, n) = ellipsoid_point(semi, u, v);
-        let moment = cross(c, n);
-        for k in 0..3 {
-            sum_n[k] += n[k];
-            sum_m[k] += moment[k];
-        }
+    // Independently, from the chart coordinates at the start and at the end and the
+    // ellipsoid's parametrisation: the recorded residuals are ½ of |Σ n̂|² and |Σ c × n̂|².
+    let semi = match &egg().0.file.object.shape {
+        ShapeSection::Ellipsoid { semi_axes } => *semi_axes,
+        other => panic!("egg.toml's object is {other:?}"),
+    };
+    let sliding = ["middle", "ring", "thumb"];
+    for (at, coordinates, recorded) in [
+        (
+            "start",
+            initial_chart_coordinates(egg(), &sliding),
+            (f0, m0),
+        ),
+        ("end", final_chart_coordinates(egg(), &sliding), (f1, m1)),
+    ] {
+        let (eps_f, eps_m) = residuals(semi, &coordinates);
+        assert!(
+            (eps_f - recorded.0).abs() < 1e-6 * recorded.0 + 1e-15,
+            "{at}: ½|Σ n̂|² = {eps_f} vs ε_f {}",
+            recorded.0
+        );
+        assert!(
+            (eps_m - recorded.1).abs() < 1e-6 * recorded.1 + 1e-15,
+            "{at}: ½|Σ c × n̂|² = {eps_m} vs ε_m {}",
+            recorded.1
+        );
     }
-    let half_sq = |x: [f64; 3]| 0.5 * x.iter().map(|e| e * e).sum::<f64>();
-    let (eps_f, eps_m) = (half_sq(sum_n), half_sq(sum_m));
-    assert!(
-        (eps_f - f1).abs() < 1e-6 * f1 + 1e-15,
-        "½|Σ n̂|² = {eps_f} vs ε_f {f1}"
-    );
-    assert!(
-        (eps_m - m1).abs() < 1e-6 * m1 + 1e-15,
-        "½|Σ c × n̂|² = {eps_m} vs ε_m {m1}"
-    );
     // A moment arm of unit forces below 0.1 mm.
     assert!(
-        (2.0 * eps_m).sqrt() < 1e-4,
+        (2.0 * m1).sqrt() < 1e-4,
         "|Σ c × n̂| = {}",
-        (2.0 * eps_m).sqrt()
+        (2.0 * m1).sqrt()
     );
 }

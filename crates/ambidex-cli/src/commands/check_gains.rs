@@ -5,14 +5,12 @@
 
 use std::process::ExitCode;
 
-use ambidex::control::{evaluate_gain_conditions, GainConditionOptions, GainConditionReport};
-use ambidex::planner::plan;
+use ambidex::control::GainConditionReport;
 use ambidex::scenario::Scenario;
-use ambidex::sim::closed_loop::{run_with, ClosedLoopOptions, LoopParts};
+use ambidex::sim::gain_check::{check_gains, GainCheckError, GainCheckOptions};
 use clap::Args;
-use serde_json::json;
 
-use super::classify::ScenarioSource;
+use super::scenario_source::ScenarioSource;
 use crate::cli_error::CliError;
 
 /// Arguments of `ambidex check-gains`.
@@ -25,6 +23,7 @@ reports the margins, the rho interval where both hold and the smallest K_D that 
 then the spectral radius of the controller held over its control period. Exit code 1 if a check fails.\n\n\
 Examples:\n  ambidex check-gains                          # the built-in case study\n  \
 ambidex check-gains --kp 2e5 --kd 150 --ki 10 # the paper's printed gains\n  \
+ambidex check-gains --set controller.kd=100   # one field of the scenario\n  \
 ambidex check-gains scenarios/paper.toml --json"
 )]
 pub struct CheckGainsArgs {
@@ -77,91 +76,31 @@ pub fn run(args: &CheckGainsArgs) -> Result<ExitCode, CliError> {
         f.kd = args.kd.unwrap_or(f.kd);
         f.integral_gain = args.ki.unwrap_or(f.integral_gain);
     }
-    // The bounds are taken over the plan, which needs a determinate grasp (Section III).
-    scenario.require_determinate()?;
-    let planner = scenario.planner()?;
-    let record = plan(
-        &scenario.model,
-        &scenario.grasp,
-        &planner,
-        &scenario.initial_state,
-        1_000_000,
-    )
-    .map_err(|e| CliError::check(anyhow::anyhow!("{}: planner: {e}", scenario.name)))?;
-
-    // Φ: the largest |(Δẋ̄, Δx̄)| of the closed-loop run with these gains, unless given.
-    let (phi, phi_source) = match args.phi {
-        Some(p) => (
-            vec![p; controller.fingers.len()],
-            "given (--phi)".to_string(),
-        ),
-        None => closed_loop_phi(&scenario, &controller)?,
-    };
-    let options = GainConditionOptions {
-        phi,
+    let options = GainCheckOptions {
+        phi: args.phi,
         rho: args.rho,
         sample_every: args.every,
     };
-    let report = evaluate_gain_conditions(
-        &scenario.model,
-        &scenario.grasp,
-        &controller,
-        &scenario.initial_state,
-        &scenario.pad_references,
-        &record.q_tilde,
-        planner.period,
-        &options,
-    )?;
+    // A plan that fails is a failed check; everything else is the input's.
+    let checked = check_gains(&scenario, &controller, &options).map_err(|e| match e {
+        GainCheckError::Planner { .. } => CliError::check(e),
+        e => CliError::from(e),
+    })?;
     if args.json {
-        let doc = to_json(&scenario, &report, &phi_source);
         println!(
             "{}",
-            serde_json::to_string_pretty(&doc).map_err(CliError::input)?
+            serde_json::to_string_pretty(&checked.to_json()).map_err(CliError::input)?
         );
     } else {
-        println!("{}", describe(&scenario, &report, &phi_source));
+        println!(
+            "{}",
+            describe(&scenario, &checked.report, &checked.phi_source)
+        );
     }
-    let ok = report.conditions_hold() && report.sampled.spectral_radius < 1.0;
-    Ok(if ok {
+    Ok(if checked.holds() {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(1)
-    })
-}
-
-/// Φ per finger from a closed-loop run with `controller`; if the run fails, Φ = 0 (the limit
-/// of a vanishing domain) and the reason.
-fn closed_loop_phi(
-    scenario: &Scenario,
-    controller: &ambidex::control::Controller,
-) -> Result<(Vec<f64>, String), CliError> {
-    let parts = LoopParts {
-        planner: scenario.planner()?,
-        controller: controller.clone(),
-        world: scenario.world()?,
-        settings: scenario.simulation_settings()?,
-    };
-    let options = ClosedLoopOptions {
-        record_every: Some(usize::MAX),
-        ..ClosedLoopOptions::default()
-    };
-    Ok(match run_with(scenario, parts, &options) {
-        Ok(r) => {
-            let source = if r.contact_breaks.is_empty() && r.saturated_steps == 0 {
-                "the closed-loop run's largest |(dx', dx)|".to_string()
-            } else {
-                format!(
-                    "the closed-loop run's largest |(dx', dx)| (that run lost {} contacts and saturated in {} control steps)",
-                    r.contact_breaks.len(),
-                    r.saturated_steps
-                )
-            };
-            (r.max_tracking_norm, source)
-        }
-        Err(e) => (
-            vec![0.0; controller.fingers.len()],
-            format!("0: the closed-loop run failed ({e})"),
-        ),
     })
 }
 
@@ -225,37 +164,4 @@ fn describe(s: &Scenario, r: &GainConditionReport, phi_source: &str) -> String {
         if sd.spectral_radius < 1.0 { "stable" } else { "unstable" }
     );
     out
-}
-
-/// The report as JSON.
-fn to_json(s: &Scenario, r: &GainConditionReport, phi_source: &str) -> serde_json::Value {
-    json!({
-        "scenario": s.file.name,
-        "phi_source": phi_source,
-        "conditions_hold": r.conditions_hold(),
-        "fingers": r.fingers.iter().map(|f| {
-            let c = &f.check;
-            json!({
-                "finger": f.bounds.finger,
-                "gains": {"kp": f.gains.kp, "kd": f.gains.kd, "kf": f.gains.kf, "ki": f.gains.ki, "k": f.gains.k},
-                "bounds": {
-                    "lambda_min": f.bounds.lambda_min.0, "lambda_min_t": f.bounds.lambda_min.1,
-                    "lambda_max": f.bounds.lambda_max.0, "lambda_max_t": f.bounds.lambda_max.1,
-                    "k_c": f.bounds.k_c, "k_n": f.bounds.k_n, "phi": f.phi, "samples": f.bounds.samples,
-                },
-                "rho": c.best.rho,
-                "condition_56": {"holds": c.best.c56.holds(), "lhs": c.best.c56.lhs, "rhs": c.best.c56.rhs, "margin": c.best.c56.margin()},
-                "condition_65": {"holds": c.best.c65.holds(), "lhs": c.best.c65.lhs, "rhs": c.best.c65.rhs, "margin": c.best.c65.margin()},
-                "rho_interval": c.rho_interval.map(|(a, b)| vec![a, b]),
-                "required_kd": c.required_kd,
-            })
-        }).collect::<Vec<_>>(),
-        "sampled": {
-            "period": r.sampled.period,
-            "spectral_radius": r.sampled.spectral_radius,
-            "at_sample": r.sampled.at,
-            "decay_rate": r.sampled.decay_rate,
-            "stable": r.sampled.spectral_radius < 1.0,
-        },
-    })
 }

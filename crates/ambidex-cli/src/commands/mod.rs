@@ -8,6 +8,7 @@ mod report_files;
 mod robustness;
 mod run;
 mod scenario;
+mod scenario_source;
 mod simulate;
 mod sweep;
 

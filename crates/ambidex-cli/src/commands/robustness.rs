@@ -7,14 +7,14 @@ use ambidex::sim::robustness::{run_fault, standard_faults, FaultOutcome};
 use clap::Args;
 use rayon::prelude::*;
 
-use super::classify::ScenarioSource;
 use super::run::{prepare, How};
+use super::scenario_source::ScenarioSource;
 use crate::cli_error::CliError;
 
 /// Arguments of `ambidex robustness`.
 #[derive(Debug, Args)]
 #[command(
-    after_help = "Example:\n  ambidex robustness            # the built-in case study, every fault\n  ambidex robustness --seed 7 --threads 2"
+    after_help = "Example:\n  ambidex robustness            # the built-in case study, every fault\n  ambidex robustness --seed 7 --threads 2\n  ambidex robustness --set controller.integral_gain=50"
 )]
 pub struct RobustnessArgs {
     #[command(flatten)]

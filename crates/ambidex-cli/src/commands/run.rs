@@ -14,8 +14,8 @@ use anyhow::Context;
 use clap::Args;
 use serde_json::{json, Map, Value};
 
-use super::classify::ScenarioSource;
 use super::report_files;
+use super::scenario_source::ScenarioSource;
 use crate::cli_error::CliError;
 use ambidex::claims::{planner_claims, run_claims, Claim, ClaimSettings};
 use ambidex::sim::closed_loop::{

@@ -7,7 +7,7 @@ use ambidex::model::model_to_urdf;
 use anyhow::Context;
 use clap::{Args, Subcommand};
 
-use super::classify::load_scenario;
+use super::scenario_source::ScenarioSource;
 use crate::cli_error::CliError;
 
 /// Arguments of `ambidex scenario`.
@@ -28,21 +28,24 @@ enum ScenarioCommand {
     Validate {
         /// The scenario file.
         file: PathBuf,
+        /// Set a field of the scenario first (as `ambidex run --set`); repeatable.
+        #[arg(long = "set", value_name = "FIELD=VALUE")]
+        set: Vec<String>,
     },
     /// Prints the resolved scenario (TOML, defaults filled in).
     #[command(
-        after_help = "Example:\n  ambidex scenario show            # the built-in case study"
+        after_help = "Example:\n  ambidex scenario show            # the built-in case study\n  ambidex scenario show --set controller.kd=30 | grep -A3 '^\\[controller'"
     )]
     Show {
-        /// A scenario file (default: the built-in case study).
-        file: Option<PathBuf>,
+        #[command(flatten)]
+        source: ScenarioSource,
     },
     /// Writes the scenario's robot as URDF, so other tools (Pinocchio, MuJoCo) load the same
     /// model; q keeps the same order.
     #[command(after_help = "Example:\n  ambidex scenario export --urdf paper.urdf")]
     Export {
-        /// A scenario file (default: the built-in case study).
-        file: Option<PathBuf>,
+        #[command(flatten)]
+        source: ScenarioSource,
         /// Where to write the URDF.
         #[arg(long)]
         urdf: PathBuf,
@@ -52,8 +55,12 @@ enum ScenarioCommand {
 /// Runs `ambidex scenario ...`.
 pub fn run(args: &ScenarioArgs) -> Result<ExitCode, CliError> {
     match &args.command {
-        ScenarioCommand::Validate { file } => {
-            let s = load_scenario(Some(file), &[])?;
+        ScenarioCommand::Validate { file, set } => {
+            let source = ScenarioSource {
+                scenario: Some(file.clone()),
+                set: set.clone(),
+            };
+            let s = source.load()?;
             s.validate()?;
             println!(
                 "{}: ok ({} joints, {} fingers, {} free contact variables)",
@@ -63,13 +70,13 @@ pub fn run(args: &ScenarioArgs) -> Result<ExitCode, CliError> {
                 s.grasp.n_free()
             );
         }
-        ScenarioCommand::Show { file } => {
-            let s = load_scenario(file.as_ref(), &[])?;
+        ScenarioCommand::Show { source } => {
+            let s = source.load()?;
             let text = toml::to_string(&s.file).map_err(CliError::input)?;
             print!("{text}");
         }
-        ScenarioCommand::Export { file, urdf } => {
-            let s = load_scenario(file.as_ref(), &[])?;
+        ScenarioCommand::Export { source, urdf } => {
+            let s = source.load()?;
             std::fs::write(urdf, model_to_urdf(&s.model))
                 .with_context(|| format!("cannot write {}", urdf.display()))
                 .map_err(CliError::input)?;

@@ -10,8 +10,8 @@ use clap::Args;
 use rayon::prelude::*;
 use serde_json::{json, Value};
 
-use super::classify::{load_scenario, scenario_name};
 use super::run::{execute, prepare, write_outcome, How, Prepared, RunOutcome};
+use super::scenario_source::{load_scenario, scenario_name};
 use crate::cli_error::CliError;
 
 /// Arguments of `ambidex sweep`.

@@ -22,6 +22,7 @@ pub use overrides::{apply_overrides, FieldOverride, Layered};
 use crate::contact::PadReference;
 use crate::grasp::{classify, Grasp, GraspClass, GraspKinematics, GraspSetupError, GraspState};
 use crate::model::Model;
+use crate::sim::closed_loop::controls_per_plan;
 use crate::spatial::Placement;
 
 /// The reconstructed case study of the paper, Section IV (`scenarios/paper.toml`).
@@ -148,14 +149,29 @@ impl Scenario {
     /// without `[planner]` (or `[controller]`, `[simulation]`) is valid for what needs only
     /// the grasp (`ambidex classify`); a run asks for the missing table itself.
     pub fn validate(&self) -> Result<(), ScenarioError> {
-        if self.file.planner.is_some() {
-            self.planner()?;
-        }
+        let planner = match self.file.planner {
+            Some(_) => Some(self.planner()?),
+            None => None,
+        };
         if self.file.controller.is_some() {
             self.controller()?;
         }
         if self.file.simulation.is_some() {
             self.world()?;
+        }
+        if let (Some(planner), Some(_)) = (planner, &self.file.controller) {
+            // The closed loop runs the planner at every P-th control instant.
+            let control = self.simulation_settings()?.control_period;
+            if controls_per_plan(planner.period, control).is_err() {
+                return Err(build::Check { file: &self.name }.invalid(
+                    "planner.period",
+                    planner.period,
+                    format!(
+                        "a whole multiple (>= 1) of simulation.control_period = {control} s, \
+                         as the closed loop runs the planner at every P-th control instant"
+                    ),
+                ));
+            }
         }
         Ok(())
     }

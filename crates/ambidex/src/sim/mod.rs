@@ -31,6 +31,7 @@ pub mod contact;
 mod data;
 mod energy;
 mod error;
+pub mod gain_check;
 mod integrator;
 mod object;
 pub mod planar_tree;
