@@ -75,9 +75,9 @@ fn assert_object_held(run: &(Scenario, PlanRecord)) {
     );
 }
 
-/// Each finger's final chart coordinates: the held fingers' from the scenario, the sliding
-/// ones' from the recorded η.
-fn final_chart_coordinates(run: &(Scenario, PlanRecord), sliding: &[&str]) -> Vec<(f64, f64)> {
+/// Each finger's chart coordinates at recorded sample `k` (the last if beyond): the held
+/// fingers' from the scenario, the sliding ones' from the recorded η.
+fn chart_coordinates(run: &(Scenario, PlanRecord), sliding: &[&str], k: usize) -> Vec<(f64, f64)> {
     let s = &run.0;
     s.grasp
         .fingers
@@ -85,12 +85,11 @@ fn final_chart_coordinates(run: &(Scenario, PlanRecord), sliding: &[&str]) -> Ve
         .enumerate()
         .map(|(i, f)| {
             if sliding.contains(&f.name.as_str()) {
-                let last = |c: &str| {
-                    *column_of(run, &format!("eta_{}.{c}", f.name))
-                        .last()
-                        .unwrap()
+                let at = |c: &str| {
+                    let x = column_of(run, &format!("eta_{}.{c}", f.name));
+                    x[k.min(x.len() - 1)]
                 };
-                (last("u"), last("v"))
+                (at("u"), at("v"))
             } else {
                 (s.initial_state.eta[i][0], s.initial_state.eta[i][1])
             }
@@ -160,7 +159,7 @@ fn the_sliding_fingertips_reach_a_frictionless_equilibrium_on_the_sphere() {
     // Independently: the unit normals of the sphere chart at the final contact points sum to
     // ~0, and ε_f is ½|Σ n̂|².
     let mut sum = [0.0; 3];
-    for (u, v) in final_chart_coordinates(ball(), &["middle", "ring"]) {
+    for (u, v) in chart_coordinates(ball(), &["middle", "ring"], usize::MAX) {
         for (k, n) in normal(u, v).iter().enumerate() {
             sum[k] += n;
         }
@@ -239,24 +238,6 @@ fn residuals(semi: [f64; 3], coordinates: &[(f64, f64)]) -> (f64, f64) {
     (half_sq(sum_n), half_sq(sum_m))
 }
 
-/// Each finger's chart coordinates at the first recorded sample.
-fn initial_chart_coordinates(run: &(Scenario, PlanRecord), sliding: &[&str]) -> Vec<(f64, f64)> {
-    let s = &run.0;
-    s.grasp
-        .fingers
-        .iter()
-        .enumerate()
-        .map(|(i, f)| {
-            if sliding.contains(&f.name.as_str()) {
-                let first = |c: &str| column_of(run, &format!("eta_{}.{c}", f.name))[0];
-                (first("u"), first("v"))
-            } else {
-                (s.initial_state.eta[i][0], s.initial_state.eta[i][1])
-            }
-        })
-        .collect()
-}
-
 #[test]
 fn the_egg_grasp_reaches_a_frictionless_equilibrium_in_force_and_moment() {
     // (68) in full: off a sphere the normals miss the centre, so the moment residual starts
@@ -278,12 +259,12 @@ fn the_egg_grasp_reaches_a_frictionless_equilibrium_in_force_and_moment() {
     };
     let sliding = ["middle", "ring", "thumb"];
     for (at, coordinates, recorded) in [
+        ("start", chart_coordinates(egg(), &sliding, 0), (f0, m0)),
         (
-            "start",
-            initial_chart_coordinates(egg(), &sliding),
-            (f0, m0),
+            "end",
+            chart_coordinates(egg(), &sliding, usize::MAX),
+            (f1, m1),
         ),
-        ("end", final_chart_coordinates(egg(), &sliding), (f1, m1)),
     ] {
         let (eps_f, eps_m) = residuals(semi, &coordinates);
         assert!(
