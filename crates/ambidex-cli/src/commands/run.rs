@@ -30,7 +30,7 @@ use ambidex::sim::closed_loop::{
 pub struct RunArgs {
     #[command(flatten)]
     pub source: ScenarioSource,
-    /// Output folder (default: out/<scenario name>).
+    /// Output folder (default: out/NAME, NAME the scenario's name).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Run the planner only (Figs. 5-6), no simulation.
