@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 use ambidex::claims::{planner_claims, run_claims, Claim, ClaimSettings};
 use ambidex::dynamics::{bias, crba, rnea, DynamicsData};
 use ambidex::kinematics::{forward_kinematics, frame_jacobian, KinematicsData};
-use ambidex::model::{model_from_urdf_file, FrameId, UrdfModel};
+use ambidex::model::{model_from_urdf_file, model_to_urdf, FrameId, UrdfModel};
 use ambidex::planner::{plan, StackEvent};
 use ambidex::record::TimeSeries;
 use ambidex::scenario::{FieldOverride, Scenario as RsScenario};
@@ -123,6 +123,19 @@ impl Scenario {
         let class = self.inner.initial_class().map_err(value_error)?;
         let text = serde_json::to_string(&class).map_err(value_error)?;
         py.import("json")?.call_method1("loads", (text,))
+    }
+
+    /// The resolved scenario as TOML text (defaults filled in, overrides applied): what
+    /// `ambidex scenario show` prints.
+    fn resolved_toml(&self) -> PyResult<String> {
+        toml::to_string(&self.inner.file).map_err(value_error)
+    }
+
+    /// Writes the scenario's robot as URDF (`ambidex scenario export --urdf`), so Pinocchio or
+    /// MuJoCo load the same model; its movable joints are in q's order.
+    fn export_urdf(&self, path: PathBuf) -> PyResult<()> {
+        std::fs::write(&path, model_to_urdf(&self.inner.model))
+            .map_err(|e| value_error(format!("cannot write {}: {e}", path.display())))
     }
 
     /// The scenario's robot (joints in the order of q).

@@ -305,6 +305,37 @@ class ModelKinematicsAndDynamics(unittest.TestCase):
         # Tip 1 presses on the box's top face (y = 0.1 + 0.0143 m) through its 24.5 mm pad.
         self.assertAlmostEqual(tips["tip1"]["position"][0], -0.03, delta=1e-9)
 
+    def test_the_exported_urdf_is_the_scenario_robot(self):
+        s = ambidex.Scenario.paper()
+        with tempfile.TemporaryDirectory() as tmp:
+            path = Path(tmp) / "paper.urdf"
+            s.export_urdf(path)
+            exported = ambidex.Model.from_urdf(path)
+        model = s.model()
+        self.assertEqual(exported.joint_names, model.joint_names)
+        q, v = s.initial_q, [0.1 * (k + 1) for k in range(model.nq)]
+        for a, b in zip(exported.mass_matrix(q), model.mass_matrix(q)):
+            for x, y in zip(a, b):
+                self.assertAlmostEqual(x, y, delta=1e-12)
+        for x, y in zip(exported.bias(q, v, [0.0, -9.81, 0.0]), model.bias(q, v, [0.0, -9.81, 0.0])):
+            self.assertAlmostEqual(x, y, delta=1e-12)
+        with self.assertRaisesRegex(ValueError, "cannot write"):
+            s.export_urdf(Path("/nonexistent-dir/paper.urdf"))
+
+    def test_the_resolved_toml_loads_back_and_shows_the_overrides(self):
+        s = ambidex.Scenario.paper(set={"controller.kd": 30.0})
+        text = s.resolved_toml()
+        self.assertIn("kd = 30.0", text)
+        again = ambidex.Scenario.from_toml(text, name="resolved.toml")
+        self.assertEqual((again.joint_names, again.initial_q), (s.joint_names, s.initial_q))
+        self.assertEqual(again.plan(duration=0.05)["q_1"], s.plan(duration=0.05)["q_1"])
+        binary = os.environ.get("AMBIDEX_BIN")
+        if not binary:
+            self.skipTest("AMBIDEX_BIN is not set (test.sh sets it)")
+        cli = subprocess.run([binary, "scenario", "show", "--set", "controller.kd=30.0"],
+                             capture_output=True, text=True, check=True)
+        self.assertEqual(cli.stdout, text)
+
 
 if __name__ == "__main__":
     unittest.main()
