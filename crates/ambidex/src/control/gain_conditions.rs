@@ -2,7 +2,12 @@
 //! (40) (so λ_m(K̄_P) = k_P and λ_m(K̄_D) = k_D):
 //!
 //! - (56), P of (55) positive definite:
-//!   `ρ λ_m(K_D) + λ_m(K_P) > max{2 ρ² λ_M(M)² / λ_m(M), k_I k / ρ}`;
+//!   `ρ λ_m(K_D) + λ_m(K_P) > max{2 ρ² λ_M(M)² / λ_m(M), k_I k / ρ}`, and beyond the paper
+//!   `> ρ² λ_M(M) + k_I k / ρ` too. P's Schur complements (of its k_I/k ρ corner, then of its M
+//!   block) leave `ρ K_D + K_P − (k_I k / ρ) n nᵀ − ρ² M`, which needs the sum. As printed,
+//!   (56) takes the larger of the two terms only, which the sum exceeds when k_I k / ρ
+//!   dominates: then P can be indefinite although (56) holds (a test shows one). The check
+//!   requires both;
 //! - (65), Q of (64) positive definite:
 //!   `λ_m(K_D) ≥ ρ λ_M(M) + ρ k_c Φ + max{0, φ/4}`, with (66)
 //!   `φ = (k (1 + k_F) + 2 k_I k k_n Φ / ρ)² / (ρ λ_m(K_P) − k_I k (1 + Φ k_n))` and the
@@ -62,12 +67,14 @@ pub struct Inequality {
     pub lhs: f64,
     /// Right-hand side (infinite where the condition cannot hold).
     pub rhs: f64,
+    /// `>` (true) or `≥`.
+    pub strict: bool,
 }
 
 impl Inequality {
     /// Whether it holds.
     pub fn holds(&self) -> bool {
-        self.lhs > self.rhs || (self.lhs == self.rhs && self.rhs.is_finite())
+        self.lhs > self.rhs || (!self.strict && self.lhs == self.rhs && self.rhs.is_finite())
     }
 
     /// `(lhs − rhs)/lhs`: positive when it holds (the fraction of the left side to spare).
@@ -80,11 +87,16 @@ impl Inequality {
     }
 }
 
-/// (56) at ρ.
+/// (56) at ρ, with P's own Schur-complement bound `ρ² λ_M(M) + k_I k / ρ` (see the module
+/// documentation): the right side is the larger of the two.
 pub fn condition_56(g: &FingerGains, b: &ConditionBounds, rho: f64) -> Inequality {
+    let coupling = g.ki * g.k / rho;
+    let printed = (2.0 * rho * rho * b.lambda_max * b.lambda_max / b.lambda_min).max(coupling);
+    let schur = rho * rho * b.lambda_max + coupling;
     Inequality {
         lhs: rho * g.kd + g.kp,
-        rhs: (2.0 * rho * rho * b.lambda_max * b.lambda_max / b.lambda_min).max(g.ki * g.k / rho),
+        rhs: printed.max(schur),
+        strict: true,
     }
 }
 
@@ -98,7 +110,11 @@ pub fn condition_65(g: &FingerGains, b: &ConditionBounds, rho: f64) -> Inequalit
     } else {
         f64::INFINITY
     };
-    Inequality { lhs: g.kd, rhs }
+    Inequality {
+        lhs: g.kd,
+        rhs,
+        strict: false,
+    }
 }
 
 /// The conditions at one ρ.
@@ -282,13 +298,18 @@ pub fn evaluate_gain_conditions(
 
 #[cfg(test)]
 mod tests {
+    use nalgebra::{DMatrix, Matrix3, Rotation3, Vector3};
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
     use super::*;
 
     #[test]
     fn conditions_match_a_hand_evaluation() {
         // k_P = 2e5, k_D = 150, k_F = 12.5, k_I = 10, k = 1000, λ_m = 0.02, λ_M = 0.07,
         // k_c = 1, k_n = 0, Φ = 0.01, at ρ = 10:
-        // (56): 10·150 + 2e5 = 201500 > max{2·100·0.0049/0.02 = 49, 1e4/10 = 1000}.
+        // (56): 10·150 + 2e5 = 201500 > max{2·100·0.0049/0.02 = 49, 1e4/10 = 1000} and
+        // > 100·0.07 + 1000 = 1007 (P's Schur complement).
         // (65): φ = 13500² / (2e6 − 1e4) = 91.58…; rhs = 0.7 + 0.1 + 22.89… = 23.69….
         let g = FingerGains {
             kp: 2e5,
@@ -305,7 +326,7 @@ mod tests {
             phi: 0.01,
         };
         let c56 = condition_56(&g, &b, 10.0);
-        assert!((c56.lhs - 201_500.0).abs() < 1e-9 && (c56.rhs - 1000.0).abs() < 1e-9);
+        assert!((c56.lhs - 201_500.0).abs() < 1e-9 && (c56.rhs - 1007.0).abs() < 1e-9);
         let c65 = condition_65(&g, &b, 10.0);
         let phi = 13_500.0f64.powi(2) / (2e6 - 1e4);
         assert!((c65.rhs - (0.7 + 0.1 + phi / 4.0)).abs() < 1e-9);
@@ -324,5 +345,82 @@ mod tests {
             ..g
         };
         assert!(check(&enough, &b, None).rho_interval.is_some());
+    }
+
+    /// P of (55) for a finger with K_P = k_P I, K_D = k_D I, the inertia `m` and normal `n`.
+    fn lyapunov_p(g: &FingerGains, m: &Matrix3<f64>, n: &Vector3<f64>, rho: f64) -> DMatrix<f64> {
+        let mut p = DMatrix::zeros(7, 7);
+        let diag = Matrix3::identity() * (rho * g.kd + g.kp);
+        p.view_mut((0, 0), (3, 3)).copy_from(m);
+        p.view_mut((0, 3), (3, 3)).copy_from(&(m * rho));
+        p.view_mut((3, 0), (3, 3)).copy_from(&(m * rho));
+        p.view_mut((3, 3), (3, 3)).copy_from(&diag);
+        for k in 0..3 {
+            p[(3 + k, 6)] = -g.ki * n[k];
+            p[(6, 3 + k)] = -g.ki * n[k];
+        }
+        p[(6, 6)] = rho * g.ki / g.k;
+        p
+    }
+
+    #[test]
+    fn condition_56_implies_p_positive_definite_where_the_printed_one_does_not() {
+        // The printed (56) alone: isotropic M = 2 kg, ρ = 1, k_I k = 1000, k_P + ρ k_D = 1001
+        // > max{2·4/2, 1000}; but P's Schur complement is 1001 − 1000 − 2 = −1 along n: P is
+        // indefinite. The check's (56) refuses it.
+        let g = FingerGains {
+            kp: 1000.0,
+            kd: 1.0,
+            kf: 0.0,
+            ki: 1.0,
+            k: 1000.0,
+        };
+        let b = ConditionBounds {
+            lambda_min: 2.0,
+            lambda_max: 2.0,
+            k_c: 0.0,
+            k_n: 0.0,
+            phi: 0.0,
+        };
+        let (m, n) = (Matrix3::identity() * 2.0, Vector3::x());
+        let printed = (2.0 * 4.0 / 2.0f64).max(g.ki * g.k);
+        assert!(g.kp + g.kd > printed, "the printed (56) holds");
+        assert!(
+            lyapunov_p(&g, &m, &n, 1.0).cholesky().is_none(),
+            "P is not positive definite"
+        );
+        assert!(!condition_56(&g, &b, 1.0).holds());
+        // Wherever the check's (56) holds, P is positive definite: random inertias (their
+        // eigenvalues the bounds), normals, gains and ρ.
+        let mut rng = ChaCha8Rng::seed_from_u64(56);
+        let mut held = 0;
+        for _ in 0..2000 {
+            let r =
+                Rotation3::from_scaled_axis(Vector3::from_fn(|_, _| rng.random_range(-3.0..3.0)));
+            let eig = Vector3::from_fn(|_, _| rng.random_range(0.01..1.0));
+            let m = r.matrix() * Matrix3::from_diagonal(&eig) * r.matrix().transpose();
+            let n = Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0)).normalize();
+            let g = FingerGains {
+                kp: rng.random_range(1.0..2000.0),
+                kd: rng.random_range(0.0..100.0),
+                kf: 0.0,
+                ki: rng.random_range(0.0..50.0),
+                k: rng.random_range(10.0..2000.0),
+            };
+            let b = ConditionBounds {
+                lambda_min: eig.min(),
+                lambda_max: eig.max(),
+                ..b
+            };
+            let rho = 10f64.powf(rng.random_range(-2.0..2.0));
+            if condition_56(&g, &b, rho).holds() {
+                held += 1;
+                assert!(
+                    lyapunov_p(&g, &m, &n, rho).cholesky().is_some(),
+                    "(56) holds but P is not positive definite: {g:?} {b:?} ρ = {rho}"
+                );
+            }
+        }
+        assert!(held > 100, "only {held} cases held");
     }
 }

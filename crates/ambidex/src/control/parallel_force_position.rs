@@ -180,7 +180,9 @@ impl ParallelForcePosition {
             }),
         };
 
-        // Force terms along the measured normal, in Σ_h's axes.
+        // Force terms along the measured normal, in Σ_h's axes. The integral is the scalar
+        // ∫ Δf_n times the present normal, not (40)'s ∫ Δf_n n̂: the analysis's state z₃ of
+        // (48)-(51) is that scalar too, and on a flat face the two are the same.
         let inward = -(self.reference_rotation(inp.kin).transpose() * inp.normal);
         let force_error = inp.desired_force - inp.normal_force;
         let push = inp.desired_force
