@@ -242,8 +242,8 @@ impl Scenario {
     }
 
     /// How the closed loop's periods nest: a dict with `planner_period`, `control_period` and
-    /// `step` (s), `controls_per_plan` (the planner steps at every such control instant),
-    /// `steps_per_control` (RK4 steps per control period) and `record_every` (`ambidex run`
+    /// `step_size` (the RK4 step, s), `controls_per_plan` (the planner steps at every such
+    /// control instant), `steps_per_control` (RK4 steps per control period) and `record_every` (`ambidex run`
     /// records every such control instant). A planner period that is no whole multiple of
     /// the control period raises ValueError, as `run` does.
     fn timing<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
@@ -255,7 +255,7 @@ impl Scenario {
         let d = PyDict::new(py);
         d.set_item("planner_period", planner.period)?;
         d.set_item("control_period", settings.control_period)?;
-        d.set_item("step", settings.step)?;
+        d.set_item("step_size", settings.step)?;
         d.set_item("controls_per_plan", per_plan)?;
         d.set_item("steps_per_control", settings.steps_per_control())?;
         d.set_item("record_every", settings.record_every.max(1))?;

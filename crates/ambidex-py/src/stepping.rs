@@ -287,15 +287,30 @@ pub(crate) struct Controller {
     controller: RsController,
     ws: ControllerWorkspace,
     state: ControllerState,
+    /// The joint names, for the errors.
     names: Vec<String>,
+    /// The finger names, in the order `step` takes their contacts.
     fingers: Vec<String>,
-    buffers: [DVector<f64>; 4],
+    /// The last step's inputs: q_d, q̇_d, q, q̇.
+    inputs: StepInputs,
+    /// The last step's contact readings, per finger.
     tips: Vec<TipForce>,
     /// The scenario's |f_d(t)| schedules, if any finger has one (a passing).
     schedules: Option<Vec<PadReference>>,
+    /// |f_d(t)| per finger, read from the schedules.
     forces: Vec<f64>,
+    /// The last step's torques.
     tau: DVector<f64>,
+    /// Joints the torque limit clipped at the last step.
     saturated: usize,
+}
+
+/// The joint vectors one control step reads.
+struct StepInputs {
+    q_d: DVector<f64>,
+    v_d: DVector<f64>,
+    q: DVector<f64>,
+    v: DVector<f64>,
 }
 
 /// How far a measured normal's length may be from 1.
@@ -310,13 +325,14 @@ impl Controller {
             state: controller.initial_state(),
             names: s.model.joints.iter().map(|j| j.name.clone()).collect(),
             fingers: s.grasp.fingers.iter().map(|f| f.name.clone()).collect(),
-            buffers: std::array::from_fn(|_| DVector::zeros(nq)),
+            inputs: StepInputs {
+                q_d: DVector::zeros(nq),
+                v_d: DVector::zeros(nq),
+                q: DVector::zeros(nq),
+                v: DVector::zeros(nq),
+            },
             tips: vec![TipForce::default(); s.grasp.fingers.len()],
-            schedules: s
-                .pad_references
-                .iter()
-                .any(|r| r.force.first_time().is_some())
-                .then(|| s.pad_references.clone()),
+            schedules: s.schedules_forces().then(|| s.pad_references.clone()),
             forces: vec![0.0; s.grasp.fingers.len()],
             tau: DVector::zeros(nq),
             saturated: 0,
@@ -383,11 +399,11 @@ impl Controller {
         t: Option<f64>,
         forces: Option<Vec<f64>>,
     ) -> PyResult<Vec<f64>> {
-        let [bq_d, bv_d, bq, bv] = &mut self.buffers;
-        read_joints("q_d", &q_d, &self.names, bq_d)?;
-        read_joints("v_d", &v_d, &self.names, bv_d)?;
-        read_joints("q", &q, &self.names, bq)?;
-        read_joints("v", &v, &self.names, bv)?;
+        let inputs = &mut self.inputs;
+        read_joints("q_d", &q_d, &self.names, &mut inputs.q_d)?;
+        read_joints("v_d", &v_d, &self.names, &mut inputs.v_d)?;
+        read_joints("q", &q, &self.names, &mut inputs.q)?;
+        read_joints("v", &v, &self.names, &mut inputs.v)?;
         let n = self.fingers.len();
         if contacts.len() != n {
             return Err(PyValueError::new_err(format!(
@@ -424,13 +440,13 @@ impl Controller {
             (None, None, _) => None,
         };
         let reference = ControlReference {
-            q: bq_d,
-            v: bv_d,
+            q: &self.inputs.q_d,
+            v: &self.inputs.v_d,
             forces: desired,
         };
         let measured = Measurement {
-            q: bq,
-            v: bv,
+            q: &self.inputs.q,
+            v: &self.inputs.v,
             tips: &self.tips,
         };
         let report = self

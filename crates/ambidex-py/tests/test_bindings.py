@@ -151,14 +151,15 @@ class GainCheck(unittest.TestCase):
                          ["finger3"])
         self.assertFalse(self.check["conditions_hold"])
         self.assertTrue(self.check["sampled"]["stable"])
-        self.assertEqual(self.check["phi_source"], "given (--phi)")
+        self.assertEqual(self.check["phi_source"], "given")
         # Raising K_D to the smallest value the check asks for makes finger 1's hold.
         kd = fingers["finger1"]["required_kd"]
         raised = ambidex.Scenario.paper(set={"controller.kd": 1.01 * kd}).check_gains(phi=1e-3)
         self.assertTrue(raised["fingers"][0]["rho_interval"], raised["fingers"][0])
 
     def test_bad_options_name_themselves(self):
-        with self.assertRaisesRegex(ValueError, r"rho = -1 is invalid: expected a finite number > 0"):
+        with self.assertRaisesRegex(ValueError,
+                                    r"rho = -1 is invalid: expected a finite number > 0"):
             ambidex.Scenario.paper().check_gains(rho=-1.0)
         with self.assertRaisesRegex(ValueError, r"phi = nan is invalid|phi = NaN is invalid"):
             ambidex.Scenario.paper().check_gains(phi=math.nan)
@@ -317,7 +318,8 @@ class ModelKinematicsAndDynamics(unittest.TestCase):
         for a, b in zip(exported.mass_matrix(q), model.mass_matrix(q)):
             for x, y in zip(a, b):
                 self.assertAlmostEqual(x, y, delta=1e-12)
-        for x, y in zip(exported.bias(q, v, [0.0, -9.81, 0.0]), model.bias(q, v, [0.0, -9.81, 0.0])):
+        gravity = [0.0, -9.81, 0.0]
+        for x, y in zip(exported.bias(q, v, gravity), model.bias(q, v, gravity)):
             self.assertAlmostEqual(x, y, delta=1e-12)
         with self.assertRaisesRegex(ValueError, "cannot write"):
             s.export_urdf(Path("/nonexistent-dir/paper.urdf"))

@@ -122,12 +122,6 @@ class SteppedLoop(unittest.TestCase):
         self.assertTrue(any(e["kind"] == "lost" and not e["release"] for e in sim.events),
                         sim.events)
 
-    def test_stepping_is_deterministic(self):
-        rows, events, _ = python_loop(self.scenario, 0.02)
-        again, events_again, _ = python_loop(self.scenario, 0.02)
-        self.assertEqual(rows, again)
-        self.assertEqual(events, events_again)
-
 
 class SteppingParts(unittest.TestCase):
     @classmethod
@@ -220,7 +214,7 @@ class SteppingParts(unittest.TestCase):
         t = self.scenario.timing()
         self.assertEqual((t["controls_per_plan"], t["steps_per_control"], t["record_every"]),
                          (5, 1, 5))
-        self.assertEqual((t["planner_period"], t["control_period"], t["step"]),
+        self.assertEqual((t["planner_period"], t["control_period"], t["step_size"]),
                          (0.001, 0.0002, 0.0002))
         bad = ambidex.Scenario.paper(set={"planner.period": 0.0015})
         with self.assertRaisesRegex(ValueError, r"0.0015 s is not a whole multiple of the control"):

@@ -10,6 +10,10 @@
 //! It runs 0.5 s of the scenario (default: the case study) and prints the normal forces every
 //! 0.1 s. Then it runs `closed_loop::run` for the same time and says whether the two histories
 //! are the same bit for bit (exit code 1 if not). `tests/loop_by_hand.rs` checks that too.
+//!
+//! The scenario's hazard policy (`hazards.*`) is not applied here: this loop stops on errors
+//! only, where `closed_loop::run` also stops on a hazard the scenario says to stop on
+//! (`ambidex::planner::log_step_hazards`).
 
 use std::error::Error;
 use std::process::ExitCode;
@@ -73,10 +77,7 @@ pub fn loop_by_hand(scenario: &Scenario, duration: f64) -> Result<Vec<Sample>, B
     let mut tau = DVector::zeros(nq);
     let mut tips = vec![TipForce::default(); grasp.fingers.len()];
     // |f_d(t)| when the scenario schedules the forces (a passing); else each law's own f_d.
-    let scheduled = scenario
-        .pad_references
-        .iter()
-        .any(|r| r.force.first_time().is_some());
+    let scheduled = scenario.schedules_forces();
     let mut forces = vec![0.0; grasp.fingers.len()];
     let mut record = Vec::with_capacity(controls / every + 2);
 

@@ -285,3 +285,17 @@ fn the_egg_grasp_reaches_a_frictionless_equilibrium_in_force_and_moment() {
         (2.0 * m1).sqrt()
     );
 }
+
+#[test]
+fn every_recorded_column_is_named_once() {
+    // egg.toml has two frictionless-equilibrium tasks; each could record ε_f and ε_m, which
+    // are the same quantities: they are recorded once.
+    for run in [ball(), egg()] {
+        let columns = run.1.series.columns();
+        let mut sorted = columns.to_vec();
+        sorted.sort();
+        sorted.dedup();
+        assert_eq!(sorted.len(), columns.len(), "{}: {columns:?}", run.0.name);
+        assert_eq!(columns.iter().filter(|c| *c == "eps_m").count(), 1);
+    }
+}

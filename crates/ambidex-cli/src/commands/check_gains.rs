@@ -55,19 +55,12 @@ pub struct CheckGainsArgs {
 /// Runs `ambidex check-gains`.
 pub fn run(args: &CheckGainsArgs) -> Result<ExitCode, CliError> {
     let scenario = args.source.load()?;
-    for (name, value) in [
-        ("kp", args.kp),
-        ("kd", args.kd),
-        ("ki", args.ki),
-        ("phi", args.phi),
-        ("rho", args.rho),
-    ] {
-        if let Some(x) = value {
-            if !(x.is_finite() && x >= 0.0) || (name == "rho" && x == 0.0) {
-                return Err(CliError::input(anyhow::anyhow!(
-                    "--{name} {x} is invalid: expected a finite number >= 0 (> 0 for --rho)"
-                )));
-            }
+    // The gains; `check_gains` checks --phi and --rho itself.
+    for (name, value) in [("kp", args.kp), ("kd", args.kd), ("ki", args.ki)] {
+        if let Some(x) = value.filter(|x| !(x.is_finite() && *x >= 0.0)) {
+            return Err(CliError::input(anyhow::anyhow!(
+                "--{name} {x} is invalid: expected a finite number >= 0"
+            )));
         }
     }
     let mut controller = scenario.controller()?;

@@ -13,9 +13,10 @@ use crate::cli_error::CliError;
 
 /// Arguments of `ambidex classify`.
 #[derive(Debug, Args)]
-#[command(
-    after_help = "Examples:\n  ambidex classify                       # the built-in case study\n  ambidex classify scenarios/paper.toml --json\n  ambidex classify --set 'contacts[0].free=[\"u\", \"theta2\"]'"
-)]
+#[command(after_help = "Examples:\n  \
+ambidex classify                       # the built-in case study\n  \
+ambidex classify scenarios/paper.toml --json\n  \
+ambidex classify --set 'contacts[0].free=[\"u\", \"theta2\"]'")]
 pub struct ClassifyArgs {
     #[command(flatten)]
     source: ScenarioSource,

@@ -13,9 +13,10 @@ use crate::cli_error::CliError;
 
 /// Arguments of `ambidex robustness`.
 #[derive(Debug, Args)]
-#[command(
-    after_help = "Example:\n  ambidex robustness            # the built-in case study, every fault\n  ambidex robustness --seed 7 --threads 2\n  ambidex robustness --set controller.integral_gain=50"
-)]
+#[command(after_help = "Examples:\n  \
+ambidex robustness            # the built-in case study, every fault\n  \
+ambidex robustness --seed 7 --threads 2\n  \
+ambidex robustness --set controller.integral_gain=50")]
 pub struct RobustnessArgs {
     #[command(flatten)]
     source: ScenarioSource,

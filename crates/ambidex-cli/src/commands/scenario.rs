@@ -33,9 +33,9 @@ enum ScenarioCommand {
         set: Vec<String>,
     },
     /// Prints the resolved scenario (TOML, defaults filled in).
-    #[command(
-        after_help = "Example:\n  ambidex scenario show            # the built-in case study\n  ambidex scenario show --set controller.kd=30 | grep -A3 '^\\[controller'"
-    )]
+    #[command(after_help = "Examples:\n  \
+ambidex scenario show            # the built-in case study\n  \
+ambidex scenario show --set controller.kd=30 | grep -A3 '^\\[controller'")]
     Show {
         #[command(flatten)]
         source: ScenarioSource,

@@ -3,11 +3,12 @@
 //!
 //! - (56), P of (55) positive definite:
 //!   `ρ λ_m(K_D) + λ_m(K_P) > max{2 ρ² λ_M(M)² / λ_m(M), k_I k / ρ}`, and beyond the paper
-//!   `> ρ² λ_M(M) + k_I k / ρ` too. P's Schur complements (of its k_I/k ρ corner, then of its M
-//!   block) leave `ρ K_D + K_P − (k_I k / ρ) n nᵀ − ρ² M`, which needs the sum. As printed,
-//!   (56) takes the larger of the two terms only, which the sum exceeds when k_I k / ρ
-//!   dominates: then P can be indefinite although (56) holds (a test shows one). The check
-//!   requires both;
+//!   `> ρ² λ_M(M) + k_I k / ρ` too. P's Schur complements (of its ρ k_I / k corner, then of
+//!   its M block) leave `ρ K_D + K_P − (k_I k / ρ) n nᵀ − ρ² M`, positive definite exactly when
+//!   P is; the sum is sufficient for that (and necessary when n is M's top eigenvector). As
+//!   printed, (56) takes the larger of the two terms only, which the sum exceeds when
+//!   k_I k / ρ dominates: then P can be indefinite although (56) holds (a test shows one). The
+//!   check requires both, and k_I > 0 (with k_I = 0, P's last row is zero);
 //! - (65), Q of (64) positive definite:
 //!   `λ_m(K_D) ≥ ρ λ_M(M) + ρ k_c Φ + max{0, φ/4}`, with (66)
 //!   `φ = (k (1 + k_F) + 2 k_I k k_n Φ / ρ)² / (ρ λ_m(K_P) − k_I k (1 + Φ k_n))` and the
@@ -95,7 +96,12 @@ pub fn condition_56(g: &FingerGains, b: &ConditionBounds, rho: f64) -> Inequalit
     let schur = rho * rho * b.lambda_max + coupling;
     Inequality {
         lhs: rho * g.kd + g.kp,
-        rhs: printed.max(schur),
+        // P's corner ρ k_I / k must be positive too.
+        rhs: if g.ki > 0.0 {
+            printed.max(schur)
+        } else {
+            f64::INFINITY
+        },
         strict: true,
     }
 }
@@ -142,8 +148,9 @@ pub struct ConditionCheck {
     pub best: ConditionsAt,
     /// The ρ interval (on the grid) where both hold, if any.
     pub rho_interval: Option<(f64, f64)>,
-    /// The smallest k_D for which some ρ satisfies both, the other gains fixed (`None`: no k_D
-    /// does, e.g. when ρ k_P ≤ k_I k for every admissible ρ).
+    /// The least k_D for which some ρ (the given one, if any) satisfies both, the other gains
+    /// fixed: the conditions hold for every k_D above it (`None`: no k_D does, e.g. when
+    /// ρ k_P ≤ k_I k for every admissible ρ).
     pub required_kd: Option<f64>,
 }
 
@@ -181,7 +188,12 @@ pub fn check(g: &FingerGains, b: &ConditionBounds, rho: Option<f64>) -> Conditio
         }
     };
     // The smallest k_D: at each ρ, (65) needs k_D ≥ its right side and (56) k_D > (rhs56 − k_P)/ρ.
-    let required_kd = rho_grid()
+    let rhos: Vec<f64> = match rho {
+        Some(r) => vec![r],
+        None => rho_grid().collect(),
+    };
+    let required_kd = rhos
+        .into_iter()
         .filter_map(|r| {
             let c65 = condition_65(g, b, r).rhs;
             let c56 = condition_56(g, b, r);
@@ -393,7 +405,7 @@ mod tests {
         // Wherever the check's (56) holds, P is positive definite: random inertias (their
         // eigenvalues the bounds), normals, gains and ρ.
         let mut rng = ChaCha8Rng::seed_from_u64(56);
-        let mut held = 0;
+        let (mut held, mut printed_only) = (0, 0);
         for _ in 0..2000 {
             let r =
                 Rotation3::from_scaled_axis(Vector3::from_fn(|_, _| rng.random_range(-3.0..3.0)));
@@ -413,6 +425,12 @@ mod tests {
                 ..b
             };
             let rho = 10f64.powf(rng.random_range(-2.0..2.0));
+            let lhs = rho * g.kd + g.kp;
+            let printed =
+                (2.0 * rho * rho * b.lambda_max.powi(2) / b.lambda_min).max(g.ki * g.k / rho);
+            if lhs > printed && lyapunov_p(&g, &m, &n, rho).cholesky().is_none() {
+                printed_only += 1;
+            }
             if condition_56(&g, &b, rho).holds() {
                 held += 1;
                 assert!(
@@ -422,5 +440,9 @@ mod tests {
             }
         }
         assert!(held > 100, "only {held} cases held");
+        assert!(
+            printed_only > 0,
+            "no draw where the printed (56) alone lets P be indefinite"
+        );
     }
 }

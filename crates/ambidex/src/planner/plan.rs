@@ -36,12 +36,35 @@ pub fn plan_columns(model: &Model, grasp: &Grasp, planner: &Planner) -> Vec<Stri
             .iter()
             .map(|k| format!("cost_{}", k.name())),
     );
-    for t in &planner.tasks {
-        c.extend(t.channels());
-    }
+    c.extend(task_channels(planner).0);
     c.extend(joint_columns(model, grasp));
     c.push("min_finger_distance".into());
     c
+}
+
+/// The tasks' recorded channels, each name once, and per task which of its channels are
+/// recorded. A channel is named by what it measures: a second task with a channel of the same
+/// name (the frictionless residuals `eps_f`, `eps_m` of a second equilibrium task, which are
+/// functions of the state alone) records the same quantity, so only the first is kept.
+fn task_channels(planner: &Planner) -> (Vec<String>, Vec<Vec<bool>>) {
+    let mut names: Vec<String> = Vec::new();
+    let keep = planner
+        .tasks
+        .iter()
+        .map(|t| {
+            t.channels()
+                .into_iter()
+                .map(|name| {
+                    let new = !names.contains(&name);
+                    if new {
+                        names.push(name);
+                    }
+                    new
+                })
+                .collect()
+        })
+        .collect();
+    (names, keep)
 }
 
 /// The planner-state columns every history starts with: `t`, `obj_err_pos_i`,
@@ -181,8 +204,8 @@ pub fn log_step_hazards(
 /// channels is allocated once.
 #[derive(Debug, Clone)]
 pub struct PlanRow {
-    /// Each task's number of recorded channels.
-    channels: Vec<usize>,
+    /// Per task, which of its channels are recorded ([`task_channels`]).
+    channels: Vec<Vec<bool>>,
     /// Room for the largest.
     scratch: Vec<f64>,
     /// The number of columns written.
@@ -192,8 +215,8 @@ pub struct PlanRow {
 impl PlanRow {
     /// A recorder of `planner`'s columns on `grasp`.
     pub fn new(model: &Model, grasp: &Grasp, planner: &Planner) -> Self {
-        let channels: Vec<usize> = planner.tasks.iter().map(|t| t.channels().len()).collect();
-        let scratch = vec![0.0; channels.iter().copied().max().unwrap_or(0)];
+        let channels = task_channels(planner).1;
+        let scratch = vec![0.0; channels.iter().map(Vec::len).max().unwrap_or(0)];
         Self {
             channels,
             scratch,
@@ -249,9 +272,10 @@ impl PlanRow {
         for k in &planner.constraints {
             put(k.cost(&ctx));
         }
-        for (t, &nc) in planner.tasks.iter().zip(&self.channels) {
+        for (t, keep) in planner.tasks.iter().zip(&self.channels) {
+            let nc = keep.len();
             t.record(&ctx, &mut self.scratch[..nc]);
-            for x in &self.scratch[..nc] {
+            for (x, _) in self.scratch[..nc].iter().zip(keep).filter(|(_, &k)| k) {
                 put(*x);
             }
         }

@@ -11,7 +11,8 @@ use crate::control::{
 use crate::hazards::{HazardPolicy, OnHazard};
 use crate::model::JointId;
 use crate::sim::{
-    EndStops, Friction, PadContact, RigidObject, SimError, SimulationSettings, World,
+    whole_multiple, EndStops, Friction, PadContact, RigidObject, SimError, SimulationSettings,
+    World,
 };
 
 impl Scenario {
@@ -24,8 +25,7 @@ impl Scenario {
         };
         c.positive("simulation.step", s.step)?;
         c.positive("simulation.control_period", s.control_period)?;
-        let ratio = s.control_period / s.step;
-        if ratio < 1.0 - 1e-9 || (ratio - ratio.round()).abs() > 1e-6 * ratio {
+        if whole_multiple(s.control_period, s.step).is_none() {
             return Err(c.invalid(
                 "simulation.control_period",
                 s.control_period,

@@ -176,6 +176,14 @@ impl Scenario {
         Ok(())
     }
 
+    /// Whether some finger's |f_d| follows a schedule (a passing): the controller then takes
+    /// |f_d(t)| from [`Scenario::pad_references`] instead of each law's constant f_d.
+    pub fn schedules_forces(&self) -> bool {
+        self.pad_references
+            .iter()
+            .any(|r| r.force.first_time().is_some())
+    }
+
     /// The kinematic classification of the initial grasp (Section II-C).
     pub fn initial_class(&self) -> Result<GraspClass, ScenarioError> {
         let mut gk = GraspKinematics::new(&self.model, &self.grasp);

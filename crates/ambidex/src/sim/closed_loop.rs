@@ -365,10 +365,7 @@ pub fn run_with_progress(
     let mut tau = DVector::zeros(nq);
     let mut tips = vec![TipForce::default(); n_fingers];
     let mut desired_forces = vec![0.0; n_fingers];
-    let scheduled_forces = scenario
-        .pad_references
-        .iter()
-        .any(|r| r.force.first_time().is_some());
+    let scheduled_forces = scenario.schedules_forces();
     let mut rng = ChaCha8Rng::seed_from_u64(options.fault_seed);
     let mut q_read = DVector::zeros(nq);
     let mut v_read = DVector::zeros(nq);
@@ -564,14 +561,10 @@ pub fn controls_per_plan(
     planner_period: f64,
     control_period: f64,
 ) -> Result<usize, ClosedLoopError> {
-    let ratio = planner_period / control_period;
-    if !ratio.is_finite() || ratio < 1.0 - 1e-9 || (ratio - ratio.round()).abs() > 1e-6 * ratio {
-        return Err(ClosedLoopError::Periods {
-            planner: planner_period,
-            control: control_period,
-        });
-    }
-    Ok(ratio.round() as usize)
+    super::whole_multiple(planner_period, control_period).ok_or(ClosedLoopError::Periods {
+        planner: planner_period,
+        control: control_period,
+    })
 }
 
 /// Whether finger `finger` losing its contact at `t` is its planned release

@@ -165,10 +165,7 @@ pub fn check_gains(
         source,
     })?;
     let (phi, phi_source) = match options.phi {
-        Some(p) => (
-            vec![p; controller.fingers.len()],
-            "given (--phi)".to_string(),
-        ),
+        Some(p) => (vec![p; controller.fingers.len()], "given".to_string()),
         None => closed_loop_phi(scenario, controller)?,
     };
     let report = evaluate_gain_conditions(

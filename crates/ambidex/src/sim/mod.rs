@@ -50,7 +50,7 @@ pub use energy::{energy, Energy};
 pub use error::{SimError, SimEvent};
 pub use object::RigidObject;
 pub use sensors::{ContactSensor, Sensors};
-pub use settings::SimulationSettings;
+pub use settings::{whole_multiple, SimulationSettings};
 pub use state::SimState;
 pub use step::{forward, step, StepReport};
 pub use world::{EndStops, World};

@@ -25,3 +25,11 @@ impl SimulationSettings {
         (self.control_period / self.step).round().max(1.0) as usize
     }
 }
+
+/// How many `base` periods make one `period`, when `period` is a whole multiple (≥ 1) of
+/// `base` to a relative 1e-6 (a sum of periods read from a file is not exact); `None` otherwise.
+pub fn whole_multiple(period: f64, base: f64) -> Option<usize> {
+    let ratio = period / base;
+    (ratio.is_finite() && ratio >= 1.0 - 1e-9 && (ratio - ratio.round()).abs() <= 1e-6 * ratio)
+        .then(|| ratio.round() as usize)
+}
