@@ -1,7 +1,8 @@
 //! Beyond the paper: the closed loop in 3D (`scenarios/ball_carry.toml`). An arm-mounted
 //! four-fingered hand carries a ball along a minimum-jerk trajectory of (26) in the equilibrium
 //! grasp ball.toml's plan ends in, the controller (40) on each fingertip's position with a
-//! posture PD on the finger joints, the simulator in the loop.
+//! posture PD on the finger joints, the simulator in the loop. And the same carry of an
+//! ellipsoid (`scenarios/egg_carry.toml`), from egg.toml's equilibrium in force and moment.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -48,6 +49,19 @@ fn run() -> &'static ClosedLoopRecord {
     R.get_or_init(|| closed_loop::run(carry(), &ClosedLoopOptions::default()).unwrap())
 }
 
+fn egg_carry() -> &'static Scenario {
+    static S: OnceLock<Scenario> = OnceLock::new();
+    S.get_or_init(|| {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/egg_carry.toml");
+        Scenario::from_path(&path).unwrap()
+    })
+}
+
+fn egg_run() -> &'static ClosedLoopRecord {
+    static R: OnceLock<ClosedLoopRecord> = OnceLock::new();
+    R.get_or_init(|| closed_loop::run(egg_carry(), &ClosedLoopOptions::default()).unwrap())
+}
+
 fn column(series: &TimeSeries, name: &str) -> Vec<f64> {
     series
         .column(name)
@@ -74,28 +88,26 @@ fn finger_joint_drift(r: &ClosedLoopRecord) -> f64 {
         .fold(0.0, f64::max)
 }
 
-#[test]
-fn the_hand_carries_the_ball_without_losing_it() {
-    let r = run();
+/// The carry of `r` kept its object: no contact break and no saturation; the object moved
+/// 94 mm (80 mm up, 49 mm sideways) and stayed within 5 mm and 10 mrad of x_od(t) (the pads'
+/// compliance under its weight, no slip); every pad kept most of its 1 N, with the force
+/// errors below 1 % in the last 0.5 s; the planner followed x_od(t) through every extended
+/// finger to 1 µm.
+fn assert_carried(r: &ClosedLoopRecord) {
     assert!(r.contact_breaks.is_empty(), "{:?}", r.contact_breaks);
     assert!(r.releases.is_empty());
     assert_eq!(r.saturated_steps, 0);
-    // The ball really moved: 94 mm from where it started (80 mm up, 49 mm sideways).
     let x = column(&r.series, "obj_sim_x");
     let y = column(&r.series, "obj_sim_y");
     let z = column(&r.series, "obj_sim_z");
     let n = x.len() - 1;
     let moved = ((x[n] - x[0]).powi(2) + (y[n] - y[0]).powi(2) + (z[n] - z[0]).powi(2)).sqrt();
     assert!((moved - 0.0938).abs() < 3e-3, "moved {moved} m");
-    // Along the whole carry the ball stays within 5 mm and 10 mrad of x_od(t) (measured 3.5 mm
-    // and 4.4 mrad): the pads' compliance under its weight, no slip.
     let (pos, ori) = (
         abs_max(&column(&r.series, "obj_sim_err_pos")),
         abs_max(&column(&r.series, "obj_sim_err_ori")),
     );
     assert!(pos < 5e-3 && ori < 1e-2, "object error {pos} m, {ori} rad");
-    // Every pad keeps most of its 1 N, and the force errors settle below 1 % in the last 0.5 s
-    // (measured 0.3-0.6 %).
     let t = column(&r.series, "t");
     for i in 1..=4 {
         let f = column(&r.series, &format!("f_n_{i}"));
@@ -110,12 +122,24 @@ fn the_hand_carries_the_ball_without_losing_it() {
             .collect();
         assert!(abs_max(&late) < 0.01, "finger {i}: {} N", abs_max(&late));
     }
-    // The planner follows x_od(t) through every extended finger (measured: 0.27 µm while the
-    // ball moves at up to 0.11 m/s).
     for i in 1..=4 {
         let e = abs_max(&column(&r.series, &format!("obj_err_pos_{i}")));
         assert!(e < 1e-6, "finger {i}: planned object error {e} m");
     }
+}
+
+#[test]
+fn the_hand_carries_the_ball_without_losing_it() {
+    // Measured: object error 3.5 mm and 4.4 mrad at most, force errors 0.3-0.6 % late,
+    // planned object error 0.27 µm while the ball moves at up to 0.11 m/s.
+    assert_carried(run());
+}
+
+#[test]
+fn the_hand_carries_the_egg_without_losing_it() {
+    // Measured: object error 3.4 mm and 4.1 mrad at most, ending at 1.3 mm and 0.9 mrad;
+    // force errors below 0.5 % late; every f_n above 0.72 N.
+    assert_carried(egg_run());
 }
 
 #[test]
@@ -128,6 +152,14 @@ fn object_feedback_brings_the_carried_ball_to_its_goal() {
     assert!(open.0 > 1e-3, "{open:?}");
     assert!(fed.0 < 0.5e-3 && fed.1 < 1e-3, "{fed:?}");
     assert!(fed.0 < open.0 / 4.0 && fed.1 < open.1 / 4.0);
+    // The egg: 1.26 mm and 0.87 mrad without, 0.41 mm and 0.69 mrad with.
+    let open = egg_run().final_object_error;
+    let fed = closed_loop::run(egg_carry(), &ClosedLoopOptions::with_object_feedback())
+        .unwrap()
+        .final_object_error;
+    assert!(open.0 > 1e-3, "{open:?}");
+    assert!(fed.0 < 0.6e-3 && fed.1 < 1e-3, "{fed:?}");
+    assert!(fed.0 < open.0 / 2.0, "{fed:?} against {open:?}");
 }
 
 #[test]
@@ -171,6 +203,9 @@ fn theorem_1_conditions_hold_in_3d_on_the_position_rows() {
     let report = gain_report(carry(), phi);
     assert!(report.conditions_hold(), "{report:#?}");
     assert!(report.sampled.spectral_radius < 1.0);
+    // And on the egg, with its own run's Φ.
+    let egg = gain_report(egg_carry(), &egg_run().max_tracking_norm);
+    assert!(egg.conditions_hold(), "{egg:#?}");
     for f in &report.fingers {
         assert!(f.bounds.lambda_max.0.is_finite(), "{}", f.bounds.finger);
     }
