@@ -24,7 +24,7 @@ use ambidex::scenario::{FieldOverride, Scenario as RsScenario};
 use ambidex::sim::closed_loop::{
     self, ClosedLoopError, ClosedLoopOptions, ContactBreak, OBJECT_FEEDBACK_GAIN,
 };
-use ambidex::sim::gain_check::{check_gains, GainCheckOptions};
+use ambidex::sim::gain_check::{check_gains, GainCheckOptions, DEFAULT_SAMPLE_EVERY};
 use nalgebra::{DVector, Matrix6xX, Vector3};
 use pyo3::exceptions::{PyKeyError, PyValueError};
 use pyo3::prelude::*;
@@ -216,8 +216,9 @@ impl Scenario {
     /// `condition_56`, `condition_65`, `rho_interval`, `required_kd`), `sampled` and `holds`
     /// (both conditions for every finger and a stable sampled loop). Φ comes from a closed-loop
     /// run unless `phi` (m) is given; `rho` fixes ρ; the bounds use every `every`-th planner
-    /// sample. Other gains: override them (`Scenario.paper(set={"controller.kd": 30})`).
-    #[pyo3(signature = (phi = None, rho = None, every = 20))]
+    /// sample (default 20, as `ambidex check-gains --every`). Other gains: override them
+    /// (`Scenario.paper(set={"controller.kd": 30})`).
+    #[pyo3(signature = (phi = None, rho = None, every = DEFAULT_SAMPLE_EVERY))]
     fn check_gains<'py>(
         &self,
         py: Python<'py>,
@@ -243,9 +244,9 @@ impl Scenario {
 
     /// How the closed loop's periods nest: a dict with `planner_period`, `control_period` and
     /// `step_size` (the RK4 step, s), `controls_per_plan` (the planner steps at every such
-    /// control instant), `steps_per_control` (RK4 steps per control period) and `record_every` (`ambidex run`
-    /// records every such control instant). A planner period that is no whole multiple of
-    /// the control period raises ValueError, as `run` does.
+    /// control instant), `steps_per_control` (RK4 steps per control period) and
+    /// `record_every` (`ambidex run` records every such control instant). A planner period
+    /// that is no whole multiple of the control period raises ValueError, as `run` does.
     fn timing<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let s = &self.inner;
         let planner = s.planner().map_err(value_error)?;

@@ -7,7 +7,9 @@ use std::process::ExitCode;
 
 use ambidex::control::GainConditionReport;
 use ambidex::scenario::Scenario;
-use ambidex::sim::gain_check::{check_gains, GainCheckError, GainCheckOptions};
+use ambidex::sim::gain_check::{
+    check_gains, GainCheckError, GainCheckOptions, DEFAULT_SAMPLE_EVERY,
+};
 use clap::Args;
 
 use super::scenario_source::ScenarioSource;
@@ -48,7 +50,7 @@ pub struct CheckGainsArgs {
     #[arg(long)]
     ki: Option<f64>,
     /// Use every this many planner samples for the bounds.
-    #[arg(long, default_value_t = 20)]
+    #[arg(long, default_value_t = DEFAULT_SAMPLE_EVERY)]
     every: usize,
 }
 

@@ -14,6 +14,9 @@ use crate::planner::{plan, PlannerError};
 use crate::scenario::{Scenario, ScenarioError};
 use crate::sim::closed_loop::{run_with, ClosedLoopOptions, LoopParts};
 
+/// The bounds' default sampling: every this many planner samples.
+pub const DEFAULT_SAMPLE_EVERY: usize = 20;
+
 /// What to check besides the scenario's controller.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GainCheckOptions {
@@ -26,12 +29,12 @@ pub struct GainCheckOptions {
 }
 
 impl Default for GainCheckOptions {
-    /// Φ from the closed loop, ρ searched, every 20th planner sample.
+    /// Φ from the closed loop, ρ searched, every [`DEFAULT_SAMPLE_EVERY`]-th planner sample.
     fn default() -> Self {
         Self {
             phi: None,
             rho: None,
-            sample_every: 20,
+            sample_every: DEFAULT_SAMPLE_EVERY,
         }
     }
 }
