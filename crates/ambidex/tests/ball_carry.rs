@@ -138,7 +138,7 @@ fn the_hand_carries_the_ball_without_losing_it() {
 #[test]
 fn the_hand_carries_the_egg_without_losing_it() {
     // Measured: object error 3.4 mm and 4.1 mrad at most, ending at 1.3 mm and 0.9 mrad;
-    // force errors below 0.5 % late; every f_n above 0.72 N.
+    // force errors below 0.6 % late; every f_n above 0.71 N.
     assert_carried(egg_run());
 }
 
@@ -412,10 +412,7 @@ fn a_trajectory_through_the_euler_singularity_is_refused() {
         path: "object.trajectory".into(),
         value: r#"{ kind = "minimum_jerk", goal = { xyz = [0.59, 0.0, 0.55], rpy = [0.0, 1.56, 0.0] }, start_time = 0.5, end_time = 2.0 }"#.into(),
     }];
-    let e = match Scenario::from_path_with(&path(), &o).map(|s| s.planner().err()) {
-        Ok(e) => e.map(|e| e.to_string()).unwrap_or_default(),
-        Err(e) => e.to_string(),
-    };
+    let e = common::planner_setup_error(&path(), &o);
     assert!(
         e.contains("object.trajectory.goal.rpy") && e.contains("±π/2"),
         "{e}"

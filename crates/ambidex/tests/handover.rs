@@ -5,6 +5,8 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+
 use std::path::Path;
 use std::sync::OnceLock;
 
@@ -339,10 +341,7 @@ fn a_motion_across_a_detachment_is_refused() {
         path: "object.trajectory".into(),
         value: r#"{ kind = "minimum_jerk", goal = { xyz = [0.01, 0.1, 0.0] }, start_time = 5.0, end_time = 6.0 }"#.into(),
     }];
-    let e = match Scenario::from_path_with(&carry_path(), &sets).map(|s| s.planner().err()) {
-        Ok(e) => e.map(|e| e.to_string()).unwrap_or_default(),
-        Err(e) => e.to_string(),
-    };
+    let e = common::planner_setup_error(&carry_path(), &sets);
     assert!(
         e.contains("object.trajectory.start_time") && e.contains("detachment at 5.5 s"),
         "{e}"

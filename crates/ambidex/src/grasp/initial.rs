@@ -2,9 +2,11 @@ use nalgebra::{DMatrix, DVector, Matrix3, Matrix6xX, Point3, Vector2, Vector5};
 use thiserror::Error;
 
 use super::Grasp;
+use crate::contact::ExtendedFinger;
 use crate::kinematics::{forward_kinematics, frame_jacobian, KinematicsData, MotionSpace};
 use crate::model::{Model, ModelError};
 use crate::spatial::Placement;
+use crate::surface::Chart;
 
 /// Why a grasp could not be set up at a configuration.
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -73,6 +75,19 @@ pub struct InitialContact {
     pub alignment: Matrix3<f64>,
 }
 
+/// The chart finger `finger` touches, or [`GraspSetupError::UnknownChart`] naming it.
+fn finger_chart<'g>(
+    grasp: &'g Grasp,
+    finger: &ExtendedFinger,
+) -> Result<&'g dyn Chart, GraspSetupError> {
+    grasp
+        .object
+        .chart(finger.chart)
+        .ok_or_else(|| GraspSetupError::UnknownChart {
+            finger: finger.name.clone(),
+        })
+}
+
 /// The contact variables of every finger at the forward kinematics `data` with the object at
 /// `object` (Σ_o in Σ_b): ξ_i from projecting o_{f_i} onto the finger's chart, Δl_i from the
 /// distance, and the finger-frame alignment that makes θ_i = 0.
@@ -85,13 +100,7 @@ pub fn initial_contacts(
         .fingers
         .iter()
         .map(|finger| {
-            let chart =
-                grasp
-                    .object
-                    .chart(finger.chart)
-                    .ok_or_else(|| GraspSetupError::UnknownChart {
-                        finger: finger.name.clone(),
-                    })?;
+            let chart = finger_chart(grasp, finger)?;
             let tip = &data.frame_placements[finger.tip_frame.0];
             let p = object
                 .inverse_transform_point(&Point3::from(tip.translation.vector))
@@ -146,13 +155,7 @@ pub fn solve_grasp_configuration(
     };
     let mut targets = Vec::with_capacity(grasp.fingers.len());
     for (i, finger) in grasp.fingers.iter().enumerate() {
-        let chart =
-            grasp
-                .object
-                .chart(finger.chart)
-                .ok_or_else(|| GraspSetupError::UnknownChart {
-                    finger: finger.name.clone(),
-                })?;
+        let chart = finger_chart(grasp, finger)?;
         let cp = chart.eval(&xi[i]);
         let local = cp.position + cp.normal * (finger.pad.rest_length - delta_l[i]);
         targets.push(object.transform_point(&Point3::from(local)).coords);

@@ -1,10 +1,14 @@
-//! Shared by the allocation tests: a counting global allocator and the count of one closure's
-//! allocations on the calling thread (the test harness allocates on its own threads).
+//! Shared by the integration tests: a counting global allocator and the count of one closure's
+//! allocations on the calling thread (the test harness allocates on its own threads), and the
+//! error a scenario file with fields set gives when its planner is built.
 
 #![allow(dead_code)]
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
+use std::path::Path;
+
+use ambidex::scenario::{FieldOverride, Scenario};
 
 struct Counting;
 
@@ -53,4 +57,13 @@ pub fn allocations<R>(f: impl FnOnce() -> R) -> (usize, R) {
 /// Allocations made by `f` on this thread.
 pub fn allocations_in(f: impl FnOnce()) -> usize {
     allocations(f).0
+}
+
+/// The message of the first error loading the scenario at `path` with `sets` applied, or
+/// building its planner, gives; empty if neither fails.
+pub fn planner_setup_error(path: &Path, sets: &[FieldOverride]) -> String {
+    match Scenario::from_path_with(path, sets).map(|s| s.planner().err()) {
+        Ok(e) => e.map(|e| e.to_string()).unwrap_or_default(),
+        Err(e) => e.to_string(),
+    }
 }

@@ -14,7 +14,8 @@ pub enum FingerPoints {
     /// The finger frame origins as the contact variables place them on the object at its desired
     /// pose: `T_od,i (c°(ξ_i) + (l_i − Δl_i) n̂°(ξ_i))`, equal to o_{f_i} wherever the main task
     /// holds, but functions of the chart coordinates ξ: the cost then pulls on the sliding
-    /// contacts, so the supervisor's metric (35) sees which sliding task drives fingers together.
+    /// contacts, so the supervisor's metric (35) sees the sliding tasks (their Jacobians act on ξ
+    /// alone, so ∇C J_h† would vanish for a cost of q only).
     /// T_od,i is finger i's main-task target ([`TaskContext::object_targets`]: the object's
     /// x_od(t), or a detached finger's own), `initial` where the context has none.
     OnObject {
