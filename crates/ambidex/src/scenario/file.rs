@@ -353,6 +353,10 @@ fn one() -> f64 {
     1.0
 }
 
+fn two() -> usize {
+    2
+}
+
 /// The task supervisor.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -450,6 +454,20 @@ pub enum ConstraintSection {
         /// initial, desired pose).
         #[serde(default = "tips")]
         points: String,
+    },
+    /// Finger–object clearance (beyond the paper): the form of (77) between points along the
+    /// finger links and the object's surface.
+    ObjectClearance {
+        /// d_s (m): the distance the finger links keep from the surface.
+        clearance: f64,
+        /// k.
+        gain: f64,
+        /// γ of (30).
+        #[serde(default = "one")]
+        weight: f64,
+        /// Points measured per link, evenly spaced from its joint towards its end.
+        #[serde(default = "two")]
+        points_per_link: usize,
     },
 }
 

@@ -6,7 +6,9 @@ use super::build::{number, Check};
 use super::file::{ConstraintSection, TaskSection, TrajectorySection};
 use super::{Scenario, ScenarioError};
 use crate::kinematics::MotionSpace;
-use crate::planner::constraints::{Constraint, FingerCollision, FingerPoints, JointLimitCost};
+use crate::planner::constraints::{
+    Constraint, FingerCollision, FingerPoints, JointLimitCost, ObjectClearance,
+};
 use crate::planner::tasks::{
     FrictionlessEquilibrium, Manipulability, ManipulabilityIndex, SecondaryTask, SymmetricPlacement,
 };
@@ -558,6 +560,32 @@ impl Scenario {
                     points,
                 })
             }
+            ConstraintSection::ObjectClearance {
+                clearance,
+                gain,
+                weight,
+                points_per_link,
+            } => {
+                c.positive(format!("{field}.clearance"), *clearance)?;
+                c.positive(format!("{field}.gain"), *gain)?;
+                c.positive(format!("{field}.weight"), *weight)?;
+                if !(1..=MAX_POINTS_PER_LINK).contains(points_per_link) {
+                    return Err(c.invalid(
+                        format!("{field}.points_per_link"),
+                        points_per_link.to_string(),
+                        format!("a whole number from 1 to {MAX_POINTS_PER_LINK}"),
+                    ));
+                }
+                Box::new(ObjectClearance::new(
+                    &self.model,
+                    &self.grasp,
+                    self.object_pose,
+                    *clearance,
+                    *gain,
+                    *weight,
+                    *points_per_link,
+                ))
+            }
         })
     }
 }
@@ -575,6 +603,9 @@ fn joint_names(s: &Scenario) -> String {
 fn opt(x: Option<f64>) -> String {
     x.map_or("(none)".into(), |v| v.to_string())
 }
+
+/// The most points `object_clearance` measures per finger link.
+const MAX_POINTS_PER_LINK: usize = 16;
 
 /// The least spacing of a schedule's knots, in planner periods.
 const MIN_KNOT_PERIODS: f64 = 10.0;

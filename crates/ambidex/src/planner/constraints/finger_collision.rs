@@ -1,8 +1,7 @@
 use nalgebra::{DVector, Matrix3x2, Point3, Vector2, Vector3};
 
-use super::Constraint;
+use super::{object_pose, Constraint};
 use crate::kinematics::MotionSpace;
-use crate::planner::desired_placement;
 use crate::planner::tasks::TaskContext;
 use crate::spatial::Placement;
 
@@ -107,13 +106,7 @@ impl FingerCollision {
                 initial,
                 coordinates,
             } => {
-                let space = ctx.grasp.motion_space;
-                let d = space.dim();
-                // Finger i's T_od: the initial pose unless its target has moved from it.
-                let object = match ctx.object_targets.get(d * i..d * (i + 1)) {
-                    Some(x) if x != &coordinates[..d] => desired_placement(space, x, initial),
-                    _ => *initial,
-                };
+                let object = object_pose(ctx, i, initial, coordinates);
                 let f = &ctx.grasp.fingers[i];
                 let Some(chart) = ctx.grasp.object.chart(f.chart) else {
                     return (ctx.kinematics.fingers[i].finger_position, None);

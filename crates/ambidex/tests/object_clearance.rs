@@ -1,0 +1,300 @@
+//! Beyond the paper: the finger–object clearance cost (`kind = "object_clearance"`), on the 3D
+//! hand holding the ball of `scenarios/ball.toml`: its value against the sphere's distance
+//! computed here from the link points, its gradient against finite differences, the scenario
+//! field's checks, and a plan in which it keeps the finger links off the ball.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use ambidex::grasp::{GraspKinematics, GraspState};
+use ambidex::planner::constraints::{Constraint, ObjectClearance};
+use ambidex::planner::tasks::TaskContext;
+use ambidex::planner::{plan, PlanRecord};
+use ambidex::scenario::Scenario;
+use nalgebra::{DVector, Vector3};
+
+fn ball_path() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/ball.toml")
+}
+
+fn ball() -> Scenario {
+    Scenario::from_path(&ball_path()).unwrap()
+}
+
+/// The cost with clearance `ds` (k = 1, γ = 1) over `per_link` points a link.
+fn clearance(s: &Scenario, ds: f64, per_link: usize) -> ObjectClearance {
+    ObjectClearance::new(&s.model, &s.grasp, s.object_pose, ds, 1.0, 1.0, per_link)
+}
+
+/// (C, ∇C) at a state, the gradient added into zeros.
+fn eval(s: &Scenario, c: &ObjectClearance, st: &GraspState) -> (f64, DVector<f64>, f64) {
+    let mut gk = GraspKinematics::new(&s.model, &s.grasp);
+    gk.update(&s.model, &s.grasp, st).unwrap();
+    let ctx = TaskContext {
+        model: &s.model,
+        grasp: &s.grasp,
+        state: st,
+        kinematics: &gk,
+        object_targets: &[],
+    };
+    let mut g = DVector::zeros(s.grasp.n_tilde());
+    let cost = c.add_gradient(&ctx, 1.0, &mut g);
+    assert_eq!(cost, c.cost(&ctx));
+    (cost, g, c.min_clearance(&ctx))
+}
+
+/// The ball's start with the finger joints bent a little further in, so more link points come
+/// near the surface.
+fn squeezed(s: &Scenario, by: f64) -> GraspState {
+    let mut st = s.initial_state.clone();
+    for (j, joint) in s.model.joints.iter().enumerate() {
+        if !joint.name.starts_with("joint") {
+            st.q[j] += by;
+        }
+    }
+    st
+}
+
+/// The link points and their distance from the sphere, computed here: per finger, the joints
+/// between its palm frame and its tip frame, `per_link` points from each joint's origin towards
+/// the next joint (the tip frame after the last).
+fn sphere_distances(s: &Scenario, st: &GraspState, per_link: usize) -> Vec<f64> {
+    let mut gk = GraspKinematics::new(&s.model, &s.grasp);
+    gk.update(&s.model, &s.grasp, st).unwrap();
+    let data = &gk.kinematics;
+    let centre = s.object_pose.translation.vector;
+    let radius = match &s.file.object.shape {
+        ambidex::scenario::file::ShapeSection::Sphere { radius } => *radius,
+        other => panic!("not a sphere: {other:?}"),
+    };
+    let mut out = Vec::new();
+    for f in &s.grasp.fingers {
+        let palm = s.model.frame_support(f.palm_frame);
+        let chain: Vec<_> = s
+            .model
+            .frame_support(f.tip_frame)
+            .iter()
+            .filter(|j| !palm.contains(j))
+            .copied()
+            .collect();
+        for (k, j) in chain.iter().enumerate() {
+            let a: Vector3<f64> = data.joint_placements[j.0].translation.vector;
+            let b = match chain.get(k + 1) {
+                Some(n) => data.joint_placements[n.0].translation.vector,
+                None => data.frame_placements[f.tip_frame.0].translation.vector,
+            };
+            for p in 0..per_link {
+                let x = a + (b - a) * (p as f64 / per_link as f64);
+                out.push((x - centre).norm() - radius);
+            }
+        }
+    }
+    out
+}
+
+/// (77)'s form, and its tangent below a quarter of d_s.
+fn term(ds: f64, d: f64) -> f64 {
+    let c = |d: f64| (ds - d) / (d * d);
+    let floor = 0.25 * ds;
+    if d > ds {
+        0.0
+    } else if d >= floor {
+        c(d)
+    } else {
+        c(floor) - (2.0 * ds - floor) / floor.powi(3) * (d - floor)
+    }
+}
+
+#[test]
+fn the_cost_sums_the_form_of_77_over_the_link_points() {
+    let s = ball();
+    for (ds, per_link, by) in [(0.02, 2, 0.0), (0.03, 3, 0.1), (0.04, 1, 0.2)] {
+        let c = clearance(&s, ds, per_link);
+        let st = squeezed(&s, by);
+        let d = sphere_distances(&s, &st, per_link);
+        // Four fingers of four joints below the palm.
+        assert_eq!(c.point_count(), 16 * per_link);
+        assert_eq!(d.len(), c.point_count());
+        let expected: f64 = d.iter().map(|&d| term(ds, d)).sum();
+        let (cost, _, min) = eval(&s, &c, &st);
+        assert!(
+            (cost - expected).abs() <= 1e-12 * expected.max(1.0),
+            "d_s {ds}: {cost} vs {expected}"
+        );
+        let nearest = d.iter().copied().fold(f64::INFINITY, f64::min);
+        assert!((min - nearest).abs() < 1e-12, "{min} vs {nearest}");
+        assert!(
+            d.iter().filter(|&&d| d < ds).count() >= 3,
+            "d_s {ds}: {d:?}"
+        );
+    }
+    // Bent in by 0.2 rad some link points are within a quarter of d_s = 40 mm: the linear
+    // continuation is in use.
+    let d = sphere_distances(&s, &squeezed(&s, 0.2), 1);
+    assert!(d.iter().any(|&d| d < 0.01), "{d:?}");
+}
+
+#[test]
+fn the_gradient_matches_central_differences() {
+    const H: f64 = 1e-6;
+    let s = ball();
+    for (ds, per_link, by) in [(0.03, 3, 0.1), (0.04, 2, 0.2)] {
+        let c = clearance(&s, ds, per_link);
+        let st = squeezed(&s, by);
+        let (_, g, _) = eval(&s, &c, &st);
+        let n = s.grasp.n_tilde();
+        let mut q0 = DVector::zeros(n);
+        s.grasp.pack(&st, &mut q0);
+        let mut moved = st.clone();
+        let mut at = |q: &DVector<f64>| {
+            s.grasp.unpack(q, &mut moved);
+            eval(&s, &c, &moved).0
+        };
+        let scale = g.amax();
+        let mut nonzero = 0;
+        for k in 0..n {
+            let (mut plus, mut minus) = (q0.clone(), q0.clone());
+            plus[k] += H;
+            minus[k] -= H;
+            let fd = (at(&plus) - at(&minus)) / (2.0 * H);
+            assert!(
+                (g[k] - fd).abs() <= 1e-6 * scale + 1e-9,
+                "d_s {ds}: ∂C/∂q̃[{k}] {} vs differences {fd}",
+                g[k]
+            );
+            if g[k].abs() > 1e-6 * scale {
+                nonzero += 1;
+            }
+        }
+        // The finger joints (and the arm's, which move every link) carry it; the contact
+        // variables none.
+        assert!(nonzero >= 12, "{nonzero} non-zero entries");
+        assert!(g.rows(s.grasp.nq, n - s.grasp.nq).iter().all(|x| *x == 0.0));
+    }
+}
+
+/// `scenarios/ball.toml` with one more constraint table, `fields` its lines after the kind.
+fn with_clearance(fields: &str) -> Result<Scenario, String> {
+    let path = ball_path();
+    let text = std::fs::read_to_string(&path).unwrap()
+        + "\n[[planner.constraints]]\nkind = \"object_clearance\"\n"
+        + fields;
+    let dir = path.parent().unwrap();
+    let s = Scenario::from_toml(&text, "ball.toml", dir).map_err(|e| e.to_string())?;
+    s.planner().map_err(|e| e.to_string())?;
+    Ok(s)
+}
+
+#[test]
+fn the_scenario_field_builds_the_cost_and_names_bad_values() {
+    let s = with_clearance("clearance = 0.006\ngain = 1.0\n").unwrap();
+    let p = s.planner().unwrap();
+    assert_eq!(p.constraints[2].name(), "object_clearance");
+    assert_eq!(p.constraints[2].weight(), 1.0);
+    for (fields, field) in [
+        (
+            "clearance = 0.006\ngain = 1.0\npoints_per_link = 0\n",
+            "planner.constraints[2].points_per_link",
+        ),
+        (
+            "clearance = -0.006\ngain = 1.0\n",
+            "planner.constraints[2].clearance",
+        ),
+        (
+            "clearance = 0.006\ngain = 1.0\nweight = 0.0\n",
+            "planner.constraints[2].weight",
+        ),
+        ("clearance = 0.006\n", "gain"),
+    ] {
+        let e = with_clearance(fields).err().unwrap_or_default();
+        assert!(e.contains(field), "{fields}: {e}");
+    }
+}
+
+/// The ball's plan with the clearance cost added (d_s = `ds`, k = 1, γ = 1e-3, the case
+/// study's weight of (77)), and the smallest link clearance along it.
+fn plan_with(ds: Option<f64>) -> (PlanRecord, f64) {
+    let s = ball();
+    let mut p = s.planner().unwrap();
+    let c = clearance(&s, ds.unwrap_or(0.006), 2);
+    if let Some(ds) = ds {
+        p.constraints.push(Box::new(ObjectClearance::new(
+            &s.model,
+            &s.grasp,
+            s.object_pose,
+            ds,
+            1.0,
+            1e-3,
+            2,
+        )));
+    }
+    let r = plan(&s.model, &s.grasp, &p, &s.initial_state, 1).unwrap();
+    let mut st = s.initial_state.clone();
+    let min = r
+        .q_tilde
+        .iter()
+        .map(|q| {
+            s.grasp.unpack(q, &mut st);
+            eval(&s, &c, &st).2
+        })
+        .fold(f64::INFINITY, f64::min);
+    (r, min)
+}
+
+#[test]
+fn the_cost_keeps_the_finger_links_off_the_ball() {
+    let (free, free_min) = plan_with(None);
+    let (kept, kept_min) = plan_with(Some(0.006));
+    eprintln!("smallest link clearance: {free_min} without, {kept_min} with");
+    assert!(free.series.column("cost_object_clearance").is_none());
+    let cost = kept.series.column("cost_object_clearance").unwrap();
+    let peak = cost.iter().copied().fold(0.0, f64::max);
+    // Measured: 0 at the start (every link point 6 mm or more off the ball), a peak of 32 as
+    // the sliding tips draw the links in, back to 0 at the end.
+    assert_eq!(cost[0], 0.0);
+    assert!(peak > 1.0, "{peak}");
+    assert_eq!(*cost.last().unwrap(), 0.0);
+    // Measured 2.5 mm without the cost, 5.4 mm with it.
+    assert!(kept_min > free_min + 2e-3, "{kept_min} vs {free_min}");
+    assert!(kept_min > 0.005, "{kept_min}");
+    // (35) never blames the task: it acts on the contact variables alone, the cost on q.
+    assert!(kept.events.is_empty(), "{:?}", kept.events);
+    // The task still finishes, if more slowly at the end (the damped projector releases ε_f's
+    // direction as its Jacobian shrinks, and the clearance term then pushes along it too):
+    // measured ε_f 5.1e-6 at 2 s, 8.5e-7 without the cost.
+    let eps = |r: &PlanRecord| *r.series.column("eps_f").unwrap().last().unwrap();
+    assert!(eps(&kept) < 1e-5, "{}", eps(&kept));
+    assert!(eps(&free) < eps(&kept), "{} vs {}", eps(&free), eps(&kept));
+}
+
+#[test]
+fn the_cost_reads_only_the_forward_kinematics_and_allocates_nothing() {
+    // The prediction (32) updates only the forward kinematics and the finger frames
+    // (GraspKinematics::update_finger_frames) for a cost that reads them.
+    let s = ball();
+    let c = clearance(&s, 0.03, 2);
+    assert!(c.reads_finger_frames());
+    let (a, b) = (squeezed(&s, 0.1), squeezed(&s, 0.2));
+    let mut partial = GraspKinematics::new(&s.model, &s.grasp);
+    partial.update(&s.model, &s.grasp, &a).unwrap();
+    partial
+        .update_finger_frames(&s.model, &s.grasp, &b)
+        .unwrap();
+    let ctx = TaskContext {
+        model: &s.model,
+        grasp: &s.grasp,
+        state: &b,
+        kinematics: &partial,
+        object_targets: &[],
+    };
+    assert_eq!(c.cost(&ctx), eval(&s, &c, &b).0);
+    let mut g = DVector::zeros(s.grasp.n_tilde());
+    let allocations = common::allocations_in(|| {
+        c.add_gradient(&ctx, 1.0, &mut g);
+        c.cost(&ctx);
+    });
+    assert_eq!(allocations, 0);
+}
