@@ -1,7 +1,8 @@
 //! Beyond the paper: the finger–object clearance cost (`kind = "object_clearance"`), on the 3D
 //! hand holding the ball of `scenarios/ball.toml`: its value against the sphere's distance
 //! computed here from the link points, its gradient against finite differences, the scenario
-//! field's checks, and a plan in which it keeps the finger links off the ball.
+//! field's checks, and the plan of `scenarios/ball_clearance.toml`, in which it keeps the
+//! finger links off the ball.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -95,21 +96,21 @@ fn sphere_distances(s: &Scenario, st: &GraspState, per_link: usize) -> Vec<f64> 
     out
 }
 
-/// (77)'s form, and its tangent below a quarter of d_s.
+/// (d_s/d − 1)², and its tangent below a quarter of d_s (where d_s/d − 1 = 3 and the slope
+/// is −2 · 3 · d_s/(d_s/4)² = −96/d_s).
 fn term(ds: f64, d: f64) -> f64 {
-    let c = |d: f64| (ds - d) / (d * d);
     let floor = 0.25 * ds;
     if d > ds {
         0.0
     } else if d >= floor {
-        c(d)
+        (ds / d - 1.0).powi(2)
     } else {
-        c(floor) - (2.0 * ds - floor) / floor.powi(3) * (d - floor)
+        9.0 - 96.0 / ds * (d - floor)
     }
 }
 
 #[test]
-fn the_cost_sums_the_form_of_77_over_the_link_points() {
+fn the_cost_sums_the_barrier_over_the_link_points() {
     let s = ball();
     for (ds, per_link, by) in [(0.02, 2, 0.0), (0.03, 3, 0.1), (0.04, 1, 0.2)] {
         let c = clearance(&s, ds, per_link);
@@ -214,23 +215,14 @@ fn the_scenario_field_builds_the_cost_and_names_bad_values() {
     }
 }
 
-/// The ball's plan with the clearance cost added (d_s = `ds`, k = 1, γ = 1e-3, the case
-/// study's weight of (77)), and the smallest link clearance along it.
-fn plan_with(ds: Option<f64>) -> (PlanRecord, f64) {
-    let s = ball();
-    let mut p = s.planner().unwrap();
-    let c = clearance(&s, ds.unwrap_or(0.006), 2);
-    if let Some(ds) = ds {
-        p.constraints.push(Box::new(ObjectClearance::new(
-            &s.model,
-            &s.grasp,
-            s.object_pose,
-            ds,
-            1.0,
-            1e-3,
-            2,
-        )));
-    }
+/// The plan of `scenarios/<file>` and the smallest link clearance along it (2 points a link).
+fn plan_of(file: &str) -> (PlanRecord, f64) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios")
+        .join(file);
+    let s = Scenario::from_path(&path).unwrap();
+    let p = s.planner().unwrap();
+    let c = clearance(&s, 0.006, 2);
     let r = plan(&s.model, &s.grasp, &p, &s.initial_state, 1).unwrap();
     let mut st = s.initial_state.clone();
     let min = r
@@ -246,28 +238,38 @@ fn plan_with(ds: Option<f64>) -> (PlanRecord, f64) {
 
 #[test]
 fn the_cost_keeps_the_finger_links_off_the_ball() {
-    let (free, free_min) = plan_with(None);
-    let (kept, kept_min) = plan_with(Some(0.006));
-    eprintln!("smallest link clearance: {free_min} without, {kept_min} with");
+    // scenarios/ball_clearance.toml: ball.toml with the cost, d_s = 6 mm, k = 1, γ = 0.1.
+    let (free, free_min) = plan_of("ball.toml");
+    let (kept, kept_min) = plan_of("ball_clearance.toml");
     assert!(free.series.column("cost_object_clearance").is_none());
     let cost = kept.series.column("cost_object_clearance").unwrap();
     let peak = cost.iter().copied().fold(0.0, f64::max);
-    // Measured: 0 at the start (every link point 6 mm or more off the ball), a peak of 32 as
-    // the sliding tips draw the links in, back to 0 at the end.
+    // Measured: 0 at the start (every link point 6 mm or more off the ball), a peak of 2.6e-3
+    // as the sliding tips draw the links in, 1e-7 at the end.
     assert_eq!(cost[0], 0.0);
-    assert!(peak > 1.0, "{peak}");
-    assert_eq!(*cost.last().unwrap(), 0.0);
-    // Measured 2.5 mm without the cost, 5.4 mm with it.
-    assert!(kept_min > free_min + 2e-3, "{kept_min} vs {free_min}");
-    assert!(kept_min > 0.005, "{kept_min}");
+    assert!(peak > 1e-3, "{peak}");
+    assert!(*cost.last().unwrap() < 1e-3 * peak, "{cost:?}");
+    // Measured: the links come within 2.5 mm of the ball without the cost, 5.8 mm with it.
+    assert!(free_min < 0.003, "{free_min}");
+    assert!(kept_min > 0.0055, "{kept_min}");
     // (35) never blames the task: it acts on the contact variables alone, the cost on q.
     assert!(kept.events.is_empty(), "{:?}", kept.events);
-    // The task still finishes, if more slowly at the end (the damped projector releases ε_f's
-    // direction as its Jacobian shrinks, and the clearance term then pushes along it too):
-    // measured ε_f 5.1e-6 at 2 s, 8.5e-7 without the cost.
-    let eps = |r: &PlanRecord| *r.series.column("eps_f").unwrap().last().unwrap();
-    assert!(eps(&kept) < 1e-5, "{}", eps(&kept));
-    assert!(eps(&free) < eps(&kept), "{} vs {}", eps(&free), eps(&kept));
+    // The task still finishes: measured ε_f 1.4e-6 at 2 s (8.5e-7 without the cost).
+    let eps = *kept.series.column("eps_f").unwrap().last().unwrap();
+    assert!(eps < 3e-6, "{eps}");
+    // The barrier's zero slope at d_s keeps q̃̇_d continuous as points come within d_s: the
+    // largest change of a planned joint rate from one 1 ms step to the next is 0.25 rad/s
+    // (0.09 without the cost). (77)'s form k (d_s − d)/d², whose slope jumps to k/d_s² there,
+    // gave 2.4 rad/s, at γ = 3e-5, where it held the links about as far off (5.6 mm).
+    let jump = (1..)
+        .map_while(|j| kept.series.column(&format!("qdot_{j}")))
+        .map(|v| {
+            v.windows(2)
+                .map(|w| (w[1] - w[0]).abs())
+                .fold(0.0, f64::max)
+        })
+        .fold(0.0, f64::max);
+    assert!(jump < 0.5, "{jump}");
 }
 
 #[test]

@@ -455,7 +455,7 @@ pub enum ConstraintSection {
         #[serde(default = "tips")]
         points: String,
     },
-    /// Finger–object clearance (beyond the paper): the form of (77) between points along the
+    /// Finger–object clearance (beyond the paper): a barrier k (d_s/d − 1)² between points along the
     /// finger links and the object's surface.
     ObjectClearance {
         /// d_s (m): the distance the finger links keep from the surface.

@@ -6,12 +6,14 @@
 
 use std::path::{Path, PathBuf};
 
-use toml_edit::{DocumentMut, Item, TableLike, Value};
+use toml_edit::{ArrayOfTables, DocumentMut, Item, TableLike, Value};
 
 use super::ScenarioError;
 
 /// One override: a dotted TOML path, `[k]` selecting the k-th table of an array of tables
-/// (0-based, as the scenario's error messages count), and the value as TOML text.
+/// (0-based, as the scenario's error messages count), and the value as TOML text. A whole
+/// table of an array (`planner.constraints[1]`) is set from an inline table `{ kind = ... }`,
+/// and `[k]` with k the number of tables appends one.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FieldOverride {
     /// The field, e.g. `planner.supervisor.remove_threshold` or `contacts[2].pad.stiffness`.
@@ -163,14 +165,19 @@ fn set(
                 return Ok(());
             }
         },
-        (Some(item), Some(k)) => match item.as_array_mut().and_then(|a| a.get_mut(*k)) {
-            Some(v) => v,
-            None => {
-                return Err(error(&format!(
-                    "an existing array element: {last} has no element {k}"
-                )))
+        (Some(item), Some(k)) => {
+            if let Some(tables) = item.as_array_of_tables_mut() {
+                return set_array_table(tables, *k, value, last, &error);
             }
-        },
+            match item.as_array_mut().and_then(|a| a.get_mut(*k)) {
+                Some(v) => v,
+                None => {
+                    return Err(error(&format!(
+                        "an existing array element: {last} has no element {k}"
+                    )))
+                }
+            }
+        }
         (None, Some(k)) => {
             return Err(error(&format!(
                 "an existing array element: {last} has no element {k}"
@@ -180,6 +187,34 @@ fn set(
     let decor = slot.decor().clone();
     *slot = value;
     *slot.decor_mut() = decor;
+    Ok(())
+}
+
+/// Table `k` of the array of tables `[[last]]` replaced by the inline table `value`, or a
+/// table appended when k is their number.
+fn set_array_table(
+    tables: &mut ArrayOfTables,
+    k: usize,
+    value: Value,
+    last: &str,
+    error: &dyn Fn(&str) -> ScenarioError,
+) -> Result<(), ScenarioError> {
+    let Value::InlineTable(inline) = value else {
+        return Err(error(&format!(
+            "an inline table {{ ... }}: {last}[{k}] is a [[{last}]] table"
+        )));
+    };
+    let len = tables.len();
+    let table = inline.into_table();
+    match tables.get_mut(k) {
+        Some(t) => *t = table,
+        None if k == len => tables.push(table),
+        None => {
+            return Err(error(&format!(
+                "an index up to {len}: the scenario has {len} [[{last}]] table(s), and [{len}] appends one"
+            )))
+        }
+    }
     Ok(())
 }
 
@@ -224,6 +259,27 @@ mod tests {
         assert_eq!(t["contacts"][1]["xi"][0].as_float(), Some(0.25));
         assert_eq!(t["contacts"][0]["xi"][0].as_float(), Some(0.1));
         assert_eq!(t["name"].as_str(), Some("y"));
+    }
+
+    #[test]
+    fn a_whole_array_table_is_replaced_or_appended() {
+        let t = applied(&[
+            o("contacts[1]", "{ xi = [0.5, 0.0], finger = \"b\" }"),
+            o("contacts[2]", "{ xi = [0.7, 0.0] }"),
+        ]);
+        let contacts = t["contacts"].as_array().map(Vec::len);
+        assert_eq!(contacts, Some(3));
+        assert_eq!(t["contacts"][1]["xi"][0].as_float(), Some(0.5));
+        assert_eq!(t["contacts"][1]["finger"].as_str(), Some("b"));
+        assert_eq!(t["contacts"][2]["xi"][0].as_float(), Some(0.7));
+        assert_eq!(t["contacts"][0]["xi"][0].as_float(), Some(0.1));
+        let e = error(&[o("contacts[3]", "{ xi = [0.7, 0.0] }")]);
+        assert!(
+            e.contains("an index up to 2") && e.contains("[2] appends one"),
+            "{e}"
+        );
+        let e = error(&[o("contacts[1]", "0.5")]);
+        assert!(e.contains("an inline table"), "{e}");
     }
 
     #[test]

@@ -34,10 +34,11 @@ struct LinkPoint {
 /// joint's origin towards the next joint or the tip, the tip itself excluded, as its pad
 /// touches the object by design), with d the signed distance from the object's surface at its
 /// desired pose T_od,i (the finger's main-task target, as the on-object points of
-/// [`super::FingerCollision`]):
-/// `c = k (d_s − d) / d²` for `d_s/4 ≤ d ≤ d_s`, the form of (77), and 0 beyond d_s; below
-/// d_s/4, down into the object, it goes on along its tangent there, so it stays finite and
-/// its gradient keeps pushing the link out.
+/// [`super::FingerCollision`]): `c = k (d_s/d − 1)²` for `d_s/4 ≤ d ≤ d_s`, and 0 beyond d_s.
+/// Like (77) it grows as 1/d² near the surface, but its slope is zero at d_s, so the planned
+/// joint rates stay continuous when a point comes within d_s ((77)'s slope there, k/d_s², is
+/// large at a clearance of millimetres). Below d_s/4, down into the object, it goes on along
+/// its tangent there, so it stays finite and its gradient keeps pushing the link out.
 #[derive(Debug, Clone)]
 pub struct ObjectClearance {
     /// d_s (m).
@@ -111,9 +112,10 @@ impl ObjectClearance {
             return (0.0, 0.0);
         }
         let at = |d: f64| {
+            let excess = ds / d - 1.0;
             (
-                self.gain * (ds - d) / (d * d),
-                -self.gain * (2.0 * ds - d) / (d * d * d),
+                self.gain * excess * excess,
+                -2.0 * self.gain * excess * ds / (d * d),
             )
         };
         let floor = LINEAR_BELOW * ds;
