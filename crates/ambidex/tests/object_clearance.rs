@@ -7,14 +7,18 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
+mod fixtures;
 
 use std::path::{Path, PathBuf};
 
-use ambidex::grasp::{GraspKinematics, GraspState};
+use ambidex::grasp::{Grasp, GraspKinematics, GraspState};
+use ambidex::kinematics::MotionSpace;
+use ambidex::model::Model;
 use ambidex::planner::constraints::{Constraint, ObjectClearance};
 use ambidex::planner::tasks::TaskContext;
 use ambidex::planner::{plan, PlanRecord};
 use ambidex::scenario::Scenario;
+use ambidex::spatial::Placement;
 use nalgebra::{DVector, Vector3};
 
 fn ball_path() -> PathBuf {
@@ -30,18 +34,27 @@ fn clearance(s: &Scenario, ds: f64, per_link: usize) -> ObjectClearance {
     ObjectClearance::new(&s.model, &s.grasp, s.object_pose, ds, 1.0, 1.0, per_link)
 }
 
-/// (C, ∇C) at a state, the gradient added into zeros.
+/// (C, ∇C, the smallest clearance) at a state, the gradient added into zeros.
 fn eval(s: &Scenario, c: &ObjectClearance, st: &GraspState) -> (f64, DVector<f64>, f64) {
-    let mut gk = GraspKinematics::new(&s.model, &s.grasp);
-    gk.update(&s.model, &s.grasp, st).unwrap();
+    eval_on(&s.model, &s.grasp, c, st)
+}
+
+fn eval_on(
+    model: &Model,
+    grasp: &Grasp,
+    c: &ObjectClearance,
+    st: &GraspState,
+) -> (f64, DVector<f64>, f64) {
+    let mut gk = GraspKinematics::new(model, grasp);
+    gk.update(model, grasp, st).unwrap();
     let ctx = TaskContext {
-        model: &s.model,
-        grasp: &s.grasp,
+        model,
+        grasp,
         state: st,
         kinematics: &gk,
         object_targets: &[],
     };
-    let mut g = DVector::zeros(s.grasp.n_tilde());
+    let mut g = DVector::zeros(grasp.n_tilde());
     let cost = c.add_gradient(&ctx, 1.0, &mut g);
     assert_eq!(cost, c.cost(&ctx));
     (cost, g, c.min_clearance(&ctx))
@@ -138,43 +151,66 @@ fn the_cost_sums_the_barrier_over_the_link_points() {
     assert!(d.iter().any(|&d| d < 0.01), "{d:?}");
 }
 
+/// ∇C against central differences over every column of q̃, at `st`; returns the number of
+/// non-zero entries. The contact-variable columns must be zero (a cost of q).
+fn assert_gradient(model: &Model, grasp: &Grasp, c: &ObjectClearance, st: &GraspState) -> usize {
+    const H: f64 = 1e-6;
+    let (_, g, _) = eval_on(model, grasp, c, st);
+    let n = grasp.n_tilde();
+    let mut q0 = DVector::zeros(n);
+    grasp.pack(st, &mut q0);
+    let mut moved = st.clone();
+    let mut at = |q: &DVector<f64>| {
+        grasp.unpack(q, &mut moved);
+        eval_on(model, grasp, c, &moved).0
+    };
+    let scale = g.amax();
+    let mut nonzero = 0;
+    for k in 0..n {
+        let (mut plus, mut minus) = (q0.clone(), q0.clone());
+        plus[k] += H;
+        minus[k] -= H;
+        let fd = (at(&plus) - at(&minus)) / (2.0 * H);
+        assert!(
+            (g[k] - fd).abs() <= 1e-6 * scale + 1e-9,
+            "∂C/∂q̃[{k}] {} vs differences {fd}",
+            g[k]
+        );
+        if g[k].abs() > 1e-6 * scale {
+            nonzero += 1;
+        }
+    }
+    assert!(g.rows(grasp.nq, n - grasp.nq).iter().all(|x| *x == 0.0));
+    nonzero
+}
+
 #[test]
 fn the_gradient_matches_central_differences() {
-    const H: f64 = 1e-6;
+    // The ball: the finger joints (and the arm's, which move every link) carry it.
     let s = ball();
     for (ds, per_link, by) in [(0.03, 3, 0.1), (0.04, 2, 0.2)] {
         let c = clearance(&s, ds, per_link);
-        let st = squeezed(&s, by);
-        let (_, g, _) = eval(&s, &c, &st);
-        let n = s.grasp.n_tilde();
-        let mut q0 = DVector::zeros(n);
-        s.grasp.pack(&st, &mut q0);
-        let mut moved = st.clone();
-        let mut at = |q: &DVector<f64>| {
-            s.grasp.unpack(q, &mut moved);
-            eval(&s, &c, &moved).0
-        };
-        let scale = g.amax();
-        let mut nonzero = 0;
-        for k in 0..n {
-            let (mut plus, mut minus) = (q0.clone(), q0.clone());
-            plus[k] += H;
-            minus[k] -= H;
-            let fd = (at(&plus) - at(&minus)) / (2.0 * H);
-            assert!(
-                (g[k] - fd).abs() <= 1e-6 * scale + 1e-9,
-                "d_s {ds}: ∂C/∂q̃[{k}] {} vs differences {fd}",
-                g[k]
-            );
-            if g[k].abs() > 1e-6 * scale {
-                nonzero += 1;
-            }
-        }
-        // The finger joints (and the arm's, which move every link) carry it; the contact
-        // variables none.
-        assert!(nonzero >= 12, "{nonzero} non-zero entries");
-        assert!(g.rows(s.grasp.nq, n - s.grasp.nq).iter().all(|x| *x == 0.0));
+        let nonzero = assert_gradient(&s.model, &s.grasp, &c, &squeezed(&s, by));
+        assert!(nonzero >= 12, "d_s {ds}: {nonzero} non-zero entries");
     }
+    // The egg's ellipsoid (scenarios/egg.toml), its distance by the closest-point projection.
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/egg.toml");
+    let egg = Scenario::from_path(&path).unwrap();
+    let c = clearance(&egg, 0.03, 2);
+    assert!(assert_gradient(&egg.model, &egg.grasp, &c, &squeezed(&egg, 0.1)) >= 12);
+    // Cartesian fingers of prismatic joints at a box: finger 1's links end at prismatic joints,
+    // whose frames after their motion are not on the link before them.
+    // Finger 1 (x, y, z joints) moved 120 mm along y and 90 mm along z, past the +x face's
+    // edges (the box is 100 x 60 x 40 mm): the points along its links are off the face, and
+    // every joint changes their distance (with the after-motion frame of the next joint as a
+    // link's end, ∂C/∂q_y came out 178 against the differences' 421).
+    let (model, grasp, mut st) = fixtures::two_point_grasp(0.0745, &[], MotionSpace::Spatial);
+    st.q[3] = 0.002;
+    st.q[4] = 0.12;
+    st.q[5] = 0.09;
+    let c = ObjectClearance::new(&model, &grasp, Placement::identity(), 0.2, 1.0, 1.0, 3);
+    assert_eq!(c.point_count(), 9);
+    assert!(assert_gradient(&model, &grasp, &c, &st) >= 3);
 }
 
 /// `scenarios/ball.toml` with one more constraint table, `fields` its lines after the kind.
@@ -241,6 +277,18 @@ fn the_cost_keeps_the_finger_links_off_the_ball() {
     // scenarios/ball_clearance.toml: ball.toml with the cost, d_s = 6 mm, k = 1, γ = 0.1.
     let (free, free_min) = plan_of("ball.toml");
     let (kept, kept_min) = plan_of("ball_clearance.toml");
+    // ball_clearance.toml's [2] appended the cost after ball.toml's two constraints.
+    let costs = |r: &PlanRecord| {
+        r.series
+            .columns()
+            .iter()
+            .filter(|n| n.starts_with("cost_"))
+            .cloned()
+            .collect::<Vec<_>>()
+    };
+    let mut expected = costs(&free);
+    expected.push("cost_object_clearance".into());
+    assert_eq!(costs(&kept), expected);
     assert!(free.series.column("cost_object_clearance").is_none());
     let cost = kept.series.column("cost_object_clearance").unwrap();
     let peak = cost.iter().copied().fold(0.0, f64::max);

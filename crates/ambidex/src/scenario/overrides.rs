@@ -88,7 +88,7 @@ fn parse_value(o: &FieldOverride, file: &str) -> Result<Value, ScenarioError> {
             file,
             &o.path,
             &o.value,
-            "one TOML value: a number (2e4), a string in quotes (\"stop\"), true/false or an array",
+            "one TOML value: a number (2e4), a string in quotes (\"stop\"), true/false, an array or an inline table ({ kind = ... })",
         )
     })
 }
@@ -177,6 +177,12 @@ fn set(
                     )))
                 }
             }
+        }
+        (None, Some(0)) if matches!(value, Value::InlineTable(_)) => {
+            let mut tables = ArrayOfTables::new();
+            set_array_table(&mut tables, 0, value, last, &error)?;
+            table.insert(last, Item::ArrayOfTables(tables));
+            return Ok(());
         }
         (None, Some(k)) => {
             return Err(error(&format!(
@@ -273,6 +279,11 @@ mod tests {
         assert_eq!(t["contacts"][1]["finger"].as_str(), Some("b"));
         assert_eq!(t["contacts"][2]["xi"][0].as_float(), Some(0.7));
         assert_eq!(t["contacts"][0]["xi"][0].as_float(), Some(0.1));
+        // The first table of an array the file does not have yet.
+        let t = applied(&[o("extras[0]", "{ a = 1.0 }")]);
+        assert_eq!(t["extras"][0]["a"].as_float(), Some(1.0));
+        let e = error(&[o("extras[1]", "{ a = 1.0 }")]);
+        assert!(e.contains("extras has no element 1"), "{e}");
         let e = error(&[o("contacts[3]", "{ xi = [0.7, 0.0] }")]);
         assert!(
             e.contains("an index up to 2") && e.contains("[2] appends one"),

@@ -10,7 +10,9 @@ use crate::spatial::Placement;
 /// Below this fraction of the clearance the cost goes on linearly (see [`ObjectClearance`]).
 const LINEAR_BELOW: f64 = 0.25;
 
-/// Where a finger link ends: at the next joint of the finger, or at the fingertip frame.
+/// Where a finger link ends: at the next joint of the finger (its frame before that joint's
+/// motion, which is rigid on this link, even for a prismatic next joint), or at the fingertip
+/// frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum LinkEnd {
     Joint(JointId),
@@ -35,10 +37,17 @@ struct LinkPoint {
 /// touches the object by design), with d the signed distance from the object's surface at its
 /// desired pose T_od,i (the finger's main-task target, as the on-object points of
 /// [`super::FingerCollision`]): `c = k (d_s/d − 1)²` for `d_s/4 ≤ d ≤ d_s`, and 0 beyond d_s.
-/// Like (77) it grows as 1/d² near the surface, but its slope is zero at d_s, so the planned
-/// joint rates stay continuous when a point comes within d_s ((77)'s slope there, k/d_s², is
-/// large at a clearance of millimetres). Below d_s/4, down into the object, it goes on along
-/// its tangent there, so it stays finite and its gradient keeps pushing the link out.
+/// Like (77) it grows as 1/d² as d falls (to 9k at d_s/4), but its slope is zero at d_s, so
+/// the planned joint rates stay continuous when a point comes within d_s ((77)'s slope there,
+/// k/d_s², is large at a clearance of millimetres). Below d_s/4 it goes on along its tangent
+/// there (33k at the surface, more inside), so it stays finite and its gradient keeps pushing
+/// the link out.
+///
+/// What it does not cover: the palm and arm links; a detached finger's links are measured
+/// against the pose the object had when it let go (its own main-task target); a cylinder's
+/// distance is to its side extended past the ends. The distal link's points near the tip lie
+/// about the pad's length l − Δl off the surface, so d_s must stay well below it, or the cost
+/// never returns to zero.
 #[derive(Debug, Clone)]
 pub struct ObjectClearance {
     /// d_s (m).
@@ -132,7 +141,12 @@ impl ObjectClearance {
         let data: &KinematicsData = &ctx.kinematics.kinematics;
         let start = data.joint_placements[point.joint.0].translation.vector;
         let end = match point.end {
-            LinkEnd::Joint(j) => data.joint_placements[j.0].translation.vector,
+            LinkEnd::Joint(j) => {
+                let origin = ctx.model.joint(j).placement.translation.vector;
+                data.joint_placements[point.joint.0]
+                    .transform_point(&Point3::from(origin))
+                    .coords
+            }
             LinkEnd::Frame(f) => data.frame_placements[f.0].translation.vector,
         };
         let p = start + (end - start) * point.fraction;
