@@ -9,8 +9,8 @@
 
 use nalgebra::{DVector, Vector3};
 
-use crate::kinematics::KinematicsData;
-use crate::model::{FrameId, JointId, JointKind, Model};
+use crate::kinematics::{point_velocity, KinematicsData};
+use crate::model::{FrameId, JointId, Model};
 
 /// `τ_j = k_p (q_dj − q_j) + k_d (q̇_dj − q̇_j) + g_j(q) + Σ_i J_{F_i,j}ᵀ f_i` for each joint j in
 /// `joints`.
@@ -44,19 +44,12 @@ impl JointPd {
         for &j in &self.joints {
             let k = j.0;
             let mut t = self.kp * (q_d[k] - q[k]) + self.kd * (v_d[k] - v[k]) + gravity[k];
-            let axis = kin.joint_axes[k];
             for (frame, force) in tips {
                 if !model.frame_support(*frame).contains(&j) {
                     continue;
                 }
                 let p = kin.frame_placements[frame.0].translation.vector;
-                let lever = match model.joint(j).kind {
-                    JointKind::Revolute => {
-                        axis.cross(&(p - kin.joint_placements[k].translation.vector))
-                    }
-                    JointKind::Prismatic => axis,
-                };
-                t += lever.dot(force);
+                t += point_velocity(model, kin, j, &p).dot(force);
             }
             tau[k] = t;
         }

@@ -70,6 +70,22 @@ pub fn frame_jacobian_in_parent<S>(
     }
 }
 
+/// The linear velocity of the point `p` (Σ_b) per unit rate of joint `j`, for a point the joint
+/// moves: `z_j × (p − o_j)` for a revolute joint, `z_j` for a prismatic one (the linear part of
+/// the Jacobian column (3)). `data` must hold the forward kinematics.
+pub fn point_velocity(
+    model: &Model,
+    data: &KinematicsData,
+    j: JointId,
+    p: &Vector3<f64>,
+) -> Vector3<f64> {
+    let z = data.joint_axes[j.0];
+    match model.joint(j).kind {
+        JointKind::Revolute => z.cross(&(p - data.joint_placements[j.0].translation.vector)),
+        JointKind::Prismatic => z,
+    }
+}
+
 fn write_column<S>(
     model: &Model,
     data: &KinematicsData,
@@ -139,11 +155,7 @@ pub fn frame_jacobian_derivative(
             out.fixed_rows_mut::<3>(0).copy_from(&z_k.cross(&z_j));
         }
     } else if revolute(j) {
-        let lin_k = if revolute(k) {
-            z_k.cross(&(p - data.joint_placements[k.0].translation.vector))
-        } else {
-            z_k
-        };
+        let lin_k = point_velocity(model, data, k, p);
         out.fixed_rows_mut::<3>(0).copy_from(&z_j.cross(&lin_k));
     }
     out

@@ -10,6 +10,6 @@ pub use data::KinematicsData;
 pub use forward_kinematics::forward_kinematics;
 pub use jacobian::{
     frame_jacobian, frame_jacobian_derivative, frame_jacobian_in_parent, frame_jacobian_support,
-    system_jacobian,
+    point_velocity, system_jacobian,
 };
 pub use motion_space::MotionSpace;

@@ -2,8 +2,8 @@ use nalgebra::{DVector, Point3, Vector3};
 
 use super::{object_pose, Constraint};
 use crate::grasp::Grasp;
-use crate::kinematics::KinematicsData;
-use crate::model::{FrameId, JointId, JointKind, Model};
+use crate::kinematics::{point_velocity, KinematicsData};
+use crate::model::{FrameId, JointId, Model};
 use crate::planner::tasks::TaskContext;
 use crate::spatial::Placement;
 
@@ -205,13 +205,7 @@ impl Constraint for ObjectClearance {
             }
             // ∂d/∂q_k = awayᵀ ∂p/∂q_k: the point rides on the link of `pt.joint`.
             for &k in ctx.model.joint_support(pt.joint) {
-                let z = data.joint_axes[k.0];
-                let dp = match ctx.model.joint(k).kind {
-                    JointKind::Revolute => {
-                        z.cross(&(p - data.joint_placements[k.0].translation.vector))
-                    }
-                    JointKind::Prismatic => z,
-                };
+                let dp = point_velocity(ctx.model, data, k, &p);
                 gradient[k.0] += scale * dc_dd * away.dot(&dp);
             }
         }
