@@ -226,6 +226,43 @@ fn with_clearance(fields: &str) -> Result<Scenario, String> {
 }
 
 #[test]
+fn two_clearance_constraints_record_two_columns_each() {
+    let text = std::fs::read_to_string(ball_path()).unwrap()
+        + "\n[[planner.constraints]]\nkind = \"object_clearance\"\nclearance = 0.006\ngain = 1.0\n"
+        + "\n[[planner.constraints]]\nkind = \"object_clearance\"\nclearance = 0.004\ngain = 1.0\npoints_per_link = 4\n";
+    let s = Scenario::from_toml(&text, "ball.toml", ball_path().parent().unwrap()).unwrap();
+    let p = s.planner().unwrap();
+    let columns = ambidex::planner::plan_columns(&s.model, &s.grasp, &p);
+    let named = |prefix: &str| {
+        columns
+            .iter()
+            .filter(|c| c.starts_with(prefix))
+            .cloned()
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(
+        named("cost_object_clearance"),
+        ["cost_object_clearance", "cost_object_clearance_2"]
+    );
+    assert_eq!(
+        named("min_link_clearance"),
+        ["min_link_clearance", "min_link_clearance_2"]
+    );
+    // Each column is its own constraint's: a finer sampling finds the links no farther off.
+    let r = plan(&s.model, &s.grasp, &p, &s.initial_state, 100).unwrap();
+    let first = r.series.column("min_link_clearance").unwrap();
+    let second = r.series.column("min_link_clearance_2").unwrap();
+    assert!(
+        first.iter().zip(second.iter()).all(|(a, b)| b <= a),
+        "{first:?} {second:?}"
+    );
+    assert!(
+        first.iter().zip(second.iter()).any(|(a, b)| b < a),
+        "{first:?} {second:?}"
+    );
+}
+
+#[test]
 fn the_scenario_field_builds_the_cost_and_names_bad_values() {
     let s = with_clearance("clearance = 0.006\ngain = 1.0\n").unwrap();
     let p = s.planner().unwrap();
@@ -300,6 +337,15 @@ fn the_cost_keeps_the_finger_links_off_the_ball() {
     // Measured: the links come within 2.5 mm of the ball without the cost, 5.8 mm with it.
     assert!(free_min < 0.003, "{free_min}");
     assert!(kept_min > 0.0055, "{kept_min}");
+    // The history records that clearance (the scenario's constraint measures the same
+    // points), so the figures above can be read off the CSV.
+    assert!(free.series.column("min_link_clearance").is_none());
+    let recorded = kept.series.column("min_link_clearance").unwrap();
+    let recorded_min = recorded.iter().copied().fold(f64::INFINITY, f64::min);
+    assert!(
+        (recorded_min - kept_min).abs() < 1e-12,
+        "{recorded_min} {kept_min}"
+    );
     // (35) never blames the task: it acts on the contact variables alone, the cost on q.
     assert!(kept.events.is_empty(), "{:?}", kept.events);
     // The task still finishes: measured ε_f 1.4e-6 at 2 s (8.5e-7 without the cost).

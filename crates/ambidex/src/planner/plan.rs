@@ -30,16 +30,36 @@ pub struct PlanRecord {
 /// The column names of a planner run's time history.
 pub fn plan_columns(model: &Model, grasp: &Grasp, planner: &Planner) -> Vec<String> {
     let mut c = state_columns(grasp, planner);
-    c.extend(
+    c.extend(numbered(
         planner
             .constraints
             .iter()
             .map(|k| format!("cost_{}", k.name())),
-    );
+    ));
+    c.extend(numbered(
+        planner.constraints.iter().flat_map(|k| k.channels()),
+    ));
     c.extend(task_channels(planner).0);
     c.extend(joint_columns(model, grasp));
     c.push("min_finger_distance".into());
     c
+}
+
+/// `names` with every repeat of a name numbered from its second occurrence (`cost_x`,
+/// `cost_x_2`, ...): two constraints of one kind measure different things (their own ranges,
+/// points or gains), so each keeps its column.
+fn numbered(names: impl Iterator<Item = String>) -> Vec<String> {
+    let names: Vec<String> = names.collect();
+    names
+        .iter()
+        .enumerate()
+        .map(
+            |(i, name)| match names[..i].iter().filter(|n| *n == name).count() {
+                0 => name.clone(),
+                seen => format!("{name}_{}", seen + 1),
+            },
+        )
+        .collect()
 }
 
 /// The tasks' recorded channels, each name once, and per task which of its channels are
@@ -206,6 +226,8 @@ pub fn log_step_hazards(
 pub struct PlanRow {
     /// Per task, which of its channels are recorded ([`task_channels`]).
     channels: Vec<Vec<bool>>,
+    /// Per constraint, how many channels it records beside its cost.
+    constraint_channels: Vec<usize>,
     /// Room for the largest.
     scratch: Vec<f64>,
     /// The number of columns written.
@@ -216,10 +238,21 @@ impl PlanRow {
     /// A recorder of `planner`'s columns on `grasp`.
     pub fn new(model: &Model, grasp: &Grasp, planner: &Planner) -> Self {
         let channels = task_channels(planner).1;
-        let scratch = vec![0.0; channels.iter().map(Vec::len).max().unwrap_or(0)];
+        let constraint_channels: Vec<usize> = planner
+            .constraints
+            .iter()
+            .map(|k| k.channels().len())
+            .collect();
+        let widest = channels
+            .iter()
+            .map(Vec::len)
+            .chain(constraint_channels.iter().copied())
+            .max()
+            .unwrap_or(0);
         Self {
             channels,
-            scratch,
+            constraint_channels,
+            scratch: vec![0.0; widest],
             columns: plan_columns(model, grasp, planner).len(),
         }
     }
@@ -271,6 +304,12 @@ impl PlanRow {
         };
         for k in &planner.constraints {
             put(k.cost(&ctx));
+        }
+        for (k, &nc) in planner.constraints.iter().zip(&self.constraint_channels) {
+            k.record(&ctx, &mut self.scratch[..nc]);
+            for x in &self.scratch[..nc] {
+                put(*x);
+            }
         }
         for (t, keep) in planner.tasks.iter().zip(&self.channels) {
             let nc = keep.len();

@@ -50,4 +50,12 @@ pub trait Constraint: std::fmt::Debug + Send + Sync {
     /// Adds `scale · ∇_q̃ C_s` into `gradient` (n_tilde) and returns C_s, as [`Self::cost`]
     /// (computed on the way). Allocates nothing.
     fn add_gradient(&self, ctx: &TaskContext, scale: f64, gradient: &mut DVector<f64>) -> f64;
+    /// Names of the quantities [`Self::record`] writes beside the cost, for the time
+    /// histories (none by default).
+    fn channels(&self) -> Vec<String> {
+        Vec::new()
+    }
+    /// The recorded quantities (one per channel), at the same states as [`Self::cost`].
+    /// Allocates nothing.
+    fn record(&self, _ctx: &TaskContext, _out: &mut [f64]) {}
 }

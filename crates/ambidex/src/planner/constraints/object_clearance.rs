@@ -211,4 +211,12 @@ impl Constraint for ObjectClearance {
         }
         cost
     }
+
+    fn channels(&self) -> Vec<String> {
+        vec!["min_link_clearance".into()]
+    }
+
+    fn record(&self, ctx: &TaskContext, out: &mut [f64]) {
+        out[0] = self.min_clearance(ctx);
+    }
 }
