@@ -719,10 +719,10 @@ fn set_changes_what_the_commands_see() {
             "validate",
             s(&paper_toml()),
             "--set",
-            "planner.period=0.0015",
+            "planner.period=0.00125",
         ],
         &[
-            "planner.period = 0.0015 is invalid",
+            "planner.period = 0.00125 is invalid",
             "whole multiple (>= 1) of simulation.control_period = 0.0002 s",
         ],
     );
@@ -842,4 +842,229 @@ fn unknown_command_is_a_usage_error() {
         err.contains("frobnicate") && !err.contains("panicked"),
         "{err}"
     );
+}
+
+// ---------------------------------------------------------------------------------------------
+// Numerical trouble: a result that overflows f64 is an error naming the quantity, never a null.
+
+/// two_link.urdf with every `old` replaced by `new`, written for `test`.
+fn two_link_variant(test: &str, old: &str, new: &str) -> PathBuf {
+    let text = std::fs::read_to_string(fixture("two_link.urdf")).unwrap();
+    assert!(text.contains(old), "two_link.urdf has no {old:?}");
+    write_file(test, "robot.urdf", text.replace(old, new).as_bytes())
+}
+
+#[test]
+fn dynamics_fk_and_simulate_refuse_results_that_overflow() {
+    let urdf = fixture("two_link.urdf");
+    let dynamics = |extra: &[&str], parts: &[&str]| {
+        let base = ["dynamics", "--urdf", s(&urdf), "--q", "0.1,0.2"];
+        bad_input(&[&base[..], extra].concat(), parts)
+    };
+    let why = "too large for f64";
+    dynamics(
+        &["--v", "1e300,1e300"],
+        &[
+            "two_link.urdf",
+            "bias",
+            "not finite",
+            "joint 'j1'",
+            "--v",
+            why,
+        ],
+    );
+    dynamics(
+        &["--v", "0,0", "--a", "1e308,1e308"],
+        &[
+            "two_link.urdf",
+            "inverse dynamics",
+            "not finite",
+            "--a",
+            why,
+        ],
+    );
+    dynamics(
+        &["--v", "0,0", "--tau", "1e308,1e308"],
+        &[
+            "two_link.urdf",
+            "forward dynamics",
+            "not finite",
+            "--tau",
+            why,
+        ],
+    );
+    dynamics(
+        &["--v", "0,0", "--armature", "1e308,1e308", "--a", "10,10"],
+        &["inverse dynamics", "--armature", why],
+    );
+    // Gravity: a 6-joint robot whose bias overflows.
+    let mixed = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../tools/crosscheck/fixtures/mixed_joints.urdf");
+    bad_input(
+        &[
+            "dynamics",
+            "--urdf",
+            s(&mixed),
+            "--q=0,0,0,0,0,0",
+            "--v=0,0,0,0,0,0",
+            "--gravity=0,0,-1e308",
+        ],
+        &["mixed_joints.urdf", "bias", "not finite", "--gravity", why],
+    );
+    // A URDF whose joint origins overflow: the mass matrix in dynamics and simulate (not a
+    // "pivot NaN"), the frame positions in fk.
+    let far = two_link_variant("overflow", "xyz=\"0.1 0 0\"", "xyz=\"1e200 0 0\"");
+    let msg = bad_input(
+        &[
+            "dynamics",
+            "--urdf",
+            s(&far),
+            "--q",
+            "0.1,0.2",
+            "--v",
+            "0,0",
+        ],
+        &[
+            "overflow/robot.urdf",
+            "mass matrix M(q) is not finite",
+            "origins",
+            why,
+        ],
+    );
+    assert!(!msg.contains("pivot"), "{msg}");
+    bad_input(
+        &[
+            "simulate",
+            "--urdf",
+            s(&far),
+            "--q",
+            "0.1,0.2",
+            "--v",
+            "0,0",
+            "--duration",
+            "0.001",
+        ],
+        &["overflow/robot.urdf", "mass matrix M(q) is not finite", why],
+    );
+    let huge = two_link_variant("fk_overflow", "xyz=\"0.1 0 0\"", "xyz=\"1.7e308 0 0\"");
+    bad_input(
+        &["fk", "--urdf", s(&huge), "--q", "0,0"],
+        &[
+            "fk_overflow/robot.urdf",
+            "position of frame 'tip'",
+            "not finite",
+            "--q",
+            why,
+        ],
+    );
+    // Good input still prints plain numbers.
+    let doc = json_output(&["dynamics", "--urdf", s(&urdf), "--q", "0.1,0.2", "--v=1,1"]);
+    assert!(!doc.to_string().contains("null"), "{doc}");
+}
+
+#[test]
+fn a_mass_matrix_that_is_not_positive_definite_names_the_urdf() {
+    // l2 without mass or inertia: joint j2 moves nothing.
+    let text = std::fs::read_to_string(fixture("two_link.urdf")).unwrap();
+    let at = text.find("<link name=\"l2\">").unwrap();
+    let (head, tail) = text.split_at(at);
+    let tail = tail.replacen(
+        "<mass value=\"0.1\"/><inertia ixx=\"1e-5\" ixy=\"0\" ixz=\"0\" iyy=\"1e-4\" iyz=\"0\" izz=\"1e-4\"/>",
+        "<mass value=\"0\"/><inertia ixx=\"0\" ixy=\"0\" ixz=\"0\" iyy=\"0\" iyz=\"0\" izz=\"0\"/>",
+        1,
+    );
+    let urdf = write_file(
+        "zero_mass",
+        "robot.urdf",
+        format!("{head}{tail}").as_bytes(),
+    );
+    let state = ["--urdf", s(&urdf), "--q", "0.1,0.2", "--v", "0,0"];
+    let parts = [
+        "zero_mass/robot.urdf",
+        "not positive definite",
+        "joint 'j2'",
+    ];
+    bad_input(
+        &[&["dynamics"][..], &state, &["--tau", "0,0"]].concat(),
+        &parts,
+    );
+    bad_input(
+        &[&["simulate"][..], &state, &["--duration", "0.001"]].concat(),
+        &parts,
+    );
+}
+
+// ---------------------------------------------------------------------------------------------
+// check-gains: the options follow the scenario's rules, and the JSON has no null margins.
+
+#[test]
+fn check_gains_options_follow_the_scenario_fields_rules() {
+    let gains = |extra: &[&str], parts: &[&str]| {
+        bad_input(
+            &[&["check-gains", "--phi", "1e-3"][..], extra].concat(),
+            parts,
+        )
+    };
+    gains(&["--kd", "0"], &["--kd 0", "> 0", "controller.kd"]);
+    gains(&["--kp", "0"], &["--kp 0", "> 0", "controller.kp"]);
+    gains(&["--kp=-2"], &["--kp -2", "> 0"]);
+    gains(&["--kd", "nan"], &["--kd NaN", "finite"]);
+    gains(
+        &["--ki=-1"],
+        &["--ki -1", ">= 0", "controller.integral_gain"],
+    );
+    gains(&["--every", "0"], &["--every 0", "at least 1"]);
+    // Numbers that overflow are numerical trouble, named.
+    gains(
+        &["--kd", "1e305", "--rho", "1e6"],
+        &[
+            "numerical trouble",
+            "finger1",
+            "condition_56",
+            "left side is inf",
+        ],
+    );
+}
+
+#[test]
+fn check_gains_sampled_loop_finishes_where_qr_iteration_stalls() {
+    // K_P = 1 N/m: nalgebra's unbounded QR iteration never converged on one of these
+    // sampled-loop matrices and check-gains hung; the bounded Schur form falls back to
+    // Gelfand's formula.
+    let out = run(&["check-gains", "--kp", "1"]);
+    let stdout = text(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "{stdout}{}", text(&out.stderr));
+    assert!(
+        stdout.contains("worst spectral radius") && stdout.contains("(stable;"),
+        "{stdout}"
+    );
+}
+
+#[test]
+fn check_gains_json_has_no_null_margins() {
+    // k_I = 0: (56)'s right side is infinite (P's corner ρ k_I / k must be positive), so the
+    // condition cannot hold: "inf" and "-inf", not null. Likewise an extreme ρ.
+    for extra in [&["--ki", "0"][..], &["--rho", "1e300"], &["--every", "7"]] {
+        let args = [&["check-gains", "--json", "--phi", "1e-3"][..], extra].concat();
+        let out = run(&args);
+        assert_eq!(out.status.code(), Some(1), "stderr: {}", text(&out.stderr));
+        let doc: Value = serde_json::from_slice(&out.stdout).unwrap();
+        let fingers = doc["fingers"].as_array().unwrap();
+        assert_eq!(fingers.len(), 4, "{doc}");
+        for f in fingers {
+            for key in ["condition_56", "condition_65"] {
+                let c = &f[key];
+                for side in ["lhs", "rhs", "margin"] {
+                    assert!(!c[side].is_null(), "{args:?}: {key}.{side} is null: {doc}");
+                }
+                if c["rhs"] == "inf" {
+                    assert_eq!(c["margin"], "-inf", "{doc}");
+                }
+            }
+            assert!(f["rho"].is_number(), "{doc}");
+        }
+        if extra[0] == "--ki" {
+            assert_eq!(fingers[0]["condition_56"]["rhs"], "inf", "{doc}");
+        }
+    }
 }

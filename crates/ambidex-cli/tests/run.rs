@@ -382,3 +382,142 @@ fn run_set_overrides_a_field_and_names_a_bad_one() {
         }
     }
 }
+
+/// `ambidex ARGS`, which must exit 2 without running (nothing on standard output) and name
+/// every part on standard error.
+fn refused(args: &[&str], parts: &[&str]) {
+    let out = Command::new(env!("CARGO_BIN_EXE_ambidex"))
+        .args(args)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+    assert!(out.stdout.is_empty(), "{args:?}: ran anyway");
+    assert!(!err.contains("panicked"), "{args:?}: {err}");
+    for p in parts {
+        assert!(err.contains(p), "{args:?}: {p:?} missing from {err}");
+    }
+}
+
+#[test]
+fn threads_must_be_between_1_and_256() {
+    let plan = [
+        "--planner-only",
+        "--duration",
+        "0.002",
+        "--set",
+        "controller.kp=1e4",
+    ];
+    for n in ["0", "257"] {
+        let args = [&["sweep"][..], &plan, &["--threads", n]].concat();
+        refused(&args, &[&format!("--threads {n}"), "1 to 256"]);
+    }
+    // Checked before the scenario (a bad one here), so before any run.
+    refused(
+        &[
+            "robustness",
+            "--threads",
+            "100000",
+            "--set",
+            "controller.kp=0",
+        ],
+        &["--threads 100000", "1 to 256"],
+    );
+}
+
+/// The planner alone for 2 ms: a run that would start is over at once.
+const SHORT_PLAN: [&str; 3] = ["--planner-only", "--duration", "0.002"];
+
+#[test]
+fn a_field_set_twice_is_refused_not_half_dropped() {
+    let sweep = |extra: &[&str], parts: &[&str]| {
+        refused(&[&["sweep"][..], &SHORT_PLAN, extra].concat(), parts);
+    };
+    // One field, two axes (also written differently, or as the table holding it).
+    sweep(
+        &["--set", "controller.kp=1e4", "--set", "controller.kp=2e4"],
+        &["controller.kp is given twice", "--set controller.kp=V1,V2"],
+    );
+    sweep(
+        &[
+            "--set",
+            "contacts[2].pad.stiffness=800",
+            "--set",
+            "contacts[02].pad.stiffness=900",
+        ],
+        &["contacts[2].pad.stiffness is given twice"],
+    );
+    sweep(
+        &[
+            "--set",
+            "contacts[2].pad={ stiffness = 800.0, damping = 1.0 }",
+            "--set",
+            "contacts[2].pad.stiffness=900",
+        ],
+        &["both set contacts[2].pad.stiffness"],
+    );
+    // run's --set: the same rule.
+    let out = out_dir("set_twice_run");
+    refused(
+        &[
+            &["run", "--quiet", "--out", out.to_str().unwrap()][..],
+            &SHORT_PLAN,
+            &["--set", "controller.kd=10", "--set", "controller.kd=20"],
+        ]
+        .concat(),
+        &["controller.kd is given twice"],
+    );
+    // Distinct fields still run.
+    succeeding(
+        [
+            &["sweep"][..],
+            &SHORT_PLAN,
+            &["--set", "controller.kp=1e4", "--set", "controller.kd=10"],
+        ]
+        .concat(),
+    );
+}
+
+#[test]
+fn duration_beside_a_set_planner_duration_is_refused() {
+    refused(
+        &[
+            &["sweep"][..],
+            &SHORT_PLAN,
+            &["--set", "planner.duration=0.002,0.003"],
+        ]
+        .concat(),
+        &["--duration 0.002 conflicts with --set planner.duration=0.002,0.003"],
+    );
+    let out = out_dir("duration_twice_run");
+    refused(
+        &[
+            &["run", "--quiet", "--out", out.to_str().unwrap()][..],
+            &SHORT_PLAN,
+            &["--set", "planner.duration=0.003"],
+        ]
+        .concat(),
+        &["--duration 0.002 conflicts with --set planner.duration=0.003"],
+    );
+}
+
+#[test]
+fn object_feedback_is_refused_without_the_simulation() {
+    for command in ["run", "sweep"] {
+        let out = Command::new(env!("CARGO_BIN_EXE_ambidex"))
+            .args([command, "--object-feedback", "--set", "controller.kp=1e4"])
+            .arg("--out")
+            .arg(out_dir(&format!("feedback_{command}")))
+            .args(SHORT_PLAN)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{command}: {err}");
+        assert!(out.stdout.is_empty(), "{command}: ran anyway");
+        assert!(
+            err.contains("'--planner-only' cannot be used with '--object-feedback'")
+                || err.contains("'--object-feedback' cannot be used with '--planner-only'"),
+            "{command}: {err}"
+        );
+    }
+}

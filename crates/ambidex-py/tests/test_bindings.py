@@ -215,7 +215,7 @@ class ScenarioErrors(unittest.TestCase):
 
     def test_a_bad_duration_is_refused(self):
         s = ambidex.Scenario.paper()
-        for d in (0.0, -1.0, math.nan, math.inf):
+        for d in (0.0, -1.0, math.nan, math.inf, 0.0015, 1e30):
             with self.assertRaisesRegex(ValueError, "duration"):
                 s.plan(duration=d)
             with self.assertRaisesRegex(ValueError, "duration"):

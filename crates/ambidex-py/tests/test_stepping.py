@@ -216,11 +216,11 @@ class SteppingParts(unittest.TestCase):
                          (5, 1, 5))
         self.assertEqual((t["planner_period"], t["control_period"], t["step_size"]),
                          (0.001, 0.0002, 0.0002))
-        bad = ambidex.Scenario.paper(set={"planner.period": 0.0015})
-        with self.assertRaisesRegex(ValueError, r"0.0015 s is not a whole multiple of the control"):
-            bad.timing()
-        with self.assertRaisesRegex(ValueError, r"not a whole multiple"):
-            bad.run(duration=0.01)
+        # A planner period that is no multiple of the control period is refused on loading,
+        # before timing() or run() could see it.
+        with self.assertRaisesRegex(
+                ValueError, r"planner.period = 0.00125 is invalid: expected a whole multiple"):
+            ambidex.Scenario.paper(set={"planner.period": 0.00125})
 
     def test_an_indeterminate_grasp_is_refused_by_the_planner(self):
         # Every finger sliding: the grasp is indeterminate (test_bindings), and the planner

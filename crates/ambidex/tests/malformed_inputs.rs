@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 
 use ambidex::model::{model_from_urdf_file, model_from_urdf_str, ModelError, UrdfModel};
 use ambidex::scenario::{Scenario, ScenarioError, PAPER_SCENARIO};
+use ambidex::sim::closed_loop::{self, ClosedLoopOptions};
 
 const TWO_LINK: &str = include_str!("fixtures/two_link.urdf");
 
@@ -239,7 +240,7 @@ fn missing_field_in_an_inline_table() {
 #[test]
 fn gravity_of_two_components() {
     let text = paper_with("gravity = [-9.81, 0.0, 0.0]", "gravity = [0.0, -9.81]");
-    scenario_message(&text, &["gravity", "invalid length 2"]);
+    scenario_message(&text, &["gravity", "expected 3 numbers, found 2"]);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -373,7 +374,7 @@ fn initial_q_non_finite_or_outside_the_limits() {
 #[test]
 fn xi_of_one_component() {
     let text = paper_with("xi = [0.03, 0.0]", "xi = [0.03]");
-    scenario_message(&text, &["contacts[0].xi", "invalid length 1"]);
+    scenario_message(&text, &["contacts[0].xi", "expected 2 numbers, found 1"]);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -834,21 +835,8 @@ fn tiny_and_huge_numbers_are_printed_short() {
 
 #[test]
 fn planner_scheme_names_are_checked() {
-    // The planner's tables are checked when the planner is built.
-    let planner_message = |text: &str, parts: &[&str]| {
-        let s = match Scenario::from_toml(text, "bad.toml", &fixtures()) {
-            Ok(s) => s,
-            Err(e) => panic!("{e}"),
-        };
-        let msg = match s.planner() {
-            Ok(_) => panic!("the planner was built"),
-            Err(e) => e.to_string(),
-        };
-        for p in parts {
-            assert!(msg.contains(p), "{p:?} missing from: {msg}");
-        }
-    };
-    planner_message(
+    // The planner's tables are checked on loading (the planner is built then).
+    scenario_message(
         &paper_with(
             "transition_rate = 20.0",
             "transition_rate = 20.0\ntransition_profile = \"smooth\"",
@@ -859,7 +847,7 @@ fn planner_scheme_names_are_checked() {
             "\"critically_damped\"",
         ],
     );
-    planner_message(
+    scenario_message(
         &paper_with("priority = \"successive\"", "priority = \"nested\""),
         &["bad.toml", "planner.priority = \"nested\"", "\"augmented\""],
     );
@@ -867,13 +855,7 @@ fn planner_scheme_names_are_checked() {
 
 #[test]
 fn joint_limit_ranges_are_one_range_or_a_margin() {
-    let planner_error = |text: &str| match Scenario::from_toml(text, "bad.toml", &fixtures()) {
-        Ok(s) => match s.planner() {
-            Ok(_) => panic!("the planner was built"),
-            Err(e) => e.to_string(),
-        },
-        Err(e) => panic!("{e}"),
-    };
+    let planner_error = |text: &str| scenario_error(text).to_string();
     let both = planner_error(&paper_with(
         "lower = -1.6\n",
         "lower = -1.6\nmargin = 0.1\n",
@@ -919,10 +901,15 @@ fn joint_limit_ranges_are_one_range_or_a_margin() {
 // Force and stand-off schedules (hand-to-hand passing) and files layered on a base.
 
 /// The paper with finger 2's contact given `schedules` after its desired force.
+/// The paper with a 6 s task and finger 2's `schedules` (a passing after the 4 s regrasp).
 fn finger2_with(schedules: &str) -> String {
-    paper_with(
-        "desired_force = -2.0",
-        &format!("desired_force = -2.0\n{schedules}"),
+    edited(
+        &paper_with(
+            "desired_force = -2.0",
+            &format!("desired_force = -2.0\n{schedules}"),
+        ),
+        "duration = 4.0",
+        "duration = 6.0",
     )
 }
 
@@ -1008,22 +995,14 @@ fn a_standoff_before_the_pad_is_unloaded_or_below_zero() {
             "a nonzero force for a contact with a schedule",
         ],
     );
-    // Knots closer than 10 planner periods: refused when the planner is built.
-    let close = finger2_with("force_schedule = [[4.0, -2.0], [4.005, 0.0]]");
-    let s = Scenario::from_toml(&close, "bad.toml", &fixtures()).unwrap_or_else(|e| panic!("{e}"));
-    match s.planner() {
-        Ok(_) => panic!("knots 5 ms apart were accepted"),
-        Err(e) => {
-            let msg = e.to_string();
-            for part in [
-                "bad.toml",
-                "contacts[1].force_schedule[1][0] = 4.005",
-                "10 planner periods (0.01 s)",
-            ] {
-                assert!(msg.contains(part), "{part:?} missing from: {msg}");
-            }
-        }
-    }
+    // Knots closer than 10 planner periods.
+    scenario_message(
+        &finger2_with("force_schedule = [[4.0, -2.0], [4.005, 0.0]]"),
+        &[
+            "contacts[1].force_schedule[1][0] = 4.005",
+            "10 planner periods (0.01 s)",
+        ],
+    );
     // The valid form loads.
     let text = finger2_with(
         "force_schedule = [[4.0, -2.0], [5.0, 0.0]]\nstandoff_schedule = [[5.0, 0.0], [5.5, 0.01]]",
@@ -1154,4 +1133,142 @@ fn a_layered_file_with_a_bad_base_or_overrides() {
         "base = \"cycle.toml\"\n",
         &["a chain of at most 8 base files"],
     );
+}
+
+// Found by a black-box probe of the command line (2026-12-22): values that loaded without a
+// word and were then dropped, rounded or never used.
+
+#[test]
+fn a_fixed_length_array_with_more_entries_than_its_length() {
+    // serde's arrays take the first N entries of a longer array: [0.03, 0.0, 5.0] loaded
+    // as [0.03, 0.0].
+    scenario_message(
+        &paper_with("xi = [0.03, 0.0]", "xi = [0.03, 0.0, 5.0]"),
+        &["contacts[0].xi", "expected 2 numbers, found 3"],
+    );
+    scenario_message(
+        &paper_with(
+            "gravity = [-9.81, 0.0, 0.0]",
+            "gravity = [-9.81, 0.0, 0.0, 1.0]",
+        ),
+        &["gravity", "expected 3 numbers, found 4"],
+    );
+    let handover = |old: &str, new: &str| {
+        let text = std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/handover.toml"),
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+        match Scenario::from_toml(&edited(&text, old, new), "bad.toml", &dir) {
+            Ok(_) => panic!("accepted"),
+            Err(e) => e.to_string(),
+        }
+    };
+    let msg = handover("[[4.5, 2.0], [5.0, 0.0]]", "[[4.5, 2.0, 7.0], [5.0, 0.0]]");
+    assert!(
+        msg.contains("force_schedule: expected 2 numbers, found 3"),
+        "{msg}"
+    );
+    // A knot after the task's end would never act.
+    let msg = handover("\"planner.duration\" = 6.0", "\"planner.duration\" = 4.2");
+    assert!(
+        msg.contains("contacts[0].force_schedule[0][0] = 4.5")
+            && msg.contains("within planner.duration = 4.2 s"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn a_duration_that_is_not_a_whole_number_of_periods_or_too_long() {
+    // The plan ran to the nearest sample (0.0015 s ended at 0.002 s, the closed loop at
+    // 0.0016 s); 1e30 s hung, 1e5 s aborted on memory.
+    for (d, expected) in [
+        ("0.0015", "a whole number (>= 1) of planner periods"),
+        ("1e-9", "a whole number (>= 1) of planner periods"),
+        ("1e30", "at most 1e6 planner periods"),
+    ] {
+        scenario_message(
+            &paper_with("duration = 4.0", &format!("duration = {d}")),
+            &["planner.duration", expected],
+        );
+    }
+    let s = Scenario::paper().unwrap_or_else(|e| panic!("{e}"));
+    let e = match s.planner_for(Some(0.0015)) {
+        Ok(_) => panic!("a duration of 1.5 periods was accepted"),
+        Err(e) => e.to_string(),
+    };
+    assert!(e.contains("duration = 0.0015"), "{e}");
+    assert!(s.planner_for(Some(0.05)).is_ok());
+    // The closed loop takes the same rule (it ran 1e30 s forever, 0.0015 s to 0.0016 s).
+    for (d, expected) in [
+        (0.0015, "a whole number (>= 1) of planner periods"),
+        (1e30, "at most 1e6 planner periods"),
+    ] {
+        let options = ClosedLoopOptions {
+            duration: Some(d),
+            ..ClosedLoopOptions::default()
+        };
+        match closed_loop::run(&s, &options) {
+            Ok(_) => panic!("the closed loop ran for {d} s"),
+            Err(e) => {
+                let e = e.to_string();
+                assert!(e.contains("duration = ") && e.contains(expected), "{e}");
+            }
+        }
+    }
+}
+
+#[test]
+fn repeated_names_in_a_list_or_one_tip_for_two_fingers() {
+    scenario_message(
+        &paper_with(
+            "residuals = [\"moment\"]",
+            "residuals = [\"moment\", \"moment\"]",
+        ),
+        &["planner.tasks[0].residuals[1]", "each may appear once"],
+    );
+    scenario_message(
+        &paper_with(
+            "fingers = [\"finger3\", \"finger4\"]",
+            "fingers = [\"finger3\", \"finger3\"]",
+        ),
+        &["planner.tasks[1].fingers[1]", "each may appear once"],
+    );
+    scenario_message(
+        &paper_with("tip_frame = \"tip2\"", "tip_frame = \"tip1\""),
+        &["contacts[1].tip_frame", "contacts[0] touches with it"],
+    );
+}
+
+#[test]
+fn a_name_that_is_not_a_plain_file_name() {
+    // `ambidex run` writes into out/<name>/: "../x" wrote outside it.
+    for name in ["../x", "/tmp/x", "", ".hidden", "a b"] {
+        scenario_message(
+            &paper_with("name = \"paper\"", &format!("name = {name:?}")),
+            &["name", "a plain file name"],
+        );
+    }
+}
+
+#[test]
+fn every_table_is_checked_on_loading() {
+    // A bad controller gain used to load, and `run --planner-only` ran with it.
+    scenario_message(
+        &paper_with("kp = 5e4", "kp = -5e4"),
+        &["controller.kp = -50000"],
+    );
+}
+
+#[test]
+fn an_unknown_field_in_a_later_table_of_a_tagged_array() {
+    // The error named planner.tasks[0] and its line for a field of planner.tasks[1].
+    let text = paper_with("gain = 73.5", "gain = 73.5\nbogus = 1");
+    let line = text
+        .lines()
+        .position(|l| l == "bogus = 1")
+        .unwrap_or_else(|| panic!("no bogus line"))
+        + 1;
+    let msg = scenario_message(&text, &["planner.tasks[1].bogus", "unknown field"]);
+    assert!(msg.contains(&format!(":{line}:")), "line {line}: {msg}");
 }

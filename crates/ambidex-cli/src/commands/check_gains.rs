@@ -56,15 +56,32 @@ pub struct CheckGainsArgs {
 
 /// Runs `ambidex check-gains`.
 pub fn run(args: &CheckGainsArgs) -> Result<ExitCode, CliError> {
-    let scenario = args.source.load()?;
-    // The gains; `check_gains` checks --phi and --rho itself.
-    for (name, value) in [("kp", args.kp), ("kd", args.kd), ("ki", args.ki)] {
-        if let Some(x) = value.filter(|x| !(x.is_finite() && *x >= 0.0)) {
+    // The options first, each by the rule of the scenario field it stands for
+    // (`check_gains` checks --phi and --rho itself).
+    for (name, value, field, unit, least) in [
+        ("kp", args.kp, "controller.kp", "N/m", Least::Positive),
+        ("kd", args.kd, "controller.kd", "N s/m", Least::Positive),
+        (
+            "ki",
+            args.ki,
+            "controller.integral_gain",
+            "1/s",
+            Least::Zero,
+        ),
+    ] {
+        if let Some(x) = value.filter(|x| !least.admits(*x)) {
             return Err(CliError::input(anyhow::anyhow!(
-                "--{name} {x} is invalid: expected a finite number >= 0"
+                "--{name} {x} is invalid: expected a finite number {} ({unit}), as {field} in a scenario",
+                least.bound()
             )));
         }
     }
+    if args.every == 0 {
+        return Err(CliError::input(anyhow::anyhow!(
+            "--every 0 is invalid: expected at least 1 (use every N-th planner sample for the bounds)"
+        )));
+    }
+    let scenario = args.source.load()?;
     let mut controller = scenario.controller()?;
     for f in &mut controller.fingers {
         f.kp = args.kp.unwrap_or(f.kp);
@@ -81,10 +98,11 @@ pub fn run(args: &CheckGainsArgs) -> Result<ExitCode, CliError> {
         GainCheckError::Planner { .. } => CliError::check(e),
         e => CliError::from(e),
     })?;
+    let json = report_json(&scenario.name, &checked.to_json(), &checked.report)?;
     if args.json {
         println!(
             "{}",
-            serde_json::to_string_pretty(&checked.to_json()).map_err(CliError::input)?
+            serde_json::to_string_pretty(&json).map_err(CliError::input)?
         );
     } else {
         println!(
@@ -97,6 +115,154 @@ pub fn run(args: &CheckGainsArgs) -> Result<ExitCode, CliError> {
     } else {
         ExitCode::from(1)
     })
+}
+
+/// The least value a gain may take: > 0 or >= 0 (and finite).
+#[derive(Clone, Copy)]
+enum Least {
+    Positive,
+    Zero,
+}
+
+impl Least {
+    fn admits(self, x: f64) -> bool {
+        x.is_finite()
+            && match self {
+                Self::Positive => x > 0.0,
+                Self::Zero => x >= 0.0,
+            }
+    }
+
+    fn bound(self) -> &'static str {
+        match self {
+            Self::Positive => "> 0",
+            Self::Zero => ">= 0",
+        }
+    }
+}
+
+/// The report's JSON with no number lost to `null`: a right side that is infinite (the
+/// condition cannot hold at that ρ), its margin (−∞), an infinite λ_M (J̄ lost rank) and an
+/// infinite decay rate are written as the strings "inf" and "-inf"; a NaN anywhere, or an
+/// infinity anywhere else, is numerical trouble, an error naming the quantity.
+fn report_json(
+    file: &str,
+    doc: &serde_json::Value,
+    r: &GainConditionReport,
+) -> Result<serde_json::Value, CliError> {
+    let mut doc = doc.clone();
+    let mut numbers: Vec<(String, String, f64, bool)> = Vec::new();
+    let mut add = |pointer: String, what: String, x: f64, may_be_infinite: bool| {
+        numbers.push((pointer, what, x, may_be_infinite));
+    };
+    for (i, f) in r.fingers.iter().enumerate() {
+        let at = |key: &str| format!("/fingers/{i}/{key}");
+        let name = &f.bounds.finger;
+        let g = &f.gains;
+        for (key, x) in [
+            ("kp", g.kp),
+            ("kd", g.kd),
+            ("kf", g.kf),
+            ("ki", g.ki),
+            ("k", g.k),
+        ] {
+            add(
+                at(&format!("gains/{key}")),
+                format!("{name}: gain {key}"),
+                x,
+                false,
+            );
+        }
+        let b = &f.bounds;
+        for (key, x, may) in [
+            ("lambda_min", b.lambda_min.0, false),
+            ("lambda_max", b.lambda_max.0, true),
+            ("k_c", b.k_c, false),
+            ("k_n", b.k_n, false),
+            ("phi", f.phi, false),
+        ] {
+            add(
+                at(&format!("bounds/{key}")),
+                format!("{name}: bound {key}"),
+                x,
+                may,
+            );
+        }
+        let best = &f.check.best;
+        add(at("rho"), format!("{name}: rho"), best.rho, false);
+        for (key, c) in [("condition_56", &best.c56), ("condition_65", &best.c65)] {
+            let what = format!("{name}: {key} at rho = {:e}", best.rho);
+            let cannot_hold = c.rhs == f64::INFINITY;
+            add(
+                at(&format!("{key}/lhs")),
+                format!("{what}, left side"),
+                c.lhs,
+                false,
+            );
+            add(
+                at(&format!("{key}/rhs")),
+                format!("{what}, right side"),
+                c.rhs,
+                true,
+            );
+            add(
+                at(&format!("{key}/margin")),
+                format!("{what}, margin"),
+                c.margin(),
+                cannot_hold,
+            );
+        }
+        if let Some((lo, hi)) = f.check.rho_interval {
+            add(
+                at("rho_interval/0"),
+                format!("{name}: rho interval"),
+                lo,
+                false,
+            );
+            add(
+                at("rho_interval/1"),
+                format!("{name}: rho interval"),
+                hi,
+                false,
+            );
+        }
+        if let Some(kd) = f.check.required_kd {
+            add(
+                at("required_kd"),
+                format!("{name}: required K_D"),
+                kd,
+                false,
+            );
+        }
+    }
+    let sd = &r.sampled;
+    add(
+        "/sampled/spectral_radius".into(),
+        "sampled-data spectral radius".into(),
+        sd.spectral_radius,
+        false,
+    );
+    add(
+        "/sampled/decay_rate".into(),
+        "sampled-data decay rate".into(),
+        sd.decay_rate,
+        true,
+    );
+    for (pointer, what, x, may_be_infinite) in numbers {
+        if x.is_nan() || (x.is_infinite() && !may_be_infinite) {
+            return Err(CliError::input(anyhow::anyhow!(
+                "{file}: numerical trouble in the gain check: {what} is {x}: the gains, --rho \
+                 or --phi are too large or too small for f64 arithmetic; give values of \
+                 physical size"
+            )));
+        }
+        if x.is_infinite() {
+            if let Some(slot) = doc.pointer_mut(&pointer) {
+                *slot = serde_json::json!(if x > 0.0 { "inf" } else { "-inf" });
+            }
+        }
+    }
+    Ok(doc)
 }
 
 fn yes(b: bool) -> &'static str {

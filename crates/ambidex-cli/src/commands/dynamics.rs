@@ -1,15 +1,16 @@
 //! `ambidex dynamics`: the mass matrix, bias and gravity of a URDF at a configuration, the
 //! inverse dynamics at an acceleration and the forward dynamics at joint efforts, as JSON.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use ambidex::dynamics::{bias, crba, forward_dynamics, gravity, rnea, DynamicsData};
+use ambidex::dynamics::{bias, crba, forward_dynamics, gravity, rnea, DynamicsData, DynamicsError};
 use ambidex::model::{model_from_urdf_file, UrdfModel};
 use clap::Args;
 use nalgebra::{DVector, Vector3};
 use serde_json::json;
 
+use super::finite::{on_urdf, require_finite};
 use super::fk::joint_values;
 use crate::cli_error::CliError;
 use crate::parse;
@@ -62,6 +63,8 @@ pub(super) struct RobotState {
 
 /// The robot (with its armature) and the state, every value checked; q and v in model order.
 pub(super) struct LoadedState {
+    /// The URDF file (errors name it).
+    pub file: PathBuf,
     pub urdf: UrdfModel,
     pub q: DVector<f64>,
     pub v: DVector<f64>,
@@ -80,6 +83,7 @@ impl RobotState {
             None => urdf,
         };
         Ok(LoadedState {
+            file: self.urdf.clone(),
             urdf,
             q,
             v,
@@ -106,34 +110,111 @@ pub fn run(args: &DynamicsArgs) -> Result<ExitCode, CliError> {
         state.values("a", args.a.as_ref())?,
         state.values("tau", args.tau.as_ref())?,
     );
+    let mut data = DynamicsData::new(&state.urdf.model);
+    let (m, b) = mass_matrix_and_bias(&state, &mut data)?;
     let LoadedState {
+        file,
         urdf,
         q,
         v,
         gravity: g,
     } = state;
     let model = &urdf.model;
-    let mut data = DynamicsData::new(model);
-    crba(model, &mut data, &q)?;
-    let m = data.mass_matrix.clone();
-    bias(model, &mut data, &q, &v, &g)?;
-    gravity(model, &mut data, &q, &g)?;
+    let urdf_error = |e: DynamicsError| on_urdf(&file, e);
+    gravity(model, &mut data, &q, &g).map_err(urdf_error)?;
+    let g_q = urdf.to_file_order(&data.gravity);
+    check_joints(&file, &urdf, "gravity torques g(q)", &g_q, "--q, --gravity")?;
     let mut doc = json!({
         "joints": urdf.joint_names(),
-        "mass_matrix": urdf.matrix_to_file_order(&m),
-        "bias": urdf.to_file_order(&data.bias),
-        "gravity": urdf.to_file_order(&data.gravity),
+        "mass_matrix": m,
+        "bias": b,
+        "gravity": g_q,
     });
     if let Some(a) = a {
-        rnea(model, &mut data, &q, &v, &a, &g)?;
-        doc["tau"] = json!(urdf.to_file_order(&data.tau));
+        rnea(model, &mut data, &q, &v, &a, &g).map_err(urdf_error)?;
+        let tau = urdf.to_file_order(&data.tau);
+        check_joints(
+            &file,
+            &urdf,
+            "inverse dynamics tau = M a + b",
+            &tau,
+            "--q, --v, --a, --gravity, --armature",
+        )?;
+        doc["tau"] = json!(tau);
     }
     if let Some(tau) = tau {
-        forward_dynamics(model, &mut data, &q, &v, &tau, &g)?;
-        doc["acceleration"] = json!(urdf.to_file_order(&data.ddq));
+        forward_dynamics(model, &mut data, &q, &v, &tau, &g).map_err(urdf_error)?;
+        let acceleration = urdf.to_file_order(&data.ddq);
+        check_joints(
+            &file,
+            &urdf,
+            "forward dynamics acceleration M^-1 (tau - b)",
+            &acceleration,
+            "--q, --v, --tau, --gravity, --armature (or a nearly singular mass matrix)",
+        )?;
+        doc["acceleration"] = json!(acceleration);
     }
     println!("{}", serde_json::to_string(&doc).map_err(CliError::input)?);
     Ok(ExitCode::SUCCESS)
+}
+
+/// M(q) and b = C(q, v) v + g(q) of the state, file order, every entry checked finite (an
+/// error naming the URDF file otherwise); `data` is left holding them.
+pub(super) fn mass_matrix_and_bias(
+    state: &LoadedState,
+    data: &mut DynamicsData,
+) -> Result<(Vec<Vec<f64>>, Vec<f64>), CliError> {
+    let LoadedState {
+        file,
+        urdf,
+        q,
+        v,
+        gravity: g,
+    } = state;
+    let model = &urdf.model;
+    crba(model, data, q).map_err(|e| on_urdf(file, e))?;
+    let m = urdf.matrix_to_file_order(&data.mass_matrix);
+    let names = urdf.joint_names();
+    let n = names.len().max(1);
+    require_finite(
+        file,
+        "mass matrix M(q)",
+        m.iter().flatten(),
+        |k| format!("M[{}][{}]", names[k / n], names[k % n]),
+        &format!("--q, --armature {INPUTS_FROM_URDF}"),
+    )?;
+    bias(model, data, q, v, g).map_err(|e| on_urdf(file, e))?;
+    let b = urdf.to_file_order(&data.bias);
+    check_joints(
+        file,
+        urdf,
+        "bias C(q, v) v + g(q)",
+        &b,
+        "--q, --v, --gravity",
+    )?;
+    Ok((m, b))
+}
+
+/// The URDF's part of every result's inputs.
+const INPUTS_FROM_URDF: &str = "and the URDF's masses, inertias and joint origins";
+
+/// Checks that the per-joint `quantity` (file order) is finite; `options` are the command-line
+/// inputs it comes from.
+fn check_joints(
+    file: &Path,
+    urdf: &UrdfModel,
+    quantity: &str,
+    values: &[f64],
+    options: &str,
+) -> Result<(), CliError> {
+    let names = urdf.joint_names();
+    require_finite(
+        file,
+        quantity,
+        values,
+        |k| format!("the entry of joint '{}'", names[k]),
+        &format!("{options} {INPUTS_FROM_URDF}"),
+    )
 }
 
 /// The `--gravity` vector.

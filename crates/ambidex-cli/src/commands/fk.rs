@@ -9,6 +9,7 @@ use clap::Args;
 use nalgebra::{DVector, Matrix6xX};
 use serde_json::{json, Map, Value};
 
+use super::finite::{on_urdf, require_finite};
 use crate::cli_error::CliError;
 use crate::parse;
 
@@ -58,7 +59,7 @@ pub fn run(args: &FkArgs) -> Result<ExitCode, CliError> {
             .collect::<Result<_, _>>()?
     };
     let mut data = KinematicsData::new(model);
-    forward_kinematics(model, &mut data, &q)?;
+    forward_kinematics(model, &mut data, &q).map_err(|e| on_urdf(&args.urdf, e))?;
     let mut jac = Matrix6xX::zeros(model.nq());
     let mut out = Map::new();
     for f in frames {
@@ -69,10 +70,42 @@ pub fn run(args: &FkArgs) -> Result<ExitCode, CliError> {
         let rows: Vec<Vec<f64>> = (0..6)
             .map(|row| urdf.file_order.iter().map(|id| jac[(row, id.0)]).collect())
             .collect();
+        let name = &model.frame(f).name;
+        let inputs = "--q and the URDF's joint origins";
+        let position = placement.translation.vector.as_slice();
+        require_finite(
+            &args.urdf,
+            &format!("position of frame '{name}'"),
+            position,
+            |k| ["x", "y", "z"][k].to_string(),
+            inputs,
+        )?;
+        require_finite(
+            &args.urdf,
+            &format!("rotation of frame '{name}'"),
+            r.iter(),
+            |k| format!("entry ({}, {})", k % 3, k / 3),
+            inputs,
+        )?;
+        let joints = urdf.joint_names();
+        let n = joints.len().max(1);
+        require_finite(
+            &args.urdf,
+            &format!("Jacobian of frame '{name}'"),
+            rows.iter().flatten(),
+            |k| {
+                format!(
+                    "row {}, joint '{}'",
+                    ["vx", "vy", "vz", "wx", "wy", "wz"][k / n],
+                    joints[k % n]
+                )
+            },
+            inputs,
+        )?;
         out.insert(
             model.frame(f).name.clone(),
             json!({
-                "position": placement.translation.vector.as_slice(),
+                "position": position,
                 "rotation": (0..3).map(|i| (0..3).map(|j| r[(i, j)]).collect::<Vec<_>>()).collect::<Vec<_>>(),
                 "jacobian": rows,
             }),

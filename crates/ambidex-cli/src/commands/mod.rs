@@ -3,6 +3,7 @@
 mod check_gains;
 mod classify;
 mod dynamics;
+mod finite;
 mod fk;
 mod report_files;
 mod robustness;
@@ -41,11 +42,15 @@ pub enum Command {
     Simulate(simulate::SimulateArgs),
 }
 
-/// The worker threads of a batch (`--threads N`; default one per core).
+/// The most worker threads a batch takes (`--threads`): far more than any run needs (each run
+/// is one thread), and few enough that starting them cannot exhaust the machine.
+const MAX_THREADS: usize = 256;
+
+/// The worker threads of a batch (`--threads N`, 1 to [`MAX_THREADS`]; default one per core).
 fn worker_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, CliError> {
-    if threads == Some(0) {
+    if let Some(n) = threads.filter(|n| !(1..=MAX_THREADS).contains(n)) {
         return Err(CliError::input(anyhow::anyhow!(
-            "--threads 0 is invalid: expected at least one thread"
+            "--threads {n} is invalid: expected 1 to {MAX_THREADS} worker threads (default: one per core)"
         )));
     }
     rayon::ThreadPoolBuilder::new()

@@ -30,10 +30,10 @@ pub struct RobustnessArgs {
 
 /// Runs `ambidex robustness`.
 pub fn run(args: &RobustnessArgs) -> Result<ExitCode, CliError> {
+    let pool = super::worker_pool(args.threads)?;
     let scenario = args.source.load()?;
     // Refuse what no fault can make runnable before starting the batch.
     prepare(&scenario, &How::default())?;
-    let pool = super::worker_pool(args.threads)?;
     // Each run is independent and deterministic, and `collect` keeps the faults' order: the
     // table does not depend on the number of threads.
     let outcomes: Vec<FaultOutcome> = pool.install(|| {

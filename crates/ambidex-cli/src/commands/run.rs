@@ -37,8 +37,8 @@ pub struct RunArgs {
     #[arg(long)]
     pub planner_only: bool,
     /// Close the planner's loop on the simulated object pose (beyond the paper: removes the
-    /// constant offset of Fig. 7).
-    #[arg(long)]
+    /// constant offset of Fig. 7). Not with --planner-only (there is no simulated object).
+    #[arg(long, conflicts_with = "planner_only")]
     pub object_feedback: bool,
     /// Override the task duration (s).
     #[arg(long)]
@@ -50,7 +50,7 @@ pub struct RunArgs {
 
 /// Runs `ambidex run`.
 pub fn run(args: &RunArgs) -> Result<ExitCode, CliError> {
-    let scenario = args.source.load()?;
+    let scenario = args.source.load_for(args.duration)?;
     let out = args
         .out
         .clone()

@@ -10,7 +10,10 @@ use clap::Args;
 use nalgebra::{DVector, Vector3};
 use serde_json::json;
 
-use super::dynamics::{LoadedState, RobotState};
+use ambidex::dynamics::DynamicsData;
+
+use super::dynamics::{mass_matrix_and_bias, LoadedState, RobotState};
+use super::finite::on_urdf;
 use crate::cli_error::CliError;
 
 /// Arguments of `ambidex simulate`.
@@ -48,7 +51,11 @@ pub struct SimulateArgs {
 pub fn run(args: &SimulateArgs) -> Result<ExitCode, CliError> {
     let state = args.robot.load()?;
     let tau = state.values("tau", args.tau.as_ref())?;
+    // M(q) and the bias at the initial state: an overflow is named here, not met as a
+    // "not positive definite" pivot of NaN in the first step.
+    mass_matrix_and_bias(&state, &mut DynamicsData::new(&state.urdf.model))?;
     let LoadedState {
+        file,
         urdf,
         q,
         v,
@@ -61,6 +68,9 @@ pub fn run(args: &SimulateArgs) -> Result<ExitCode, CliError> {
     if args.no_end_stops {
         world = world.with_end_stops(EndStops::NONE).map_err(sim_error)?;
     }
+    // What goes wrong while integrating (a mass matrix that is not positive definite, a state
+    // that overflows) is the robot's: the message names its URDF file.
+    let sim_error = |e: ambidex::sim::SimError| on_urdf(&file, e);
     let ball = placement(nalgebra::Matrix3::identity(), Vector3::new(0.0, 0.0, -10.0));
     let mut state = SimState::at_rest(&world, &q, &ball);
     state.v.copy_from(&v);

@@ -11,7 +11,9 @@ use rayon::prelude::*;
 use serde_json::{json, Value};
 
 use super::run::{execute, prepare, write_outcome, How, Prepared, RunOutcome};
-use super::scenario_source::{load_scenario, scenario_name};
+use super::scenario_source::{
+    load_scenario, require_distinct_fields, require_one_duration, scenario_name,
+};
 use crate::cli_error::CliError;
 
 /// Arguments of `ambidex sweep`.
@@ -34,8 +36,9 @@ pub struct SweepArgs {
     /// Run the planner only (Figs. 5-6), no simulation.
     #[arg(long)]
     planner_only: bool,
-    /// Close the planner's loop on the simulated object pose.
-    #[arg(long)]
+    /// Close the planner's loop on the simulated object pose. Not with --planner-only (there is
+    /// no simulated object).
+    #[arg(long, conflicts_with = "planner_only")]
     object_feedback: bool,
     /// Override the task duration (s).
     #[arg(long)]
@@ -64,6 +67,18 @@ pub fn run(args: &SweepArgs) -> Result<ExitCode, CliError> {
         .iter()
         .map(|s| axis(s, &name))
         .collect::<Result<Vec<_>, _>>()?;
+    // Every value asked for runs: one axis per field, and --duration not beside a
+    // planner.duration axis.
+    let sets: Vec<(&str, &str)> = axes
+        .iter()
+        .zip(&args.set)
+        .map(|(a, text)| (a.path.as_str(), text.as_str()))
+        .collect();
+    require_distinct_fields(&name, &sets, &|path| {
+        format!("give every value of a field in one axis, e.g. --set {path}=V1,V2,...")
+    })?;
+    require_one_duration(&name, args.duration, &sets)?;
+    let pool = super::worker_pool(args.threads)?;
     let how = How {
         planner_only: args.planner_only,
         object_feedback: args.object_feedback,
@@ -90,7 +105,6 @@ pub fn run(args: &SweepArgs) -> Result<ExitCode, CliError> {
             .with_context(|| format!("cannot create the output folder {}", out.display()))
             .map_err(CliError::input)?;
     }
-    let pool = super::worker_pool(args.threads)?;
     // Each run is independent and deterministic; `collect` keeps the grid's order.
     let outcomes: Vec<Result<RunOutcome, CliError>> = pool.install(|| {
         scenarios

@@ -10,7 +10,7 @@
 //! whose pole `D/m` exceeds ~2/T flips sign every period, and the hold's half-period delay acts as
 //! a negative damping `K T/2`.
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector, Schur};
 
 use super::gain_bounds::scaled_jacobian;
 use super::Controller;
@@ -82,10 +82,45 @@ pub fn spectral_radius(
             a[(n + i, n + j)] -= t * md[(i, j)];
         }
     }
-    Ok(a.complex_eigenvalues()
-        .iter()
-        .map(|e| e.norm())
-        .fold(0.0, f64::max))
+    Ok(radius(a))
+}
+
+/// The spectral radius of `a`: from its real Schur form, or, where QR iteration does not
+/// converge within its budget (nalgebra's unbounded default can loop for ever on some
+/// matrices), by Gelfand's formula ρ = lim ‖A^k‖^{1/k}, k = 2^64 reached by squaring with a
+/// rescale each time. Infinite for a matrix that is not finite.
+fn radius(a: DMatrix<f64>) -> f64 {
+    if a.iter().any(|x| !x.is_finite()) {
+        return f64::INFINITY;
+    }
+    let budget = 100 * a.nrows().max(1);
+    if let Some(schur) = Schur::try_new(a.clone(), f64::EPSILON, budget) {
+        return schur
+            .complex_eigenvalues()
+            .iter()
+            .map(|e| e.norm())
+            .fold(0.0, f64::max);
+    }
+    gelfand_radius(a)
+}
+
+/// ρ(a) by Gelfand's formula (see [`radius`]), for a finite matrix.
+fn gelfand_radius(a: DMatrix<f64>) -> f64 {
+    let mut b = a;
+    // ln ρ = lim 2^{-m} ln ‖A^{2^m}‖, with A^{2^m} kept as b · e^{scale}.
+    let mut log_radius = 0.0;
+    let mut weight = 1.0;
+    for _ in 0..64 {
+        let norm = b.norm();
+        if norm == 0.0 {
+            return 0.0;
+        }
+        b /= norm;
+        log_radius += weight * norm.ln();
+        weight *= 0.5;
+        b = &b * &b;
+    }
+    log_radius.exp()
 }
 
 /// The worst spectral radius over the configurations `qs` (every `every`-th).
@@ -110,4 +145,32 @@ pub fn sampled_stability(
     }
     worst.decay_rate = -worst.spectral_radius.ln() / controller.period;
     Ok(worst)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gelfand_agrees_with_the_schur_form() {
+        // A Jordan block (ρ = 0.5, ‖A^k‖ grows as k 0.5^k), a scaled rotation (ρ = 0.9) and a
+        // fixed non-symmetric 6 × 6.
+        let jordan = DMatrix::from_row_slice(2, 2, &[0.5, 1.0, 0.0, 0.5]);
+        let (c, s) = (0.3f64.cos(), 0.3f64.sin());
+        let rotation = DMatrix::from_row_slice(2, 2, &[0.9 * c, -0.9 * s, 0.9 * s, 0.9 * c]);
+        let mixed = DMatrix::from_fn(6, 6, |i, j| ((3 * i + 5 * j) % 7) as f64 / 7.0 - 0.4);
+        for (a, exact) in [(jordan, Some(0.5)), (rotation, Some(0.9)), (mixed, None)] {
+            let schur = radius(a.clone());
+            let gelfand = gelfand_radius(a);
+            assert!((gelfand - schur).abs() < 1e-9 * schur, "{gelfand} {schur}");
+            if let Some(x) = exact {
+                assert!((schur - x).abs() < 1e-12, "{schur}");
+            }
+        }
+        assert_eq!(
+            radius(DMatrix::from_element(2, 2, f64::INFINITY)),
+            f64::INFINITY
+        );
+        assert_eq!(gelfand_radius(DMatrix::zeros(3, 3)), 0.0);
+    }
 }

@@ -91,6 +91,23 @@ impl Check<'_> {
     }
 
     /// A name that other fields can refer to: non-empty and not taken by an earlier entry.
+    /// The first repeat in `items` (the entries of the array `field`), as an error naming it.
+    pub fn no_repeat(
+        &self,
+        field: &str,
+        items: &[String],
+        what: &str,
+    ) -> Result<(), ScenarioError> {
+        match (1..items.len()).find(|&k| items[..k].contains(&items[k])) {
+            Some(k) => Err(self.invalid(
+                format!("{field}[{k}]"),
+                format!("\"{}\"", items[k]),
+                format!("{what} not listed above: each may appear once"),
+            )),
+            None => Ok(()),
+        }
+    }
+
     fn unique_name<'n>(
         &self,
         field: impl Into<String>,
@@ -148,6 +165,7 @@ pub fn origin_placement(o: &OriginSection) -> Placement {
 /// Builds everything a run needs from a parsed file. `base_dir` resolves relative paths.
 pub fn build(file: ScenarioFile, name: &str, base_dir: &Path) -> Result<Scenario, ScenarioError> {
     let c = Check { file: name };
+    check_name(&c, &file.name)?;
     c.finite_all("gravity", &file.gravity)?;
     let model = build_model(&c, &file.robot, base_dir)?;
     let motion_space = match file.motion_space {
@@ -182,6 +200,18 @@ pub fn build(file: ScenarioFile, name: &str, base_dir: &Path) -> Result<Scenario
     for (i, s) in file.contacts.iter().enumerate() {
         let above = file.contacts[..i].iter().map(|s| s.finger.as_str());
         c.unique_name(format!("contacts[{i}].finger"), &s.finger, above, "finger")?;
+        if let Some(j) = file.contacts[..i]
+            .iter()
+            .position(|t| t.tip_frame == s.tip_frame)
+        {
+            return Err(c.invalid(
+                format!("contacts[{i}].tip_frame"),
+                format!("\"{}\"", s.tip_frame),
+                format!(
+                    "a tip frame no other finger uses (contacts[{j}] touches with it): one fingertip makes one contact"
+                ),
+            ));
+        }
     }
     let fingers = file
         .contacts
@@ -387,6 +417,24 @@ fn within_pad(c: &Check, field: String, f: f64, pad: ElasticPad) -> Result<(), S
         ));
     }
     Ok(())
+}
+
+/// The scenario's `name`: a plain file name (letters, digits, `_`, `-`, `.`, not starting
+/// with `.`), since `ambidex run` writes into `out/<name>/` by default.
+fn check_name(c: &Check, name: &str) -> Result<(), ScenarioError> {
+    let plain = !name.is_empty()
+        && !name.starts_with('.')
+        && name
+            .chars()
+            .all(|ch| ch.is_ascii_alphanumeric() || matches!(ch, '_' | '-' | '.'));
+    if plain {
+        return Ok(());
+    }
+    Err(c.invalid(
+        "name",
+        format!("\"{name}\""),
+        "a plain file name (letters, digits, '_', '-', '.'; not starting with '.'): runs write into out/<name>/",
+    ))
 }
 
 /// One schedule's knots: finite, times ≥ 0 and strictly increasing, the first value `start`.

@@ -18,7 +18,7 @@ pub struct ScenarioFile {
     /// `"planar"` (vx, vy, ωz: the paper's case study) or `"spatial"`.
     pub motion_space: MotionSpaceName,
     /// Gravity in Σ_b (m/s²).
-    #[serde(default = "default_gravity")]
+    #[serde(default = "default_gravity", deserialize_with = "exact::array")]
     pub gravity: [f64; 3],
     /// The robot.
     pub robot: RobotSection,
@@ -76,10 +76,10 @@ pub struct RobotSection {
 #[serde(deny_unknown_fields)]
 pub struct OriginSection {
     /// Translation (m).
-    #[serde(default)]
+    #[serde(default, deserialize_with = "exact::array")]
     pub xyz: [f64; 3],
     /// Fixed-axis roll, pitch, yaw (rad), as in URDF.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "exact::array")]
     pub rpy: [f64; 3],
 }
 
@@ -99,6 +99,7 @@ pub struct JointSection {
     #[serde(default)]
     pub origin: OriginSection,
     /// Joint axis in the joint frame.
+    #[serde(deserialize_with = "exact::array")]
     pub axis: [f64; 3],
     /// Position limits (rad or m) and effort/velocity limits.
     #[serde(default)]
@@ -145,10 +146,11 @@ pub struct InertiaSection {
     /// Mass (kg).
     pub mass: f64,
     /// Centre of mass in the joint frame (m).
-    #[serde(default)]
+    #[serde(default, deserialize_with = "exact::array")]
     pub com: [f64; 3],
     /// Principal moments about the centre of mass, joint-frame axes (kg m²):
     /// [ixx, iyy, izz].
+    #[serde(deserialize_with = "exact::array")]
     pub diagonal: [f64; 3],
 }
 
@@ -175,7 +177,7 @@ pub struct ObjectSection {
     pub mass: f64,
     /// Principal moments of inertia about the centre of mass (kg m²); default: those of a
     /// solid of the shape and mass.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "exact::option")]
     pub inertia: Option<[f64; 3]>,
     /// Initial pose of Σ_o in Σ_b; also the desired pose unless `trajectory` says otherwise.
     pub pose: OriginSection,
@@ -215,6 +217,7 @@ pub enum ShapeSection {
     /// A box with half extents (m); optional per-face chart origin offsets along c_u (m).
     Box {
         /// Half extents [a, b, c] (m).
+        #[serde(deserialize_with = "exact::array")]
         half_extents: [f64; 3],
         /// Face name ("+x", "-y", ...) to the offset of its chart origin along ĉ_u (m).
         #[serde(default)]
@@ -228,6 +231,7 @@ pub enum ShapeSection {
     /// An ellipsoid.
     Ellipsoid {
         /// Semi-axes (m).
+        #[serde(deserialize_with = "exact::array")]
         semi_axes: [f64; 3],
     },
     /// The side of a cylinder about z.
@@ -260,17 +264,25 @@ pub struct ContactSection {
     /// f_d over time (hand-to-hand passing): knots `[t, f]` (s, N), joined by quintic
     /// smoothsteps; the first knot's force is `desired_force`, and f_d stays at the last
     /// knot's. A finger whose schedule ends at 0 lets go of the object.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    #[serde(
+        default,
+        skip_serializing_if = "Vec::is_empty",
+        deserialize_with = "exact::knots"
+    )]
     pub force_schedule: Vec<[f64; 2]>,
     /// How far a released tip backs off beyond the unloaded pad: knots `[t, s]` (s, m), the
     /// first at s = 0 and no earlier than the force schedule's last knot, which must be 0.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    #[serde(
+        default,
+        skip_serializing_if = "Vec::is_empty",
+        deserialize_with = "exact::knots"
+    )]
     pub standoff_schedule: Vec<[f64; 2]>,
     /// The free contact variables: any of "u", "v", "theta1", "theta2", "theta3".
     pub free: Vec<String>,
     /// Where the tip touches initially, ξ = [u, v] on the chart (used with
     /// `initial.solve = true`).
-    #[serde(default)]
+    #[serde(default, deserialize_with = "exact::option")]
     pub xi: Option<[f64; 2]>,
 }
 
@@ -583,4 +595,37 @@ pub enum OnHazardName {
 
 fn one_usize() -> usize {
     1
+}
+
+/// Fixed-length number arrays read exactly: serde's arrays take the first N entries of a
+/// longer TOML array and drop the rest, so `xi = [0.03, 0.0, 5.0]` would load as
+/// `[0.03, 0.0]` without a word.
+mod exact {
+    use serde::de::{Deserialize, Deserializer, Error};
+
+    fn sized<E: Error, const N: usize>(v: Vec<f64>) -> Result<[f64; N], E> {
+        let found = v.len();
+        v.try_into()
+            .map_err(|_| E::custom(format!("expected {N} numbers, found {found}")))
+    }
+
+    /// `[f64; N]` from an array of exactly N numbers.
+    pub fn array<'de, D: Deserializer<'de>, const N: usize>(d: D) -> Result<[f64; N], D::Error> {
+        sized(Vec::deserialize(d)?)
+    }
+
+    /// [`array`], optional.
+    pub fn option<'de, D: Deserializer<'de>, const N: usize>(
+        d: D,
+    ) -> Result<Option<[f64; N]>, D::Error> {
+        Option::<Vec<f64>>::deserialize(d)?.map(sized).transpose()
+    }
+
+    /// Schedule knots `[t, x]`, each exactly two numbers.
+    pub fn knots<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<[f64; 2]>, D::Error> {
+        Vec::<Vec<f64>>::deserialize(d)?
+            .into_iter()
+            .map(sized)
+            .collect()
+    }
 }

@@ -110,7 +110,11 @@ impl Scenario {
             name = format!("{name} (with {})", list.join(", "));
         }
         let file: ScenarioFile = syntax::parse_toml(&text, &name)?;
-        build::build(file, &name, &base_dir)
+        let scenario = build::build(file, &name, &base_dir)?;
+        // Every table is checked on loading, so a command that reads only some of them
+        // (`run --planner-only`, `classify`) still rejects a bad value in the others.
+        scenario.validate()?;
+        Ok(scenario)
     }
 
     /// Reads and builds a scenario file.
@@ -145,7 +149,8 @@ impl Scenario {
     }
 
     /// Builds the parts of every table the file has (the planner; the controller; the
-    /// simulated world and its timing), so each is checked: the first error found. A file
+    /// simulated world and its timing), so each is checked: the first error found. Every
+    /// loader ([`Self::from_toml_with`] and those built on it) has called it. A file
     /// without `[planner]` (or `[controller]`, `[simulation]`) is valid for what needs only
     /// the grasp (`ambidex classify`); a run asks for the missing table itself.
     pub fn validate(&self) -> Result<(), ScenarioError> {

@@ -36,14 +36,21 @@ fn check_pitch(c: &Check, space: MotionSpace, field: &str, x: &[f64]) -> Result<
 }
 
 impl Scenario {
-    /// [`Self::planner`] for a task of `duration` s instead of `planner.duration` (checked: a
-    /// finite number of seconds > 0).
+    /// [`Self::planner`] for a task of `duration` s instead of `planner.duration` (checked as
+    /// [`Self::task_duration`]).
     pub fn planner_for(&self, duration: Option<f64>) -> Result<Planner, ScenarioError> {
         let mut planner = self.planner()?;
         if let Some(d) = duration {
-            planner.duration = Check { file: &self.name }.positive("duration", d)?;
+            planner.duration = self.task_duration(d, planner.period)?;
         }
         Ok(planner)
+    }
+
+    /// A requested run length `duration` (s) checked for a planner stepping at `period` (s): a
+    /// whole number (>= 1) of periods, at most [`MAX_PLANNER_STEPS`]; the error names the field
+    /// `duration` of this scenario.
+    pub fn task_duration(&self, duration: f64, period: f64) -> Result<f64, ScenarioError> {
+        task_duration(&Check { file: &self.name }, "duration", duration, period)
     }
 
     /// The planner (39) the scenario describes, every value checked.
@@ -56,15 +63,8 @@ impl Scenario {
                 "a [planner] table (see scenarios/paper.toml)",
             )
         })?;
-        c.positive("planner.duration", p.duration)?;
         c.positive("planner.period", p.period)?;
-        if p.period > p.duration {
-            return Err(c.invalid(
-                "planner.period",
-                p.period,
-                "a period no longer than planner.duration",
-            ));
-        }
+        task_duration(&c, "planner.duration", p.duration, p.period)?;
         c.positive("planner.object_gain", p.object_gain)?;
         c.positive("planner.default_weight", p.default_weight)?;
         c.non_negative("planner.damping", p.damping)?;
@@ -135,7 +135,7 @@ impl Scenario {
                 ))
             }
         };
-        self.check_schedule_spacing(&c, p.period)?;
+        self.check_schedules(&c, p.period, p.duration)?;
         Ok(Planner {
             priority,
             period: p.period,
@@ -251,16 +251,28 @@ impl Scenario {
         })
     }
 
-    /// Every schedule's knots at least [`MIN_KNOT_PERIODS`] planner periods apart: the main
+    /// Every schedule's knots at least [`MIN_KNOT_PERIODS`] planner periods apart (the main
     /// task (26) follows Δl_d(t) sample by sample, and a change faster than that would be a
-    /// step between two samples (its feedforward rate read at one point of a spike).
-    fn check_schedule_spacing(&self, c: &Check, period: f64) -> Result<(), ScenarioError> {
+    /// step between two samples: its feedforward rate read at one point of a spike), and
+    /// within planner.duration, as the object trajectory's (a knot after the task's end would
+    /// never act; a shorter `--duration` run ends partway, as asked).
+    fn check_schedules(&self, c: &Check, period: f64, duration: f64) -> Result<(), ScenarioError> {
         let least = MIN_KNOT_PERIODS * period;
         for (i, contact) in self.file.contacts.iter().enumerate() {
             for (name, knots) in [
                 ("force_schedule", &contact.force_schedule),
                 ("standoff_schedule", &contact.standoff_schedule),
             ] {
+                if let Some(k) = knots.iter().position(|[t, _]| *t > duration + 1e-12) {
+                    return Err(c.invalid(
+                        format!("contacts[{i}].{name}[{k}][0]"),
+                        number(knots[k][0]),
+                        format!(
+                            "a time within planner.duration = {} s (or a longer planner.duration)",
+                            number(duration)
+                        ),
+                    ));
+                }
                 for (k, pair) in knots.windows(2).enumerate() {
                     if pair[1][0] - pair[0][0] < least {
                         return Err(c.invalid(
@@ -319,6 +331,7 @@ impl Scenario {
         Ok(match t {
             TaskSection::FrictionlessEquilibrium { residuals, gain } => {
                 c.positive(format!("{field}.gain"), *gain)?;
+                c.no_repeat(&format!("{field}.residuals"), residuals, "a residual")?;
                 let mut force = false;
                 let mut moment = false;
                 for (r, name) in residuals.iter().enumerate() {
@@ -356,6 +369,7 @@ impl Scenario {
                 for (r, x) in thresholds.iter().enumerate() {
                     c.non_negative(format!("{field}.thresholds[{r}]"), *x)?;
                 }
+                c.no_repeat(&format!("{field}.fingers"), fingers, "a finger")?;
                 let mut idx = Vec::new();
                 for (r, name) in fingers.iter().enumerate() {
                     let f = format!("{field}.fingers[{r}]");
@@ -606,6 +620,40 @@ fn opt(x: Option<f64>) -> String {
 
 /// The most points `object_clearance` measures per finger link.
 const MAX_POINTS_PER_LINK: usize = 16;
+
+/// The most planner steps a run may take: its plan keeps q̃_d and q̃̇_d at every step (about
+/// 0.4 kB a step for the case study), so a million steps (1000 s at 1 ms) stay within memory.
+pub const MAX_PLANNER_STEPS: f64 = 1e6;
+
+/// A task duration (`field`): finite, positive, a whole number of planner periods (the plan
+/// ends at a sample; a run that rounded it would end at another time than asked) and at most
+/// [`MAX_PLANNER_STEPS`] of them.
+fn task_duration(c: &Check, field: &str, duration: f64, period: f64) -> Result<f64, ScenarioError> {
+    c.positive(field, duration)?;
+    let steps = (duration / period).round();
+    if steps < 1.0 || (duration - steps * period).abs() > 1e-9 * duration {
+        return Err(c.invalid(
+            field,
+            number(duration),
+            format!(
+                "a whole number (>= 1) of planner periods (planner.period = {} s)",
+                number(period)
+            ),
+        ));
+    }
+    if steps > MAX_PLANNER_STEPS {
+        return Err(c.invalid(
+            field,
+            number(duration),
+            format!(
+                "at most {MAX_PLANNER_STEPS:e} planner periods ({} s at planner.period = {} s): a plan keeps every step in memory",
+                number(MAX_PLANNER_STEPS * period),
+                number(period)
+            ),
+        ));
+    }
+    Ok(duration)
+}
 
 /// The least spacing of a schedule's knots, in planner periods.
 const MIN_KNOT_PERIODS: f64 = 10.0;

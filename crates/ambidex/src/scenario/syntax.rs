@@ -22,9 +22,12 @@ pub fn parse_toml<T: DeserializeOwned>(text: &str, file: &str) -> Result<T, Scen
         });
     }
     toml::from_str(text).map_err(|e| {
-        let offset = e.span().map(|s| s.start);
+        let mut offset = e.span().map(|s| s.start);
+        let mut path = offset.and_then(|o| toml_path(text, o));
+        if let Some((p, o)) = offset.and_then(|o| in_array_of_tables(text, o, e.message())) {
+            (path, offset) = (Some(p), Some(o));
+        }
         let (line, column) = offset.map_or((1, 1), |o| line_column(text, o));
-        let path = offset.and_then(|o| toml_path(text, o));
         let message = match &path {
             Some(p) => format!("{p}: {}", e.message().trim()),
             None => e.message().trim().to_string(),
@@ -84,6 +87,60 @@ fn path_in_value(value: &DeValue<'_>, offset: usize, path: &str) -> Option<Strin
         }),
         _ => None,
     }
+}
+
+/// An error that toml places on an array of tables' first header: serde reads a table of an
+/// internally tagged enum (`[[planner.tasks]]` with its `kind`) from a buffer, so the error
+/// carries the whole array's span, which is its first table's. For an unknown field, the
+/// path and offset of that key in whichever table has it; otherwise the array's path (not
+/// its first table's, which may be the wrong one).
+fn in_array_of_tables(text: &str, offset: usize, message: &str) -> Option<(String, usize)> {
+    let doc = DeTable::parse(text).ok()?;
+    let (path, items) = array_at(doc.get_ref(), offset, "")?;
+    let unknown = message
+        .split("unknown field `")
+        .nth(1)
+        .and_then(|r| r.split('`').next());
+    let key = unknown.and_then(|name| {
+        items
+            .iter()
+            .enumerate()
+            .find_map(|(k, item)| match item.get_ref() {
+                DeValue::Table(t) => t
+                    .iter()
+                    .find(|(key, _)| key.get_ref() == name)
+                    .map(|(key, _)| (format!("{path}[{k}].{name}"), key.span().start)),
+                _ => None,
+            })
+    });
+    Some(key.unwrap_or((path, offset)))
+}
+
+/// The array of tables (path and items) whose value starts at `offset`, if any.
+fn array_at<'a>(
+    table: &'a DeTable<'a>,
+    offset: usize,
+    path: &str,
+) -> Option<(String, &'a [toml::Spanned<DeValue<'a>>])> {
+    table.iter().find_map(|(key, value)| {
+        let here = if path.is_empty() {
+            key.get_ref().to_string()
+        } else {
+            format!("{path}.{}", key.get_ref())
+        };
+        match value.get_ref() {
+            DeValue::Table(t) => array_at(t, offset, &here),
+            DeValue::Array(items)
+                if value.span().start == offset
+                    && items
+                        .iter()
+                        .all(|i| matches!(i.get_ref(), DeValue::Table(_))) =>
+            {
+                Some((here, &items[..]))
+            }
+            _ => None,
+        }
+    })
 }
 
 /// For serde's "unknown field `x`, expected one of `a`, `b`" (or "unknown variant"), the
@@ -156,5 +213,40 @@ mod tests {
         assert_eq!(toml_path(text, at("4")).as_deref(), Some("p.q.r"));
         assert_eq!(toml_path(text, at("[p.q]")).as_deref(), Some("p.q"));
         assert_eq!(toml_path("a = [", 0), None);
+    }
+
+    #[test]
+    fn names_the_table_of_a_tagged_array_that_has_the_unknown_field() {
+        #[derive(serde::Deserialize, Debug)]
+        #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+        enum Task {
+            A {
+                #[allow(dead_code)]
+                x: f64,
+            },
+            B {},
+        }
+        #[derive(serde::Deserialize, Debug)]
+        #[serde(deny_unknown_fields)]
+        struct File {
+            #[allow(dead_code)]
+            z: f64,
+            #[allow(dead_code)]
+            tasks: Vec<Task>,
+        }
+        let text = "z = 1\n[[tasks]]\nkind = \"a\"\nx = 1\n[[tasks]]\nkind = \"b\"\nbogus = 2\n";
+        let Err(ScenarioError::Syntax { line, message, .. }) = parse_toml::<File>(text, "f") else {
+            panic!("expected a syntax error")
+        };
+        assert_eq!(
+            (line, message.split(':').next()),
+            (7, Some("tasks[1].bogus"))
+        );
+        // Another error inside the buffered table names the array, not its first table.
+        let text = "z = 1\n[[tasks]]\nkind = \"b\"\n[[tasks]]\nkind = \"a\"\nx = \"s\"\n";
+        let Err(ScenarioError::Syntax { message, .. }) = parse_toml::<File>(text, "f") else {
+            panic!("expected a syntax error")
+        };
+        assert!(message.starts_with("tasks: "), "{message}");
     }
 }

@@ -41,7 +41,8 @@ pub struct ClosedLoopOptions {
     /// Close the planner's loop on the simulated object pose with this gain k_o (1/s); `None`
     /// runs the paper's open-loop (off-line equivalent) planner.
     pub object_feedback: Option<f64>,
-    /// Run for this long (s) instead of the planner's task duration.
+    /// Run for this long (s) instead of the planner's task duration: a whole number of planner
+    /// periods, as [`Scenario::task_duration`] checks.
     pub duration: Option<f64>,
     /// Record every this many control periods instead of the scenario's `record_every`.
     pub record_every: Option<usize>,
@@ -316,7 +317,10 @@ pub fn run_with_progress(
     // Timing: planner period = P control periods, control period = S integration steps.
     let controls_per_plan = controls_per_plan(planner.period, settings.control_period)?;
     let steps_per_control = settings.steps_per_control();
-    let duration = options.duration.unwrap_or(planner.duration);
+    let duration = match options.duration {
+        Some(d) => scenario.task_duration(d, planner.period)?,
+        None => planner.duration,
+    };
     let controls = (duration / settings.control_period).round() as usize;
     let every = options.record_every.unwrap_or(settings.record_every).max(1);
 
@@ -653,11 +657,6 @@ fn check_options(options: &ClosedLoopOptions) -> Result<(), ClosedLoopError> {
     if let Some(k) = options.object_feedback {
         if !(k.is_finite() && k > 0.0) {
             return bad("object_feedback", k, "a finite gain > 0 (1/s)");
-        }
-    }
-    if let Some(d) = options.duration {
-        if !(d.is_finite() && d > 0.0) {
-            return bad("duration", d, "a finite number of seconds > 0");
         }
     }
     Ok(())
