@@ -406,7 +406,7 @@ fn threads_must_be_between_1_and_256() {
         "--duration",
         "0.002",
         "--set",
-        "controller.kp=1e4",
+        "planner.object_gain=400",
     ];
     for n in ["0", "257"] {
         let args = [&["sweep"][..], &plan, &["--threads", n]].concat();
@@ -472,7 +472,50 @@ fn a_field_set_twice_is_refused_not_half_dropped() {
         [
             &["sweep"][..],
             &SHORT_PLAN,
-            &["--set", "controller.kp=1e4", "--set", "controller.kd=10"],
+            &[
+                "--set",
+                "planner.object_gain=400",
+                "--set",
+                "planner.supervisor.transition_rate=20",
+            ],
+        ]
+        .concat(),
+    );
+}
+
+#[test]
+fn a_field_no_plan_reads_is_refused_for_a_plan() {
+    // Every kp gave the same plan: the sweep's rows differed only in the column that said so.
+    for set in [
+        "controller.kp=1e4,2e4",
+        "contacts[2].pad.damping=5",
+        "gravity=[0.0, 0.0, -1.0]",
+        "object.mass=0.1",
+    ] {
+        let path = set.split_once('=').unwrap().0;
+        let said = format!("--set {set} does not change a --planner-only run");
+        let field = format!("never reads {path}");
+        refused(
+            &[&["sweep"][..], &SHORT_PLAN, &["--set", set]].concat(),
+            &[&said, &field],
+        );
+    }
+    let out = out_dir("plan_ignores_run");
+    refused(
+        &[
+            &["run", "--quiet", "--out", out.to_str().unwrap()][..],
+            &SHORT_PLAN,
+            &["--set", "simulation.step=1e-4"],
+        ]
+        .concat(),
+        &["never reads simulation.step", "drop --planner-only"],
+    );
+    // A table holding read fields is read (the pad's stiffness sets Δl_d = f_d / k).
+    succeeding(
+        [
+            &["sweep"][..],
+            &SHORT_PLAN,
+            &["--set", "contacts[2].pad.stiffness=800,900"],
         ]
         .concat(),
     );

@@ -50,7 +50,7 @@ pub struct RunArgs {
 
 /// Runs `ambidex run`.
 pub fn run(args: &RunArgs) -> Result<ExitCode, CliError> {
-    let scenario = args.source.load_for(args.duration)?;
+    let scenario = args.source.load_for(args.duration, args.planner_only)?;
     let out = args
         .out
         .clone()

@@ -24,12 +24,17 @@ impl ScenarioSource {
     /// The scenario, with its `--set` fields overridden; a bad field or value is an error
     /// naming it.
     pub fn load(&self) -> Result<Scenario, CliError> {
-        self.load_for(None)
+        self.load_for(None, false)
     }
 
     /// [`Self::load`] for a run with `duration` (`--duration`), which must not conflict with a
-    /// `--set` of `planner.duration`.
-    pub fn load_for(&self, duration: Option<f64>) -> Result<Scenario, CliError> {
+    /// `--set` of `planner.duration`; a `planner_only` run refuses a `--set` of a field no plan
+    /// reads.
+    pub fn load_for(
+        &self,
+        duration: Option<f64>,
+        planner_only: bool,
+    ) -> Result<Scenario, CliError> {
         let name = scenario_name(self.scenario.as_ref());
         let overrides = self
             .set
@@ -43,7 +48,10 @@ impl ScenarioSource {
             .collect();
         require_distinct_fields(&name, &sets, &|_| "give it once".into())?;
         require_one_duration(&name, duration, &sets)?;
-        load_scenario(self.scenario.as_ref(), &overrides)
+        // Loaded first: a field that does not exist is named as such.
+        let scenario = load_scenario(self.scenario.as_ref(), &overrides)?;
+        require_plan_reads(&name, planner_only, &sets)?;
+        Ok(scenario)
     }
 }
 
@@ -63,26 +71,12 @@ pub fn load_scenario(
     })
 }
 
-/// A field path as its steps, canonical: `contacts[02]` as `contacts[2]`.
-fn steps(path: &str) -> Vec<String> {
-    path.split('.')
-        .map(|s| {
-            let s = s.trim();
-            match s.split_once('[').and_then(|(key, rest)| {
-                let k: usize = rest.strip_suffix(']')?.trim().parse().ok()?;
-                Some(format!("{}[{k}]", key.trim()))
-            }) {
-                Some(canonical) => canonical,
-                None => s.to_string(),
-            }
-        })
-        .collect()
-}
-
-/// Whether one path names the other field or a table holding it.
-fn overlap(a: &[String], b: &[String]) -> bool {
-    let n = a.len().min(b.len());
-    a[..n] == b[..n]
+/// A `--set` path as an override (for comparing fields; the value does not matter).
+fn field(path: &str) -> FieldOverride {
+    FieldOverride {
+        path: path.to_string(),
+        value: String::new(),
+    }
 }
 
 /// Refuses two `--set`s of one field (or of a field and a table holding it): the later would
@@ -93,14 +87,14 @@ pub fn require_distinct_fields(
     sets: &[(&str, &str)],
     fix: &dyn Fn(&str) -> String,
 ) -> Result<(), CliError> {
-    let paths: Vec<Vec<String>> = sets.iter().map(|(p, _)| steps(p)).collect();
+    let fields: Vec<FieldOverride> = sets.iter().map(|(p, _)| field(p)).collect();
     for j in 1..sets.len() {
         for i in 0..j {
-            if !overlap(&paths[i], &paths[j]) {
+            if !fields[i].overlaps(&fields[j]) {
                 continue;
             }
             let (first, second) = (sets[i].1, sets[j].1);
-            let message = if paths[i] == paths[j] {
+            let message = if fields[i].canonical_path() == fields[j].canonical_path() {
                 format!(
                     "{file}: field {} is given twice (--set {first} and --set {second}): the \
                      second would silently replace the first; {}",
@@ -108,7 +102,7 @@ pub fn require_distinct_fields(
                     fix(sets[i].0)
                 )
             } else {
-                let (table, field) = if paths[i].len() < paths[j].len() {
+                let (table, field) = if fields[i].path.len() < fields[j].path.len() {
                     (sets[i].0, sets[j].0)
                 } else {
                     (sets[j].0, sets[i].0)
@@ -135,8 +129,11 @@ pub fn require_one_duration(
     let Some(d) = duration else {
         return Ok(());
     };
-    let field = steps("planner.duration");
-    match sets.iter().find(|(path, _)| overlap(&steps(path), &field)) {
+    let duration_field = field("planner.duration");
+    match sets
+        .iter()
+        .find(|(path, _)| field(path).overlaps(&duration_field))
+    {
         None => Ok(()),
         Some((_, text)) => Err(CliError::input(anyhow::anyhow!(
             "{file}: --duration {d} conflicts with --set {text}: both give the task duration \
@@ -146,20 +143,23 @@ pub fn require_one_duration(
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn paths_overlap_when_one_names_the_other_or_a_table_holding_it() {
-        let path = |p: &str| steps(p);
-        assert!(overlap(&path("controller.kp"), &path(" controller.kp")));
-        assert!(overlap(
-            &path("contacts[02].pad.stiffness"),
-            &path("contacts[2].pad")
-        ));
-        assert!(!overlap(&path("controller.kp"), &path("controller.kd")));
-        assert!(!overlap(&path("contacts[1].pad"), &path("contacts[2].pad")));
-        assert!(overlap(&path("planner"), &path("planner.duration")));
+/// Refuses, for a `planner_only` run, a `--set` of a field no plan reads
+/// ([`ambidex::scenario::PLAN_IGNORES`]): every value would give the same plan.
+pub fn require_plan_reads(
+    file: &str,
+    planner_only: bool,
+    sets: &[(&str, &str)],
+) -> Result<(), CliError> {
+    if !planner_only {
+        return Ok(());
+    }
+    match sets.iter().find(|(path, _)| field(path).plan_ignores()) {
+        None => Ok(()),
+        Some((path, text)) => Err(CliError::input(anyhow::anyhow!(
+            "{file}: --set {text} does not change a --planner-only run: the plan is kinematic \
+             and never reads {path} (nor the controller, the simulation, gravity, masses, \
+             inertias, pad damping or friction); drop --planner-only to run the closed loop, \
+             or drop the --set"
+        ))),
     }
 }

@@ -12,7 +12,7 @@ use serde_json::{json, Value};
 
 use super::run::{execute, prepare, write_outcome, How, Prepared, RunOutcome};
 use super::scenario_source::{
-    load_scenario, require_distinct_fields, require_one_duration, scenario_name,
+    load_scenario, require_distinct_fields, require_one_duration, require_plan_reads, scenario_name,
 };
 use crate::cli_error::CliError;
 
@@ -90,16 +90,14 @@ pub fn run(args: &SweepArgs) -> Result<ExitCode, CliError> {
         .iter()
         .map(|o| {
             let s = load_scenario(args.scenario.as_ref(), o)?;
-            // A closed loop's parts are every table; a plan alone still checks the others.
-            if how.planner_only {
-                s.validate()?;
-            }
             let p = prepare(&s, &how)?;
             Ok((s, p))
         })
         .collect::<Result<Vec<_>, CliError>>()?
         .into_iter()
         .unzip();
+    // After loading: a field that does not exist is named as such.
+    require_plan_reads(&name, args.planner_only, &sets)?;
     if let Some(out) = &args.out {
         std::fs::create_dir_all(out)
             .with_context(|| format!("cannot create the output folder {}", out.display()))

@@ -1,4 +1,4 @@
-use nalgebra::{Unit, Vector3};
+use nalgebra::{Matrix3, Unit, Vector3};
 
 use super::{Inertia, ModelError};
 use crate::spatial::Placement;
@@ -424,25 +424,29 @@ fn check_inertia(element: &'static str, name: &str, i: &Inertia) -> Result<(), M
             "finite numbers",
         ));
     }
-    let r = &i.rotational;
+    if !positive_semi_definite(&i.rotational) {
+        return Err(bad(
+            "inertia",
+            format!("{:?}", i.rotational.as_slice()),
+            "a finite, symmetric, positive semi-definite 3x3 matrix (kg m^2)",
+        ));
+    }
+    Ok(())
+}
+
+/// Whether a 3x3 matrix is finite, symmetric and positive semi-definite, up to rounding (an
+/// eigenvalue down to -1e-12 (1 + the largest entry) passes).
+pub(crate) fn positive_semi_definite(r: &Matrix3<f64>) -> bool {
     let finite = r.iter().all(|x| x.is_finite());
     let scale = r.abs().max();
     let symmetric = finite && (r - r.transpose()).abs().max() <= 1e-9 * (1.0 + scale);
     // Eigenvalues of the matrix scaled to entries of at most 1, with a bounded iteration: a
     // finite but huge tensor can neither overflow nor loop.
-    let psd = symmetric
+    symmetric
         && (scale == 0.0
             || nalgebra::SymmetricEigen::try_new(r / scale, 1e-14, 1000).is_some_and(|e| {
                 e.eigenvalues
                     .iter()
                     .all(|&x| x >= -1e-12 * (1.0 + 1.0 / scale))
-            }));
-    if !psd {
-        return Err(bad(
-            "inertia",
-            format!("{:?}", r.as_slice()),
-            "a finite, symmetric, positive semi-definite 3x3 matrix (kg m^2)",
-        ));
-    }
-    Ok(())
+            }))
 }

@@ -10,6 +10,7 @@ use std::path::Path;
 
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
+use super::tree::positive_semi_definite;
 use super::{Inertia, JointId, JointKind, JointLimits, Model, ModelBuilder, ModelError};
 use crate::spatial::{euler_xyz, placement, Placement};
 
@@ -504,16 +505,4 @@ fn number(x: f64) -> String {
     } else {
         format!("{x:e}")
     }
-}
-
-/// Whether a symmetric 3x3 matrix with finite entries is positive semi-definite (up to
-/// rounding relative to its largest entry).
-fn positive_semi_definite(m: &Matrix3<f64>) -> bool {
-    let scale = m.abs().max();
-    if scale == 0.0 {
-        return true;
-    }
-    // Scaled to entries of at most 1 so the iteration cannot overflow.
-    nalgebra::SymmetricEigen::try_new(m / scale, 1e-14, 1000)
-        .is_some_and(|e| e.eigenvalues.iter().all(|&x| x >= -1e-12))
 }

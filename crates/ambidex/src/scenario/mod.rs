@@ -17,7 +17,7 @@ use nalgebra::Vector3;
 pub use build::origin_placement;
 pub use error::ScenarioError;
 pub use file::ScenarioFile;
-pub use overrides::{apply_overrides, FieldOverride, Layered};
+pub use overrides::{apply_overrides, FieldOverride, Layered, PLAN_IGNORES};
 
 use crate::contact::PadReference;
 use crate::grasp::{classify, Grasp, GraspClass, GraspKinematics, GraspSetupError, GraspState};

@@ -42,6 +42,66 @@ impl FieldOverride {
     }
 }
 
+impl FieldOverride {
+    /// Whether this override and `other` set one field, or one sets a table (or an array)
+    /// holding the other's field: of the two, the later would silently replace the earlier.
+    /// Indices compare as numbers (`contacts[02]` is `contacts[2]`).
+    pub fn overlaps(&self, other: &FieldOverride) -> bool {
+        let (Some(a), Some(b)) = (steps(&self.path), steps(&other.path)) else {
+            return false;
+        };
+        let n = a.len().min(b.len());
+        (0..n).all(|i| {
+            let ((key_a, index_a), (key_b, index_b)) = (a[i], b[i]);
+            // `contacts` holds `contacts[2]`: a path may end on the array itself.
+            let ends_on_array = i + 1 == n
+                && ((index_a.is_none() && a.len() == n) || (index_b.is_none() && b.len() == n));
+            key_a == key_b && (index_a == index_b || ends_on_array)
+        })
+    }
+
+    /// The path written canonically (`contacts[02] .xi` as `contacts[2].xi`); `None` for a path
+    /// that is not one.
+    pub fn canonical_path(&self) -> Option<String> {
+        let steps = steps(&self.path)?;
+        let text: Vec<String> = steps
+            .iter()
+            .map(|(key, index)| match index {
+                Some(k) => format!("{key}[{k}]"),
+                None => (*key).to_string(),
+            })
+            .collect();
+        Some(text.join("."))
+    }
+
+    /// Whether the field lies in a part of the scenario a plan never reads (see
+    /// [`PLAN_IGNORES`]): a planner-only run would silently ignore it.
+    pub fn plan_ignores(&self) -> bool {
+        steps(&self.path).is_some_and(|s| {
+            PLAN_IGNORES
+                .iter()
+                .any(|p| s.len() >= p.len() && s.iter().zip(*p).all(|((key, _), q)| key == q))
+        })
+    }
+}
+
+/// The fields (with every table and array index under them) the planner (39) and its
+/// claims never read: the controller, the simulation, gravity, the masses and inertias, pad
+/// damping and friction. The plan is kinematic: it reads the robot's geometry and limits, the
+/// object's shape, pose and trajectory, the contacts' charts, places, pads' rest lengths and
+/// stiffnesses and forces (Δl_d = f_d / k), the initial state, the planner and the hazards.
+pub const PLAN_IGNORES: &[&[&str]] = &[
+    &["gravity"],
+    &["controller"],
+    &["simulation"],
+    &["object", "mass"],
+    &["object", "inertia"],
+    &["object", "friction"],
+    &["contacts", "pad", "damping"],
+    &["robot", "joints", "inertia"],
+    &["robot", "joints", "armature"],
+];
+
 impl std::fmt::Display for FieldOverride {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "{} = {}", self.path, self.value)
@@ -50,12 +110,24 @@ impl std::fmt::Display for FieldOverride {
 
 /// The scenario text with every override applied in order (the rest of the file as it was).
 /// `file` names the scenario in errors: a path that leads nowhere, a value that is not one TOML
-/// value.
+/// value, a field set twice (see [`FieldOverride::overlaps`]).
 pub fn apply_overrides(
     text: &str,
     file: &str,
     overrides: &[FieldOverride],
 ) -> Result<String, ScenarioError> {
+    for (j, later) in overrides.iter().enumerate() {
+        if let Some(earlier) = overrides[..j].iter().find(|e| e.overlaps(later)) {
+            return Err(invalid(
+                file,
+                &later.path,
+                &later.value,
+                &format!(
+                    "each field set once: `{earlier}` sets it (or a table holding it) already, and this override would silently replace that one"
+                ),
+            ));
+        }
+    }
     let mut doc = document(text, file)?;
     for o in overrides {
         let value = parse_value(o, file)?;
@@ -96,11 +168,11 @@ fn parse_value(o: &FieldOverride, file: &str) -> Result<Value, ScenarioError> {
 /// One step of a path: a key, and the array index after it if any.
 fn steps(path: &str) -> Option<Vec<(&str, Option<usize>)>> {
     path.split('.')
-        .map(|s| match s.split_once('[') {
-            None if !s.is_empty() => Some((s, None)),
-            Some((key, rest)) if !key.is_empty() => {
-                let index = rest.strip_suffix(']')?.parse().ok()?;
-                Some((key, Some(index)))
+        .map(|s| match s.trim().split_once('[') {
+            None if !s.trim().is_empty() => Some((s.trim(), None)),
+            Some((key, rest)) if !key.trim().is_empty() => {
+                let index = rest.strip_suffix(']')?.trim().parse().ok()?;
+                Some((key.trim(), Some(index)))
             }
             _ => None,
         })
@@ -291,6 +363,65 @@ mod tests {
         );
         let e = error(&[o("contacts[1]", "0.5")]);
         assert!(e.contains("an inline table"), "{e}");
+    }
+
+    #[test]
+    fn a_field_set_twice_or_with_its_table_is_refused() {
+        for (a, b) in [
+            ("controller.kp", "controller.kp"),
+            ("controller.kp", "controller"),
+            ("contacts[02].xi", "contacts[2]"),
+            ("contacts", "contacts[1].xi[0]"),
+            ("contacts[1].xi", "contacts[1].xi[0]"),
+        ] {
+            assert!(o(a, "1").overlaps(&o(b, "1")), "{a} / {b}");
+            assert!(o(b, "1").overlaps(&o(a, "1")), "{b} / {a}");
+        }
+        for (a, b) in [
+            ("controller.kp", "controller.kd"),
+            ("contacts[0].xi", "contacts[1].xi"),
+            ("contacts[1].xi[0]", "contacts[1].xi[1]"),
+            ("controller.kp", "contacts[x]"),
+        ] {
+            assert!(!o(a, "1").overlaps(&o(b, "1")), "{a} / {b}");
+        }
+        let e = error(&[o("controller.kp", "2e4"), o("controller", "{ kp = 3e4 }")]);
+        assert!(
+            e.contains("controller = { kp = 3e4 } is invalid")
+                && e.contains("`controller.kp = 2e4` sets it"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn plan_ignored_fields_are_the_dynamic_ones() {
+        for path in [
+            "controller.kp",
+            "controller",
+            "simulation.step",
+            "gravity",
+            "gravity[2]",
+            "object.mass",
+            "contacts[3].pad.damping",
+            "robot.joints[4].inertia.mass",
+        ] {
+            assert!(o(path, "1").plan_ignores(), "{path}");
+        }
+        for path in [
+            "planner.duration",
+            "object",
+            "object.shape.half_extents",
+            "contacts[3].pad",
+            "contacts[3].pad.stiffness",
+            "robot.joints[4].origin.xyz",
+            "hazards.singular_step",
+        ] {
+            assert!(!o(path, "1").plan_ignores(), "{path}");
+        }
+        assert_eq!(
+            o(" contacts[02] . xi", "1").canonical_path().as_deref(),
+            Some("contacts[2].xi")
+        );
     }
 
     #[test]
