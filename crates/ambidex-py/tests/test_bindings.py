@@ -210,6 +210,9 @@ class ScenarioErrors(unittest.TestCase):
             ambidex.Scenario.paper(set={"controller.kq": 1})
         with self.assertRaisesRegex(ValueError, r"contacts\[2\].pad.stiffness = -5 is invalid"):
             ambidex.Scenario.from_file(str(PAPER_TOML), set={"contacts[2].pad.stiffness": -5})
+        # One field twice (here the table holding it): the later would replace the earlier.
+        with self.assertRaisesRegex(ValueError, "`controller.kp = 20000.0` sets it"):
+            ambidex.Scenario.paper(set={"controller.kp": 2e4, "controller": "{ kp = 3e4 }"})
         with self.assertRaisesRegex(ValueError, "expected a bool, an int, a float or TOML text"):
             ambidex.Scenario.paper(set={"controller.kp": [1, 2]})
 

@@ -1050,6 +1050,24 @@ fn layered_message(name: &str, text: &str, parts: &[&str]) -> String {
 }
 
 #[test]
+fn a_layered_file_sets_each_field_once() {
+    // The table replaced the field: kp = 2e4 was silently dropped.
+    let e = match layered(
+        "twice",
+        "base = \"paper.toml\"\n[overrides]\n\"controller.kp\" = 2e4\n\"controller\" = { kp = 3e4, kd = 15.0 }\n",
+    ) {
+        Ok(_) => panic!("a field set twice was accepted"),
+        Err(e) => e.to_string(),
+    };
+    assert!(
+        e.contains("twice.toml (on ")
+            && e.contains("controller = { kp = 3e4, kd = 15.0 } is invalid")
+            && e.contains("`controller.kp = 2e4` sets it"),
+        "{e}"
+    );
+}
+
+#[test]
 fn a_layered_file_is_its_base_with_the_overrides() {
     let s = layered(
         "good",
