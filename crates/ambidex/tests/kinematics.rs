@@ -7,8 +7,8 @@ use ambidex::kinematics::{
     forward_kinematics, frame_jacobian, frame_jacobian_in_parent, system_jacobian, KinematicsData,
 };
 use ambidex::model::{
-    model_from_urdf_str, random::random_tree, FrameId, Inertia, JointKind, JointLimits, Model,
-    ModelBuilder,
+    model_from_urdf_str, random::random_tree, FrameId, Inertia, JointId, JointKind, JointLimits,
+    Model, ModelBuilder,
 };
 use ambidex::spatial::{placement, skew, vee};
 use approx::assert_relative_eq;
@@ -251,4 +251,37 @@ fn jacobian_derivative_matches_finite_differences_of_the_jacobian() {
             }
         }
     }
+}
+
+#[test]
+fn urdf_joints_are_placed_parents_first_earliest_in_the_file_first() {
+    // The file lists a child before its parent and a fixed joint between two movable ones:
+    // the model takes, at each step, the earliest joint (file order) whose parent is placed.
+    let link = |n: &str| format!("<link name=\"{n}\"/>");
+    let joint = |n: &str, kind: &str, parent: &str, child: &str| {
+        format!(
+            "<joint name=\"{n}\" type=\"{kind}\"><parent link=\"{parent}\"/><child link=\"{child}\"/>\
+             <origin xyz=\"0.1 0 0\"/><axis xyz=\"0 0 1\"/>\
+             <limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/></joint>"
+        )
+    };
+    let text = format!(
+        "<robot name=\"r\">{}{}{}{}{}{}</robot>",
+        ["base", "a", "b", "c", "d"].map(link).concat(),
+        joint("j_c", "revolute", "b", "c"),
+        joint("fixed_ab", "fixed", "a", "b"),
+        joint("j_a", "revolute", "base", "a"),
+        joint("j_d", "revolute", "base", "d"),
+        "",
+    );
+    let urdf = model_from_urdf_str(&text, "order.urdf").unwrap();
+    let model_order: Vec<&str> = urdf.model.joints.iter().map(|j| j.name.as_str()).collect();
+    assert_eq!(model_order, ["j_a", "j_c", "j_d"]);
+    assert_eq!(urdf.joint_names(), ["j_c", "j_a", "j_d"]);
+    // j_c hangs below j_a through the fixed joint: 0.1 + 0.1 m out along j_a's link.
+    let j_c = &urdf.model.joints[1];
+    assert_eq!(j_c.parent, Some(urdf.model.joint_id("j_a").unwrap()));
+    assert_relative_eq!(j_c.placement.translation.x, 0.2, epsilon = 1e-15);
+    let c = urdf.model.frame_id("c").unwrap();
+    assert_eq!(urdf.model.frame(c).parent, Some(JointId(1)));
 }

@@ -1,3 +1,5 @@
+use std::collections::HashMap;
+
 use nalgebra::{Matrix3, Unit, Vector3};
 
 use super::{Inertia, ModelError};
@@ -199,6 +201,9 @@ pub struct ModelBuilder {
     name: String,
     joints: Vec<Joint>,
     frames: Vec<Frame>,
+    /// The joints' and the frames' indices by name (a URDF may have many thousand links).
+    joint_index: HashMap<String, usize>,
+    frame_index: HashMap<String, usize>,
 }
 
 impl ModelBuilder {
@@ -212,7 +217,16 @@ impl ModelBuilder {
 
     /// Reopens a finished model to add joints and frames.
     pub fn from_model(model: Model) -> Self {
+        let index = |names: Vec<&String>| {
+            names
+                .into_iter()
+                .enumerate()
+                .map(|(k, n)| (n.clone(), k))
+                .collect()
+        };
         Self {
+            joint_index: index(model.joints.iter().map(|j| &j.name).collect()),
+            frame_index: index(model.frames.iter().map(|f| &f.name).collect()),
             name: model.name,
             joints: model.joints,
             frames: model.frames,
@@ -221,7 +235,7 @@ impl ModelBuilder {
 
     /// The frame with this name, if added already.
     pub fn frame(&self, name: &str) -> Option<&Frame> {
-        self.frames.iter().find(|f| f.name == name)
+        self.frame_index.get(name).map(|&k| &self.frames[k])
     }
 
     /// The joint with this name, if added already.
@@ -242,7 +256,7 @@ impl ModelBuilder {
         limits: JointLimits,
         inertia: Inertia,
     ) -> Result<JointId, ModelError> {
-        if self.joints.iter().any(|j| j.name == name) {
+        if self.joint_index.contains_key(name) {
             return Err(ModelError::DuplicateName {
                 what: "joint",
                 name: name.to_string(),
@@ -289,6 +303,7 @@ impl ModelBuilder {
         }
         check_inertia("joint", name, &inertia)?;
         let id = JointId(self.joints.len());
+        self.joint_index.insert(name.to_string(), id.0);
         self.joints.push(Joint {
             name: name.to_string(),
             kind,
@@ -309,7 +324,7 @@ impl ModelBuilder {
         parent: Option<JointId>,
         placement: Placement,
     ) -> Result<FrameId, ModelError> {
-        if self.frames.iter().any(|f| f.name == name) {
+        if self.frame_index.contains_key(name) {
             return Err(ModelError::DuplicateName {
                 what: "frame",
                 name: name.to_string(),
@@ -325,6 +340,7 @@ impl ModelBuilder {
             }
         }
         check_placement("frame", name, &placement)?;
+        self.frame_index.insert(name.to_string(), self.frames.len());
         self.frames.push(Frame {
             name: name.to_string(),
             parent,

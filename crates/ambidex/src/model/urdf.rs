@@ -5,7 +5,8 @@
 //! non-negative mass, positive semi-definite inertia) with an error naming the file, the
 //! element and the attribute; so are the names and the tree (one root, no cycle, unique names).
 
-use std::collections::{HashMap, HashSet};
+use std::cmp::Reverse;
+use std::collections::{BinaryHeap, HashMap, HashSet};
 use std::path::Path;
 
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
@@ -247,10 +248,19 @@ fn build(robot: &urdf_rs::Robot, file: &str) -> Result<UrdfModel, ModelError> {
     builder.add_frame(root, None, Placement::identity())?;
     let mut placed = vec![false; robot.joints.len()];
     let mut urdf_to_model: Vec<Option<JointId>> = vec![None; robot.joints.len()];
+    // The joints below each link, and those whose parent link is placed (smallest index first).
+    let mut below: HashMap<&str, Vec<usize>> = HashMap::new();
+    for (k, j) in robot.joints.iter().enumerate() {
+        below.entry(j.parent.link.as_str()).or_default().push(k);
+    }
+    let mut ready: BinaryHeap<Reverse<usize>> = below
+        .get(root)
+        .into_iter()
+        .flatten()
+        .map(|&k| Reverse(k))
+        .collect();
     for _ in 0..robot.joints.len() {
-        let Some(k) = (0..robot.joints.len())
-            .find(|&k| !placed[k] && bodies.contains_key(robot.joints[k].parent.link.as_str()))
-        else {
+        let Some(Reverse(k)) = ready.pop() else {
             let stuck: Vec<&str> = (0..robot.joints.len())
                 .filter(|&k| !placed[k])
                 .map(|k| robot.joints[k].name.as_str())
@@ -262,6 +272,13 @@ fn build(robot: &urdf_rs::Robot, file: &str) -> Result<UrdfModel, ModelError> {
         };
         placed[k] = true;
         let j = &robot.joints[k];
+        ready.extend(
+            below
+                .get(j.child.link.as_str())
+                .into_iter()
+                .flatten()
+                .map(|&k| Reverse(k)),
+        );
         let parent = bodies[j.parent.link.as_str()];
         let origin = parent.placement * pose(&j.origin);
         if !origin.translation.vector.iter().all(|x| x.is_finite()) {
