@@ -674,7 +674,29 @@ fn unsupported_joint_types() {
         );
     }
     let text = two_link_with("type=\"revolute\"", "type=\"screw\"");
-    urdf_message(&text, &["cannot read URDF"]);
+    urdf_message(
+        &text,
+        &["cannot read URDF", "type=\"screw\" is not a joint type"],
+    );
+}
+
+#[test]
+fn a_urdf_the_parser_refuses_is_located_by_element_and_line() {
+    // The parser alone said "custom: missing field `link`", of no element.
+    let text = two_link_with("<parent link=\"base\"/>", "<parent/>");
+    let line = 1 + text[..text.find("<parent/>").unwrap()]
+        .matches('\n')
+        .count();
+    let joint_line = 1 + text[..text.find("<joint").unwrap()].matches('\n').count();
+    assert!(joint_line < line);
+    urdf_message(
+        &text,
+        &[
+            "bad.urdf: cannot read URDF",
+            &format!("line {line}: <joint name=\"j1\"> <parent>: missing the attribute link"),
+            "the parser: ",
+        ],
+    );
 }
 
 #[test]

@@ -7,6 +7,7 @@ pub mod random;
 mod tree;
 mod urdf;
 mod urdf_export;
+mod urdf_locate;
 
 pub use error::ModelError;
 pub use inertia::Inertia;

@@ -94,7 +94,11 @@ pub fn model_from_urdf_file(path: &Path) -> Result<UrdfModel, ModelError> {
 pub fn model_from_urdf_str(text: &str, file: &str) -> Result<UrdfModel, ModelError> {
     let robot = urdf_rs::read_from_string(text).map_err(|e| ModelError::Urdf {
         file: file.to_string(),
-        message: e.to_string(),
+        // The parser names the field, not the element: find the element and its line.
+        message: match super::urdf_locate::locate(text) {
+            Some(place) => format!("{place} (the parser: {e})"),
+            None => e.to_string(),
+        },
     })?;
     check_values(&robot, file)?;
     build(&robot, file).map_err(|e| in_file(e, file))
