@@ -38,6 +38,36 @@ pub struct ClaimSettings {
     /// A hand-to-hand passing's schedule, if the scenario has one (then its claims are checked
     /// too).
     pub passing: Option<PassingSettings>,
+    /// Which of the case study's secondary tasks the scenario's stack has: the claims of
+    /// Figs. 6(a), 6(d) and 6(e) are about them, and are left out of a run without them.
+    pub tasks: CaseStudyTasks,
+}
+
+/// The case study's secondary tasks a scenario has (see [`ClaimSettings::tasks`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct CaseStudyTasks {
+    /// How many secondary tasks the stack has (Fig. 6(a) names tasks 2, 3 and 4: it needs 3).
+    pub secondary: usize,
+    /// A frictionless-equilibrium task with the moment residual ε_m (Fig. 6(d)).
+    pub moment: bool,
+    /// A symmetric-placement task (Fig. 6(e)).
+    pub symmetric: bool,
+}
+
+impl CaseStudyTasks {
+    /// The tasks of a scenario's `[[planner.tasks]]`.
+    fn of(tasks: &[TaskSection]) -> Self {
+        Self {
+            secondary: tasks.len(),
+            moment: tasks.iter().any(|t| {
+                matches!(t, TaskSection::FrictionlessEquilibrium { residuals, .. }
+                    if residuals.iter().any(|r| r == "moment"))
+            }),
+            symmetric: tasks
+                .iter()
+                .any(|t| matches!(t, TaskSection::SymmetricPlacement { .. })),
+        }
+    }
 }
 
 /// What the claims of a hand-to-hand passing read from the scenario's pad references.
@@ -94,13 +124,19 @@ impl ClaimSettings {
             clearance: 0.02,
             desired_forces: vec![2.0, -2.0, 0.2, -0.2],
             passing: None,
+            tasks: CaseStudyTasks {
+                secondary: 3,
+                moment: true,
+                symmetric: true,
+            },
         }
     }
 
     /// The claims' numbers from `scenario` itself: its w_d (of a manipulability task), its
     /// robot's joint ranges and efforts, its physical clearance (the paper's 0.02 m if it sets
     /// none), its f_d (on a passing, each finger's final f_d, or the force it let go from) and its
-    /// passing. For the case study they are the paper's numbers.
+    /// passing, and which of the case study's tasks it has. For the case study they are the
+    /// paper's numbers.
     pub fn for_scenario(scenario: &Scenario) -> Self {
         let paper = Self::paper();
         let planner = scenario.file.planner.as_ref();
@@ -124,6 +160,7 @@ impl ClaimSettings {
                 .map(PadReference::reference_force)
                 .collect(),
             passing: PassingSettings::of(scenario),
+            tasks: CaseStudyTasks::of(planner.map_or(&[][..], |p| &p.tasks)),
         }
     }
 }
@@ -166,7 +203,8 @@ fn claim(
 }
 
 /// The planner's claims (Figs. 5, 6, no constraint violated) on a planner history (the
-/// columns of `ambidex run --planner-only`). Claims whose columns are missing are left out.
+/// columns of `ambidex run --planner-only`). Claims whose columns are missing, or about a task
+/// the scenario does not have ([`ClaimSettings::tasks`]), are left out.
 pub fn planner_claims(
     series: &TimeSeries,
     events: &[StackEvent],
@@ -195,7 +233,7 @@ pub fn planner_claims(
     }
     let removed = |h: usize| events.iter().filter(|e| e.task == h && e.removed).count();
     let inserted = |h: usize| events.iter().filter(|e| e.task == h && !e.removed).count();
-    if c.get("stack_2").is_some() {
+    if c.get("stack_2").is_some() && settings.tasks.secondary >= 3 {
         let list: Vec<String> = events
             .iter()
             .map(|e| {
@@ -238,7 +276,7 @@ pub fn planner_claims(
             peak > first && k > 0 && end < 1e-3 * peak,
         ));
     }
-    if let (Some(v), Some(end)) = (c.get("eps_m"), c.last("eps_m")) {
+    if let (Some(v), Some(end), true) = (c.get("eps_m"), c.last("eps_m"), settings.tasks.moment) {
         let first = v.first().copied().unwrap_or(0.0);
         out.push(claim(
             "Fig. 6(d)",
@@ -247,7 +285,11 @@ pub fn planner_claims(
             end < 1e-3 * first,
         ));
     }
-    if let (Some(a), Some(b)) = (c.last("sigma_s3"), c.last("sigma_s4")) {
+    if let (Some(a), Some(b), true) = (
+        c.last("sigma_s3"),
+        c.last("sigma_s4"),
+        settings.tasks.symmetric,
+    ) {
         out.push(claim(
             "Fig. 6(e)",
             "σ_s3 and σ_s4 converge to zero (below 0.5 mm)",

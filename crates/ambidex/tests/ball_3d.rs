@@ -10,6 +10,7 @@
 use std::path::Path;
 use std::sync::OnceLock;
 
+use ambidex::claims::{planner_claims, ClaimSettings};
 use ambidex::planner::{plan, PlanRecord};
 use ambidex::scenario::file::ShapeSection;
 use ambidex::scenario::Scenario;
@@ -298,4 +299,27 @@ fn every_recorded_column_is_named_once() {
         assert_eq!(sorted.len(), columns.len(), "{}: {columns:?}", run.0.name);
         assert_eq!(columns.iter().filter(|c| *c == "eps_m").count(), 1);
     }
+}
+
+#[test]
+fn the_case_study_claims_about_tasks_a_scenario_lacks_are_left_out() {
+    // The ball's one task (the force residual) is none of Fig. 6(a)'s tasks 2-4, nor the
+    // moment residual of 6(d): those claims were reported as not met. The egg adds ε_m.
+    let figures = |run: &(Scenario, PlanRecord)| -> Vec<&'static str> {
+        let settings = ClaimSettings::for_scenario(&run.0);
+        planner_claims(&run.1.series, &run.1.events, &settings)
+            .iter()
+            .map(|c| c.figure)
+            .collect()
+    };
+    let ball = figures(ball());
+    for absent in ["Fig. 6(a)", "Fig. 6(d)", "Fig. 6(e)"] {
+        assert!(!ball.contains(&absent), "{absent} in {ball:?}");
+    }
+    for present in ["Fig. 5", "Fig. 6(b)", "Fig. 6(c)", "no violation"] {
+        assert!(ball.contains(&present), "{present} not in {ball:?}");
+    }
+    let egg = figures(egg());
+    assert!(egg.contains(&"Fig. 6(d)"), "{egg:?}");
+    assert!(!egg.contains(&"Fig. 6(a)"), "{egg:?}");
 }

@@ -684,11 +684,14 @@ fn unsupported_joint_types() {
 fn a_urdf_the_parser_refuses_is_located_by_element_and_line() {
     // The parser alone said "custom: missing field `link`", of no element.
     let text = two_link_with("<parent link=\"base\"/>", "<parent/>");
-    let line = 1 + text[..text.find("<parent/>").unwrap()]
-        .matches('\n')
-        .count();
-    let joint_line = 1 + text[..text.find("<joint").unwrap()].matches('\n').count();
-    assert!(joint_line < line);
+    let line_of = |needle: &str| {
+        let at = text
+            .find(needle)
+            .unwrap_or_else(|| panic!("no {needle} in the URDF"));
+        1 + text[..at].matches('\n').count()
+    };
+    let line = line_of("<parent/>");
+    assert!(line_of("<joint") < line);
     urdf_message(
         &text,
         &[
@@ -1311,4 +1314,23 @@ fn an_unknown_field_in_a_later_table_of_a_tagged_array() {
         + 1;
     let msg = scenario_message(&text, &["planner.tasks[1].bogus", "unknown field"]);
     assert!(msg.contains(&format!(":{line}:")), "line {line}: {msg}");
+}
+
+#[test]
+fn a_scenario_without_a_controller_plans_and_says_how_to() {
+    // Only the closed loop needs [controller]: the message says how to plan without one.
+    let text = paper_without("[controller]");
+    let s =
+        Scenario::from_toml(&text, "plan_only.toml", &fixtures()).unwrap_or_else(|e| panic!("{e}"));
+    assert!(s.planner_for(Some(0.01)).is_ok());
+    let e = match s.controller() {
+        Ok(_) => panic!("a controller from no [controller]"),
+        Err(e) => e.to_string(),
+    };
+    assert!(
+        e.contains("plan_only.toml: controller = (missing)")
+            && e.contains("--planner-only")
+            && e.contains("Scenario.plan()"),
+        "{e}"
+    );
 }

@@ -120,7 +120,7 @@ impl Scenario {
             c.invalid(
                 "controller",
                 "(missing)",
-                "a [controller] table (see scenarios/paper.toml)",
+                "a [controller] table (see scenarios/paper.toml) for the closed loop; without one, plan alone (`ambidex run --planner-only`, `Scenario.plan()`)",
             )
         })?;
         c.positive("controller.kp", s.kp)?;
