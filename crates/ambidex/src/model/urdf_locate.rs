@@ -19,8 +19,11 @@ enum Kind {
     Numbers(usize),
 }
 
-/// An attribute of a rule: its name, what it holds, and whether urdf-rs requires it.
+/// An attribute of a rule: its name, what it holds, and whether urdf-rs requires it
+/// ([`REQUIRED`] or [`OPTIONAL`]).
 type Attribute = (&'static str, Kind, bool);
+const REQUIRED: bool = true;
+const OPTIONAL: bool = false;
 
 /// What an element at a path must have: attributes and child elements.
 struct Rule {
@@ -28,47 +31,21 @@ struct Rule {
     children: &'static [&'static str],
 }
 
-const ORIGIN: Rule = Rule {
-    attributes: &[
-        ("xyz", Kind::Numbers(3), false),
-        ("rpy", Kind::Numbers(3), false),
-    ],
-    children: &[],
-};
-const MASS: Rule = Rule {
-    attributes: &[("value", Kind::Number, true)],
-    children: &[],
-};
-const INERTIA: Rule = Rule {
-    attributes: &[
-        ("ixx", Kind::Number, true),
-        ("ixy", Kind::Number, true),
-        ("ixz", Kind::Number, true),
-        ("iyy", Kind::Number, true),
-        ("iyz", Kind::Number, true),
-        ("izz", Kind::Number, true),
-    ],
-    children: &[],
-};
-const SHAPE: Rule = Rule {
-    attributes: &[],
-    children: &["geometry"],
-};
-const MATERIAL: Rule = Rule {
-    attributes: &[("name", Kind::Text, true)],
-    children: &[],
-};
-const LINK_NAME: Rule = Rule {
-    attributes: &[("link", Kind::Text, true)],
-    children: &[],
-};
-const RADIUS_LENGTH: Rule = Rule {
-    attributes: &[
-        ("radius", Kind::Number, true),
-        ("length", Kind::Number, true),
-    ],
-    children: &[],
-};
+/// A rule on attributes alone.
+const fn attributes(attributes: &'static [Attribute]) -> Rule {
+    Rule {
+        attributes,
+        children: &[],
+    }
+}
+
+/// A rule on child elements alone.
+const fn children(children: &'static [&'static str]) -> Rule {
+    Rule {
+        attributes: &[],
+        children,
+    }
+}
 
 /// The joint types urdf-rs reads.
 const JOINT_TYPES: [&str; 7] = [
@@ -83,108 +60,82 @@ const JOINT_TYPES: [&str; 7] = [
 
 /// The rule of the element at `path` (tag names from the root), if the schema has one.
 fn rule(path: &[String]) -> Option<Rule> {
+    use Kind::{Number, Numbers, Text};
     let tags: Vec<&str> = path.iter().map(String::as_str).collect();
-    let geometry = |shape: &str| match shape {
-        "box" => Some(Rule {
-            attributes: &[("size", Kind::Numbers(3), true)],
-            children: &[],
-        }),
-        "cylinder" | "capsule" => Some(RADIUS_LENGTH),
-        "sphere" => Some(Rule {
-            attributes: &[("radius", Kind::Number, true)],
-            children: &[],
-        }),
-        "mesh" => Some(Rule {
-            attributes: &[
-                ("filename", Kind::Text, true),
-                ("scale", Kind::Numbers(3), false),
-            ],
-            children: &[],
-        }),
-        _ => None,
-    };
     Some(match tags.as_slice() {
-        ["robot", "link"] => Rule {
-            attributes: &[("name", Kind::Text, true)],
-            children: &[],
-        },
-        ["robot", "link", "inertial"] => Rule {
-            attributes: &[],
-            children: &["mass", "inertia"],
-        },
+        ["robot", "link"] => attributes(&[("name", Text, REQUIRED)]),
+        ["robot", "link", "inertial"] => children(&["mass", "inertia"]),
         ["robot", "link", "inertial" | "visual" | "collision", "origin"]
-        | ["robot", "joint", "origin"] => ORIGIN,
-        ["robot", "link", "inertial", "mass"] => MASS,
-        ["robot", "link", "inertial", "inertia"] => INERTIA,
-        ["robot", "link", "visual" | "collision"] => SHAPE,
-        ["robot", "link", "visual" | "collision", "geometry", shape] => geometry(shape)?,
-        ["robot", "material"] | ["robot", "link", "visual", "material"] => MATERIAL,
-        ["robot", .., "material", "color"] => Rule {
-            attributes: &[("rgba", Kind::Numbers(4), true)],
-            children: &[],
+        | ["robot", "joint", "origin"] => {
+            attributes(&[("xyz", Numbers(3), OPTIONAL), ("rpy", Numbers(3), OPTIONAL)])
+        }
+        ["robot", "link", "inertial", "mass"] => attributes(&[("value", Number, REQUIRED)]),
+        ["robot", "link", "inertial", "inertia"] => attributes(&[
+            ("ixx", Number, REQUIRED),
+            ("ixy", Number, REQUIRED),
+            ("ixz", Number, REQUIRED),
+            ("iyy", Number, REQUIRED),
+            ("iyz", Number, REQUIRED),
+            ("izz", Number, REQUIRED),
+        ]),
+        ["robot", "link", "visual" | "collision"] => children(&["geometry"]),
+        ["robot", "link", "visual" | "collision", "geometry", shape] => match *shape {
+            "box" => attributes(&[("size", Numbers(3), REQUIRED)]),
+            "cylinder" | "capsule" => {
+                attributes(&[("radius", Number, REQUIRED), ("length", Number, REQUIRED)])
+            }
+            "sphere" => attributes(&[("radius", Number, REQUIRED)]),
+            "mesh" => attributes(&[
+                ("filename", Text, REQUIRED),
+                ("scale", Numbers(3), OPTIONAL),
+            ]),
+            _ => return None,
         },
-        ["robot", .., "material", "texture"] => Rule {
-            attributes: &[("filename", Kind::Text, true)],
-            children: &[],
-        },
+        ["robot", "material"] | ["robot", "link", "visual", "material"] => {
+            attributes(&[("name", Text, REQUIRED)])
+        }
+        ["robot", .., "material", "color"] => attributes(&[("rgba", Numbers(4), REQUIRED)]),
+        ["robot", .., "material", "texture"] => attributes(&[("filename", Text, REQUIRED)]),
         ["robot", "joint"] => Rule {
-            attributes: &[("name", Kind::Text, true), ("type", Kind::Text, true)],
+            attributes: &[("name", Text, REQUIRED), ("type", Text, REQUIRED)],
             children: &["parent", "child"],
         },
-        ["robot", "joint", "parent" | "child"] => LINK_NAME,
-        ["robot", "joint", "axis"] => Rule {
-            attributes: &[("xyz", Kind::Numbers(3), true)],
-            children: &[],
-        },
-        ["robot", "joint", "limit"] => Rule {
-            attributes: &[
-                ("lower", Kind::Number, false),
-                ("upper", Kind::Number, false),
-                ("effort", Kind::Number, false),
-                ("velocity", Kind::Number, true),
-            ],
-            children: &[],
-        },
-        ["robot", "joint", "mimic"] => Rule {
-            attributes: &[
-                ("joint", Kind::Text, true),
-                ("multiplier", Kind::Number, false),
-                ("offset", Kind::Number, false),
-            ],
-            children: &[],
-        },
-        ["robot", "joint", "safety_controller"] => Rule {
-            attributes: &[
-                ("soft_lower_limit", Kind::Number, false),
-                ("soft_upper_limit", Kind::Number, false),
-                ("k_position", Kind::Number, false),
-                ("k_velocity", Kind::Number, true),
-            ],
-            children: &[],
-        },
-        ["robot", "joint", "calibration"] => Rule {
-            attributes: &[
-                ("rising", Kind::Number, false),
-                ("falling", Kind::Number, false),
-            ],
-            children: &[],
-        },
-        ["robot", "joint", "dynamics"] => Rule {
-            attributes: &[
-                ("damping", Kind::Number, false),
-                ("friction", Kind::Number, false),
-            ],
-            children: &[],
-        },
+        ["robot", "joint", "parent" | "child"] => attributes(&[("link", Text, REQUIRED)]),
+        ["robot", "joint", "axis"] => attributes(&[("xyz", Numbers(3), REQUIRED)]),
+        ["robot", "joint", "limit"] => attributes(&[
+            ("lower", Number, OPTIONAL),
+            ("upper", Number, OPTIONAL),
+            ("effort", Number, OPTIONAL),
+            ("velocity", Number, REQUIRED),
+        ]),
+        ["robot", "joint", "mimic"] => attributes(&[
+            ("joint", Text, REQUIRED),
+            ("multiplier", Number, OPTIONAL),
+            ("offset", Number, OPTIONAL),
+        ]),
+        ["robot", "joint", "safety_controller"] => attributes(&[
+            ("soft_lower_limit", Number, OPTIONAL),
+            ("soft_upper_limit", Number, OPTIONAL),
+            ("k_position", Number, OPTIONAL),
+            ("k_velocity", Number, REQUIRED),
+        ]),
+        ["robot", "joint", "calibration"] => {
+            attributes(&[("rising", Number, OPTIONAL), ("falling", Number, OPTIONAL)])
+        }
+        ["robot", "joint", "dynamics"] => attributes(&[
+            ("damping", Number, OPTIONAL),
+            ("friction", Number, OPTIONAL),
+        ]),
         _ => return None,
     })
 }
 
-/// An open element: its tag, its `name` attribute, the line it starts on, the children seen.
+/// An open element: its tag, its `name` attribute, where it starts (byte offset), the
+/// children seen.
 struct Open {
     tag: String,
     name: Option<String>,
-    line: usize,
+    offset: usize,
     children: Vec<String>,
 }
 
@@ -194,47 +145,51 @@ pub(super) fn locate(text: &str) -> Option<String> {
     let mut reader = Reader::from_str(text);
     let mut stack: Vec<Open> = Vec::new();
     loop {
-        let before = reader.buffer_position() as usize;
-        let line = line_of(text, before);
-        match reader.read_event() {
+        let offset = reader.buffer_position() as usize;
+        let problem = match reader.read_event() {
             Err(e) => {
                 let at = line_of(text, reader.error_position() as usize);
-                return Some(format!("line {at}: malformed XML: {e}"));
+                Some(format!("line {at}: malformed XML: {e}"))
             }
             Ok(Event::Eof) => return None,
-            Ok(Event::Start(e)) => {
-                let open = opened(&e, line);
-                if let Some(problem) = check_element(&stack, &open, &e) {
-                    return Some(problem);
-                }
-                if let Some(parent) = stack.last_mut() {
-                    parent.children.push(open.tag.clone());
-                }
-                stack.push(open);
-            }
+            Ok(Event::Start(e)) => enter(&mut stack, &e, offset, text),
             Ok(Event::Empty(e)) => {
-                let open = opened(&e, line);
-                if let Some(problem) = check_element(&stack, &open, &e) {
-                    return Some(problem);
-                }
-                if let Some(parent) = stack.last_mut() {
-                    parent.children.push(open.tag.clone());
-                }
-                stack.push(open);
-                if let Some(problem) = check_children(&stack) {
-                    return Some(problem);
-                }
-                stack.pop();
+                enter(&mut stack, &e, offset, text).or_else(|| leave(&mut stack, text))
             }
-            Ok(Event::End(_)) => {
-                if let Some(problem) = check_children(&stack) {
-                    return Some(problem);
-                }
-                stack.pop();
-            }
-            Ok(_) => {}
+            Ok(Event::End(_)) => leave(&mut stack, text),
+            Ok(_) => None,
+        };
+        if problem.is_some() {
+            return problem;
         }
     }
+}
+
+/// Opens the element `e` (starting at byte `offset`) inside the open ones: its attributes
+/// checked, its tag counted as a child of its parent.
+fn enter(stack: &mut Vec<Open>, e: &BytesStart, offset: usize, text: &str) -> Option<String> {
+    let open = Open {
+        tag: String::from_utf8_lossy(e.name().as_ref()).into_owned(),
+        name: attribute(e, "name"),
+        offset,
+        children: Vec::new(),
+    };
+    if let Some(problem) = check_element(stack, &open, e) {
+        return Some(format!("line {}: {problem}", line_of(text, offset)));
+    }
+    if let Some(parent) = stack.last_mut() {
+        parent.children.push(open.tag.clone());
+    }
+    stack.push(open);
+    None
+}
+
+/// Closes the innermost open element, its required children checked.
+fn leave(stack: &mut Vec<Open>, text: &str) -> Option<String> {
+    let problem = check_children(stack)
+        .map(|(offset, problem)| format!("line {}: {problem}", line_of(text, offset)));
+    stack.pop();
+    problem
 }
 
 /// The 1-based line of byte `offset`, skipping the whitespace that precedes an element.
@@ -250,15 +205,6 @@ fn line_of(text: &str, offset: usize) -> usize {
         .iter()
         .filter(|&&b| b == b'\n')
         .count()
-}
-
-fn opened(e: &BytesStart, line: usize) -> Open {
-    Open {
-        tag: String::from_utf8_lossy(e.name().as_ref()).into_owned(),
-        name: attribute(e, "name"),
-        line,
-        children: Vec::new(),
-    }
 }
 
 /// An attribute's value, unescaped (`None` if absent or unreadable).
@@ -293,7 +239,7 @@ fn path(stack: &[Open], open: &Open) -> Vec<String> {
 /// The element's attributes against its rule.
 fn check_element(stack: &[Open], open: &Open, e: &BytesStart) -> Option<String> {
     let rule = rule(&path(stack, open))?;
-    let at = |problem: String| format!("line {}: {}: {problem}", open.line, place(stack, open));
+    let at = |problem: String| format!("{}: {problem}", place(stack, open));
     for &(key, kind, required) in rule.attributes {
         let Some(value) = attribute(e, key) else {
             if required {
@@ -331,18 +277,21 @@ fn check_element(stack: &[Open], open: &Open, e: &BytesStart) -> Option<String> 
     None
 }
 
-/// The innermost open element's required children, checked as it closes.
-fn check_children(stack: &[Open]) -> Option<String> {
+/// The innermost open element's required children, checked as it closes: where it starts
+/// and what is missing.
+fn check_children(stack: &[Open]) -> Option<(usize, String)> {
     let (open, ancestors) = stack.split_last()?;
     let rule = rule(&path(ancestors, open))?;
     let missing = rule
         .children
         .iter()
         .find(|c| !open.children.iter().any(|seen| seen == *c))?;
-    Some(format!(
-        "line {}: {}: missing the child element <{missing}>",
-        open.line,
-        place(ancestors, open)
+    Some((
+        open.offset,
+        format!(
+            "{}: missing the child element <{missing}>",
+            place(ancestors, open)
+        ),
     ))
 }
 
