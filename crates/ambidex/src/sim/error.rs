@@ -8,7 +8,7 @@ use crate::dynamics::DynamicsError;
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum SimError {
     /// A value became (or was given as) NaN or infinite.
-    #[error("t = {t:.6} s: {field} is not finite (NaN or inf); the state before this step was the last valid one; hint: lower the gains or the step, or check the torques")]
+    #[error("t = {t:.6} s: {field}: not finite (NaN or inf); the state before this step was the last valid one; hint: lower the gains or the step, or check the torques")]
     NonFinite {
         /// Which quantity.
         field: &'static str,
