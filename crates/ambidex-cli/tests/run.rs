@@ -456,6 +456,16 @@ fn a_field_set_twice_is_refused_not_half_dropped() {
         ],
         &["both set contacts[2].pad.stiffness"],
     );
+    // The holder is the path of fewer steps, however its index is written.
+    sweep(
+        &[
+            "--set",
+            "contacts[0000002].pad={ stiffness = 800.0, damping = 1.0 }",
+            "--set",
+            "contacts[2].pad.stiffness=900",
+        ],
+        &["both set contacts[2].pad.stiffness (contacts[0000002].pad holds it)"],
+    );
     // run's --set: the same rule.
     let out = out_dir("set_twice_run");
     refused(

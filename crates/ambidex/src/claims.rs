@@ -46,8 +46,9 @@ pub struct ClaimSettings {
 /// The case study's secondary tasks a scenario has (see [`ClaimSettings::tasks`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct CaseStudyTasks {
-    /// How many secondary tasks the stack has (Fig. 6(a) names tasks 2, 3 and 4: it needs 3).
-    pub secondary: usize,
+    /// The stack is the case study's: equilibrium, symmetric placement, manipulability, in
+    /// this priority order (Fig. 6(a) names them as tasks 2, 3 and 4).
+    pub stack: bool,
     /// A frictionless-equilibrium task with the moment residual ε_m (Fig. 6(d)).
     pub moment: bool,
     /// A symmetric-placement task (Fig. 6(e)).
@@ -58,7 +59,14 @@ impl CaseStudyTasks {
     /// The tasks of a scenario's `[[planner.tasks]]`.
     fn of(tasks: &[TaskSection]) -> Self {
         Self {
-            secondary: tasks.len(),
+            stack: matches!(
+                tasks,
+                [
+                    TaskSection::FrictionlessEquilibrium { .. },
+                    TaskSection::SymmetricPlacement { .. },
+                    TaskSection::Manipulability { .. },
+                ]
+            ),
             moment: tasks.iter().any(|t| {
                 matches!(t, TaskSection::FrictionlessEquilibrium { residuals, .. }
                     if residuals.iter().any(|r| r == "moment"))
@@ -125,7 +133,7 @@ impl ClaimSettings {
             desired_forces: vec![2.0, -2.0, 0.2, -0.2],
             passing: None,
             tasks: CaseStudyTasks {
-                secondary: 3,
+                stack: true,
                 moment: true,
                 symmetric: true,
             },
@@ -233,7 +241,7 @@ pub fn planner_claims(
     }
     let removed = |h: usize| events.iter().filter(|e| e.task == h && e.removed).count();
     let inserted = |h: usize| events.iter().filter(|e| e.task == h && !e.removed).count();
-    if c.get("stack_2").is_some() && settings.tasks.secondary >= 3 {
+    if c.get("stack_2").is_some() && settings.tasks.stack {
         let list: Vec<String> = events
             .iter()
             .map(|e| {

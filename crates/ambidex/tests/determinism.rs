@@ -59,6 +59,9 @@ fn the_fields_a_plan_ignores_leave_it_bit_identical() {
         ("contacts[2].pad.damping", "5.0"),
         ("robot.joints[3].inertia.mass", "0.1"),
         ("robot.joints[3].armature", "1e-4"),
+        ("hazards.contact_lost", "\"stop\""),
+        ("robot.joints[3].limits.effort", "3.0"),
+        ("robot.joints[3].limits.velocity", "9.0"),
     ];
     let keys = |path: &str| -> Vec<String> {
         path.split('.')

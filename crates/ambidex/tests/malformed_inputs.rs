@@ -9,7 +9,7 @@
 use std::path::{Path, PathBuf};
 
 use ambidex::model::{model_from_urdf_file, model_from_urdf_str, ModelError, UrdfModel};
-use ambidex::scenario::{Scenario, ScenarioError, PAPER_SCENARIO};
+use ambidex::scenario::{FieldOverride, Scenario, ScenarioError, PAPER_SCENARIO};
 use ambidex::sim::closed_loop::{self, ClosedLoopOptions};
 
 const TWO_LINK: &str = include_str!("fixtures/two_link.urdf");
@@ -1242,6 +1242,30 @@ fn a_duration_that_is_not_a_whole_number_of_periods_or_too_long() {
     };
     assert!(e.contains("duration = 0.0015"), "{e}");
     assert!(s.planner_for(Some(0.05)).is_ok());
+    // A record that would not fit in memory is refused before it is allocated (1000 s at a
+    // 20 µs control period, every period recorded, aborted on a 42 GB allocation).
+    let fine = [
+        "simulation.step=0.00002",
+        "simulation.control_period=0.00002",
+        "simulation.record_every=1",
+    ]
+    .map(|o| FieldOverride::parse(o, "test").unwrap_or_else(|e| panic!("{e}")));
+    let fine = Scenario::paper_with(&fine).unwrap_or_else(|e| panic!("{e}"));
+    let long = ClosedLoopOptions {
+        duration: Some(1000.0),
+        ..ClosedLoopOptions::default()
+    };
+    match closed_loop::run(&fine, &long) {
+        Ok(_) => panic!("a 42 GB record was allocated"),
+        Err(e) => {
+            let e = e.to_string();
+            assert!(
+                e.contains("the record would hold 50000002 rows")
+                    && e.contains("simulation.record_every = 1"),
+                "{e}"
+            );
+        }
+    }
     // The closed loop takes the same rule (it ran 1e30 s forever, 0.0015 s to 0.0016 s).
     for (d, expected) in [
         (0.0015, "a whole number (>= 1) of planner periods"),

@@ -102,15 +102,18 @@ pub fn require_distinct_fields(
                     fix(sets[i].0)
                 )
             } else {
-                let (table, field) = if fields[i].path.len() < fields[j].path.len() {
+                // The holder is the path of fewer steps (`contacts[1]` holds `contacts[1].xi`).
+                let steps =
+                    |f: &FieldOverride| f.canonical_path().map(|p| p.matches(['.', '[']).count());
+                let (table, field) = if steps(&fields[i]) < steps(&fields[j]) {
                     (sets[i].0, sets[j].0)
                 } else {
                     (sets[j].0, sets[i].0)
                 };
                 format!(
-                    "{file}: --set {first} and --set {second} both set {field} ({table} is the \
-                     table holding it): one would silently replace the other; set the field \
-                     once, inside the table or on its own"
+                    "{file}: --set {first} and --set {second} both set {field} ({table} holds \
+                     it): one would silently replace the other; set the field once, inside the \
+                     table or on its own"
                 )
             };
             return Err(CliError::input(anyhow::anyhow!(message)));

@@ -217,12 +217,13 @@ impl ModelBuilder {
 
     /// Reopens a finished model to add joints and frames.
     pub fn from_model(model: Model) -> Self {
+        // The first of two equal names, as `Model::joint_id` and `frame_id` find.
         let index = |names: Vec<&String>| {
-            names
-                .into_iter()
-                .enumerate()
-                .map(|(k, n)| (n.clone(), k))
-                .collect()
+            let mut index = HashMap::new();
+            for (k, n) in names.into_iter().enumerate() {
+                index.entry(n.clone()).or_insert(k);
+            }
+            index
         };
         Self {
             joint_index: index(model.joints.iter().map(|j| &j.name).collect()),

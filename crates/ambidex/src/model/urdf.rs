@@ -92,6 +92,12 @@ pub fn model_from_urdf_file(path: &Path) -> Result<UrdfModel, ModelError> {
 
 /// Reads URDF text; `file` names its origin in error messages.
 pub fn model_from_urdf_str(text: &str, file: &str) -> Result<UrdfModel, ModelError> {
+    if let Some(message) = super::urdf_locate::too_deep(text) {
+        return Err(ModelError::Urdf {
+            file: file.to_string(),
+            message,
+        });
+    }
     let robot = urdf_rs::read_from_string(text).map_err(|e| ModelError::Urdf {
         file: file.to_string(),
         // The parser names the field, not the element: find the element and its line.

@@ -1,9 +1,10 @@
 //! Where a URDF the parser (urdf-rs) refuses goes wrong: its messages name a missing field or
 //! a bad number but not the element, so the text is walked again, element by element, against
-//! the parts of the URDF schema urdf-rs requires. The first element that breaks a rule is
-//! reported with its line and its named ancestors (`line 7: <joint name="elbow"> <parent>:
-//! missing the attribute link`). Elements outside the schema (`<transmission>`, `<gazebo>`)
-//! are not judged.
+//! the parts of the URDF schema urdf-rs requires. Of the elements that break a rule, the one
+//! urdf-rs meets first (it reads the links, then the joints, then the materials) is reported
+//! with its line and its named ancestors (`line 7: <joint name="elbow"> <parent>: missing the
+//! attribute link`). Elements outside the schema (`<transmission>`, `<gazebo>`, anything
+//! deeper than its deepest rule) are not judged, and values are read as urdf-rs reads them.
 
 use quick_xml::events::{BytesStart, Event};
 use quick_xml::Reader;
@@ -59,10 +60,9 @@ const JOINT_TYPES: [&str; 7] = [
 ];
 
 /// The rule of the element at `path` (tag names from the root), if the schema has one.
-fn rule(path: &[String]) -> Option<Rule> {
+fn rule(path: &[&str]) -> Option<Rule> {
     use Kind::{Number, Numbers, Text};
-    let tags: Vec<&str> = path.iter().map(String::as_str).collect();
-    Some(match tags.as_slice() {
+    Some(match path {
         ["robot", "link"] => attributes(&[("name", Text, REQUIRED)]),
         ["robot", "link", "inertial"] => children(&["mass", "inertia"]),
         ["robot", "link", "inertial" | "visual" | "collision", "origin"]
@@ -94,8 +94,12 @@ fn rule(path: &[String]) -> Option<Rule> {
         ["robot", "material"] | ["robot", "link", "visual", "material"] => {
             attributes(&[("name", Text, REQUIRED)])
         }
-        ["robot", .., "material", "color"] => attributes(&[("rgba", Numbers(4), REQUIRED)]),
-        ["robot", .., "material", "texture"] => attributes(&[("filename", Text, REQUIRED)]),
+        ["robot", "material", "color"] | ["robot", "link", "visual", "material", "color"] => {
+            attributes(&[("rgba", Numbers(4), REQUIRED)])
+        }
+        ["robot", "material", "texture"] | ["robot", "link", "visual", "material", "texture"] => {
+            attributes(&[("filename", Text, REQUIRED)])
+        }
         ["robot", "joint"] => Rule {
             attributes: &[("name", Text, REQUIRED), ("type", Text, REQUIRED)],
             children: &["parent", "child"],
@@ -130,6 +134,35 @@ fn rule(path: &[String]) -> Option<Rule> {
     })
 }
 
+/// The deepest nesting of elements read (a URDF nests about 6 deep): the parser recurses
+/// once per level, so a file nested tens of thousands deep would overflow the stack.
+pub(super) const MAX_DEPTH: usize = 1000;
+
+/// Where `text` nests elements deeper than [`MAX_DEPTH`], as `line N: ...`; `None` if it
+/// does not (or is malformed: the parser then says so).
+pub(super) fn too_deep(text: &str) -> Option<String> {
+    let mut reader = Reader::from_str(text);
+    let mut depth = 0usize;
+    loop {
+        let offset = reader.buffer_position() as usize;
+        match reader.read_event() {
+            Ok(Event::Start(_)) => {
+                depth += 1;
+                if depth > MAX_DEPTH {
+                    return Some(format!(
+                        "line {}: elements nested more than {MAX_DEPTH} deep; a URDF nests a few \
+                         levels (robot, link, visual, geometry, box)",
+                        line_of(text, offset)
+                    ));
+                }
+            }
+            Ok(Event::End(_)) => depth = depth.saturating_sub(1),
+            Ok(Event::Eof) | Err(_) => return None,
+            Ok(_) => {}
+        }
+    }
+}
+
 /// An open element: its tag, its `name` attribute, where it starts (byte offset), the
 /// children seen.
 struct Open {
@@ -139,57 +172,100 @@ struct Open {
     children: Vec<String>,
 }
 
-/// The first place in `text` that breaks the schema urdf-rs reads, as `line N: <element
-/// path>: what is wrong`; `None` if none is found (the parser's own message then stands).
+/// The deepest path a rule has (`robot/link/visual/geometry/box`): deeper elements are not
+/// judged, so a walk costs the same at any depth.
+const DEEPEST_RULE: usize = 5;
+
+/// A problem found: when urdf-rs meets it (its order: links, their collisions after their
+/// visuals and inertials, then joints, then materials; within, the byte where the problem
+/// shows: an element's start for its attributes, its end for a missing child), the byte
+/// where the element starts, and the message without its line.
+struct Problem {
+    order: (u8, u8, usize),
+    start: usize,
+    message: String,
+}
+
+/// The place in `text` that urdf-rs refuses first, as `line N: <element path>: what is
+/// wrong`; `None` if no rule is broken (the parser's own message then stands).
 pub(super) fn locate(text: &str) -> Option<String> {
     let mut reader = Reader::from_str(text);
     let mut stack: Vec<Open> = Vec::new();
+    let mut problems: Vec<Problem> = Vec::new();
     loop {
         let offset = reader.buffer_position() as usize;
-        let problem = match reader.read_event() {
+        match reader.read_event() {
             Err(e) => {
+                // urdf-rs parses the XML first: a malformed file fails there.
                 let at = line_of(text, reader.error_position() as usize);
-                Some(format!("line {at}: malformed XML: {e}"))
+                return Some(format!("line {at}: malformed XML: {e}"));
             }
-            Ok(Event::Eof) => return None,
-            Ok(Event::Start(e)) => enter(&mut stack, &e, offset, text),
+            Ok(Event::Eof) => break,
+            Ok(Event::Start(e)) => enter(&mut stack, &e, offset, &mut problems),
             Ok(Event::Empty(e)) => {
-                enter(&mut stack, &e, offset, text).or_else(|| leave(&mut stack, text))
+                enter(&mut stack, &e, offset, &mut problems);
+                leave(&mut stack, offset, &mut problems);
             }
-            Ok(Event::End(_)) => leave(&mut stack, text),
-            Ok(_) => None,
-        };
-        if problem.is_some() {
-            return problem;
+            Ok(Event::End(_)) => leave(&mut stack, offset, &mut problems),
+            Ok(_) => {}
         }
     }
+    let first = problems.into_iter().min_by_key(|p| p.order)?;
+    Some(format!(
+        "line {}: {}",
+        line_of(text, first.start),
+        first.message
+    ))
 }
 
 /// Opens the element `e` (starting at byte `offset`) inside the open ones: its attributes
 /// checked, its tag counted as a child of its parent.
-fn enter(stack: &mut Vec<Open>, e: &BytesStart, offset: usize, text: &str) -> Option<String> {
+fn enter(stack: &mut Vec<Open>, e: &BytesStart, offset: usize, problems: &mut Vec<Problem>) {
     let open = Open {
         tag: String::from_utf8_lossy(e.name().as_ref()).into_owned(),
-        name: attribute(e, "name"),
+        name: attribute(e, "name").ok().flatten(),
         offset,
         children: Vec::new(),
     };
-    if let Some(problem) = check_element(stack, &open, e) {
-        return Some(format!("line {}: {problem}", line_of(text, offset)));
+    if let Some(message) = check_element(stack, &open, e) {
+        problems.push(Problem {
+            order: order(stack, &open, offset),
+            start: offset,
+            message,
+        });
     }
     if let Some(parent) = stack.last_mut() {
         parent.children.push(open.tag.clone());
     }
     stack.push(open);
-    None
 }
 
-/// Closes the innermost open element, its required children checked.
-fn leave(stack: &mut Vec<Open>, text: &str) -> Option<String> {
-    let problem = check_children(stack)
-        .map(|(offset, problem)| format!("line {}: {problem}", line_of(text, offset)));
+/// Closes the innermost open element (its end at byte `end`), its required children checked.
+fn leave(stack: &mut Vec<Open>, end: usize, problems: &mut Vec<Problem>) {
+    if let Some((open, ancestors)) = stack.split_last() {
+        if let Some(message) = check_children(ancestors, open) {
+            problems.push(Problem {
+                order: order(ancestors, open, end),
+                start: open.offset,
+                message,
+            });
+        }
+    }
     stack.pop();
-    problem
+}
+
+/// When urdf-rs meets a problem of the element `open` showing at byte `at` (see
+/// [`Problem`]).
+fn order(stack: &[Open], open: &Open, at: usize) -> (u8, u8, usize) {
+    // The path below the root: the robot's child, then its child.
+    let mut path = stack.iter().chain(std::iter::once(open)).skip(1);
+    let group = match path.next().map(|o| o.tag.as_str()) {
+        Some("link") => 0,
+        Some("joint") => 1,
+        _ => 2,
+    };
+    let collision = u8::from(path.next().is_some_and(|o| o.tag == "collision"));
+    (group, collision, at)
 }
 
 /// The 1-based line of byte `offset`, skipping the whitespace that precedes an element.
@@ -207,10 +283,16 @@ fn line_of(text: &str, offset: usize) -> usize {
         .count()
 }
 
-/// An attribute's value, unescaped (`None` if absent or unreadable).
-fn attribute(e: &BytesStart, key: &str) -> Option<String> {
-    let a = e.try_get_attribute(key).ok()??;
-    Some(a.unescape_value().ok()?.into_owned())
+/// An attribute's value, unescaped: `Ok(None)` if absent, `Err` with the reason if it cannot
+/// be read (an undefined entity, say).
+fn attribute(e: &BytesStart, key: &str) -> Result<Option<String>, String> {
+    let Some(a) = e.try_get_attribute(key).map_err(|e| e.to_string())? else {
+        return Ok(None);
+    };
+    match a.unescape_value() {
+        Ok(v) => Ok(Some(v.into_owned())),
+        Err(e) => Err(e.to_string()),
+    }
 }
 
 /// The element as the message names it: its named ancestors and itself,
@@ -228,45 +310,62 @@ fn place(stack: &[Open], open: &Open) -> String {
         .join(" ")
 }
 
-fn path(stack: &[Open], open: &Open) -> Vec<String> {
-    stack
+/// The rule of the element `open` inside `stack`, if the schema has one there.
+fn rule_at(stack: &[Open], open: &Open) -> Option<Rule> {
+    if stack.len() >= DEEPEST_RULE {
+        return None;
+    }
+    let path: Vec<&str> = stack
         .iter()
         .chain(std::iter::once(open))
-        .map(|o| o.tag.clone())
-        .collect()
+        .map(|o| o.tag.as_str())
+        .collect();
+    rule(&path)
+}
+
+/// Whether `value` is what an attribute of `kind` holds, as urdf-rs reads it: a vector is
+/// its tokens that parse as numbers (others are skipped), so only their count matters.
+fn holds(kind: Kind, value: &str) -> Result<(), String> {
+    match kind {
+        Kind::Text => Ok(()),
+        Kind::Number => value
+            .trim()
+            .parse::<f64>()
+            .map(|_| ())
+            .map_err(|_| "one number".into()),
+        Kind::Numbers(n) => {
+            let numbers = value
+                .split_whitespace()
+                .filter(|s| s.parse::<f64>().is_ok())
+                .count();
+            if numbers == n {
+                Ok(())
+            } else {
+                Err(format!(
+                    "{n} numbers separated by spaces (it has {numbers})"
+                ))
+            }
+        }
+    }
 }
 
 /// The element's attributes against its rule.
 fn check_element(stack: &[Open], open: &Open, e: &BytesStart) -> Option<String> {
-    let rule = rule(&path(stack, open))?;
+    let rule = rule_at(stack, open)?;
     let at = |problem: String| format!("{}: {problem}", place(stack, open));
     for &(key, kind, required) in rule.attributes {
-        let Some(value) = attribute(e, key) else {
-            if required {
-                return Some(at(format!("missing the attribute {key}")));
-            }
-            continue;
+        let value = match attribute(e, key) {
+            Err(why) => return Some(at(format!("the attribute {key} cannot be read: {why}"))),
+            Ok(None) if required => return Some(at(format!("missing the attribute {key}"))),
+            Ok(None) => continue,
+            Ok(Some(v)) => v,
         };
-        let numbers = |v: &str| v.split_whitespace().map(str::parse::<f64>).collect();
-        let bad = match kind {
-            Kind::Text => None,
-            Kind::Number => value
-                .trim()
-                .parse::<f64>()
-                .is_err()
-                .then(|| "one number".to_string()),
-            Kind::Numbers(n) => {
-                let parsed: Result<Vec<f64>, _> = numbers(&value);
-                (!parsed.is_ok_and(|v| v.len() == n))
-                    .then(|| format!("{n} numbers separated by spaces"))
-            }
-        };
-        if let Some(expected) = bad {
+        if let Err(expected) = holds(kind, &value) {
             return Some(at(format!("{key}=\"{value}\" is not {expected}")));
         }
     }
     if open.tag == "joint" && stack.len() == 1 {
-        let kind = attribute(e, "type").unwrap_or_default();
+        let kind = attribute(e, "type").ok().flatten().unwrap_or_default();
         if !JOINT_TYPES.contains(&kind.as_str()) {
             return Some(at(format!(
                 "type=\"{kind}\" is not a joint type ({})",
@@ -277,21 +376,16 @@ fn check_element(stack: &[Open], open: &Open, e: &BytesStart) -> Option<String> 
     None
 }
 
-/// The innermost open element's required children, checked as it closes: where it starts
-/// and what is missing.
-fn check_children(stack: &[Open]) -> Option<(usize, String)> {
-    let (open, ancestors) = stack.split_last()?;
-    let rule = rule(&path(ancestors, open))?;
+/// The required children of `open` (inside `ancestors`), checked as it closes.
+fn check_children(ancestors: &[Open], open: &Open) -> Option<String> {
+    let rule = rule_at(ancestors, open)?;
     let missing = rule
         .children
         .iter()
         .find(|c| !open.children.iter().any(|seen| seen == *c))?;
-    Some((
-        open.offset,
-        format!(
-            "{}: missing the child element <{missing}>",
-            place(ancestors, open)
-        ),
+    Some(format!(
+        "{}: missing the child element <{missing}>",
+        place(ancestors, open)
     ))
 }
 
@@ -325,6 +419,26 @@ mod tests {
         // Elements outside the schema are not judged.
         let extra = "<transmission name=\"t\"><joint name=\"j\"/></transmission>";
         assert_eq!(locate(&robot(LINK, &format!("{JOINT}{extra}"))), None);
+    }
+
+    #[test]
+    fn a_file_nested_too_deep_is_refused_before_the_parser_recurses() {
+        let deep = |n: usize| {
+            robot(
+                LINK,
+                &format!(
+                    "{JOINT}<gazebo>{}{}</gazebo>",
+                    "<x>".repeat(n),
+                    "</x>".repeat(n)
+                ),
+            )
+        };
+        assert_eq!(too_deep(&deep(MAX_DEPTH - 2)), None);
+        let e = too_deep(&deep(MAX_DEPTH)).unwrap_or_default();
+        assert!(
+            e.starts_with("line 4: elements nested more than 1000 deep"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -366,6 +480,27 @@ mod tests {
             e.ends_with("<limit>: missing the attribute velocity"),
             "{e}"
         );
+        // A vector is its tokens that parse (urdf-rs skips the others).
+        let unit = JOINT.replace("<limit", "<origin xyz=\"0 0 0.1 m\"/><limit");
+        assert_eq!(locate(&robot(LINK, &unit)), None);
+        let e = located(&robot(LINK, &unit.replace(" velocity=\"1\"", "")));
+        assert!(
+            e.ends_with("<limit>: missing the attribute velocity"),
+            "{e}"
+        );
+        // Of two problems, the one urdf-rs meets first: the link's, after the joint.
+        let e = located(&robot(no_inertia, &JOINT.replace(" velocity=\"1\"", "")));
+        assert!(e.ends_with("missing the child element <inertia>"), "{e}");
+        let e = located(&format!(
+            "<robot name=\"r\">\n{}\n<link name=\"a\"/>\n{no_inertia}\n</robot>",
+            JOINT.replace(" velocity=\"1\"", "")
+        ));
+        assert!(e.starts_with("line 4:") && e.contains("<inertia>"), "{e}");
+        // Gazebo's materials are not urdf-rs's; an unreadable value is not a missing one.
+        let gazebo = "<gazebo reference=\"a\"><material><color/></material></gazebo>";
+        assert_eq!(locate(&robot(LINK, &format!("{JOINT}{gazebo}"))), None);
+        let e = located(&robot("<link name=\"c&d\"/>", JOINT));
+        assert!(e.contains("the attribute name cannot be read"), "{e}");
         let e = located("<robot name=\"r\">\n<link name=\"a\">\n</robot>");
         assert!(e.starts_with("line 3: malformed XML"), "{e}");
     }

@@ -86,20 +86,24 @@ impl FieldOverride {
 }
 
 /// The fields (with every table and array index under them) the planner (39) and its
-/// claims never read: the controller, the simulation, gravity, the masses and inertias, pad
-/// damping and friction. The plan is kinematic: it reads the robot's geometry and limits, the
-/// object's shape, pose and trajectory, the contacts' charts, places, pads' rest lengths and
-/// stiffnesses and forces (Δl_d = f_d / k), the initial state, the planner and the hazards.
+/// claims never read: the controller, the simulation and its contact-loss hazard, gravity,
+/// the masses and inertias, the joints' efforts and velocity limits, pad damping and friction.
+/// The plan is kinematic: it reads the robot's geometry and joint ranges, the object's shape,
+/// pose and trajectory, the contacts' charts, places, pads' rest lengths and stiffnesses and
+/// forces (Δl_d = f_d / k), the initial state, the planner and the planner's hazards.
 pub const PLAN_IGNORES: &[&[&str]] = &[
     &["gravity"],
     &["controller"],
     &["simulation"],
+    &["hazards", "contact_lost"],
     &["object", "mass"],
     &["object", "inertia"],
     &["object", "friction"],
     &["contacts", "pad", "damping"],
     &["robot", "joints", "inertia"],
     &["robot", "joints", "armature"],
+    &["robot", "joints", "limits", "effort"],
+    &["robot", "joints", "limits", "velocity"],
 ];
 
 impl std::fmt::Display for FieldOverride {

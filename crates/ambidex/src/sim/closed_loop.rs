@@ -187,6 +187,16 @@ pub enum ClosedLoopError {
         /// What is accepted.
         expected: &'static str,
     },
+    /// The record asked for would not fit in memory (see [`MAX_RECORDED_VALUES`]).
+    #[error("the record would hold {rows} rows of {columns} columns, more than {max:e} values; hint: shorten the duration or record less often (simulation.record_every = {every} control periods now)", max = MAX_RECORDED_VALUES)]
+    RecordTooLarge {
+        /// Rows the run would record.
+        rows: usize,
+        /// Columns per row.
+        columns: usize,
+        /// Control periods per recorded row.
+        every: usize,
+    },
     /// The planner's trajectory is not of the kind it was planned with, so object feedback
     /// cannot shift it.
     #[error("object feedback needs the planner's object trajectory to keep its kind and size")]
@@ -356,8 +366,16 @@ pub fn run_with_progress(
 
     // Buffers, all allocated here.
     let columns = columns(scenario, &planner);
+    let rows = controls / every + 2;
+    if rows.saturating_mul(columns.len()) > MAX_RECORDED_VALUES {
+        return Err(ClosedLoopError::RecordTooLarge {
+            rows,
+            columns: columns.len(),
+            every,
+        });
+    }
     let mut row = vec![0.0; columns.len()];
-    let mut series = TimeSeries::new(columns, controls / every + 2);
+    let mut series = TimeSeries::new(columns, rows);
     let mut v_plan = DVector::zeros(nq);
     let mut reference = ReferenceGenerator::new(
         options.interpolation,
@@ -608,6 +626,10 @@ fn log_sim_hazards(
     }
     Ok(())
 }
+
+/// The most values a closed-loop record holds (8 bytes each: 400 MB), allocated at the start.
+/// The case study records 4,000 rows of about 200 columns.
+pub const MAX_RECORDED_VALUES: usize = 50_000_000;
 
 /// The longest control delay a run takes, in control periods (its delay line is allocated).
 const MAX_DELAY: usize = 10_000;
