@@ -7,6 +7,8 @@ use std::fmt;
 pub struct CliError {
     code: u8,
     error: anyhow::Error,
+    /// Nothing to tell the user: standard output was closed by its reader (`| head`).
+    quiet: bool,
 }
 
 impl CliError {
@@ -15,6 +17,7 @@ impl CliError {
         Self {
             code: 2,
             error: error.into(),
+            quiet: false,
         }
     }
 
@@ -24,7 +27,25 @@ impl CliError {
         Self {
             code: 1,
             error: error.into(),
+            quiet: false,
         }
+    }
+
+    /// Standard output could not be written. A reader that closed it (`ambidex ... | head`)
+    /// ends the command quietly with the shell's code for SIGPIPE (141), as other tools end;
+    /// any other failure (a full disk) is an error, exit code 2.
+    pub fn stdout(e: std::io::Error) -> Self {
+        let closed = e.kind() == std::io::ErrorKind::BrokenPipe;
+        Self {
+            code: if closed { 141 } else { 2 },
+            error: anyhow::Error::new(e).context("cannot write to standard output"),
+            quiet: closed,
+        }
+    }
+
+    /// Whether the error has nothing to tell the user (see [`Self::stdout`]).
+    pub fn is_quiet(&self) -> bool {
+        self.quiet
     }
 
     /// The process exit code.

@@ -25,7 +25,9 @@ fn main() -> ExitCode {
     match commands::run(args.command) {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            if !e.is_quiet() {
+                eprintln!("error: {e:#}");
+            }
             ExitCode::from(e.exit_code())
         }
     }

@@ -1068,3 +1068,66 @@ fn check_gains_json_has_no_null_margins() {
         }
     }
 }
+
+#[test]
+fn a_closed_or_full_standard_output_ends_the_command_without_a_panic() {
+    // `ambidex simulate ... | head -c 10` panicked with "failed printing to stdout".
+    let urdf = reversed_mixed_joints("closed_stdout");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_ambidex"))
+        .args([
+            "simulate",
+            "--urdf",
+            s(&urdf),
+            "--q=0,0,0,0,0,0",
+            "--v=0,0,0,0,0,0",
+        ])
+        .args(["--duration=1", "--every=1", "--step=0.0001"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The reader goes away at once: the 10,000 states (about 1 MB) meet the closed pipe, or
+    // fill it and then meet it.
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(141), "{err}");
+    assert!(err.is_empty(), "{err}");
+    if Path::new("/dev/full").exists() {
+        let full = std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap();
+        let out = Command::new(env!("CARGO_BIN_EXE_ambidex"))
+            .args(["scenario", "show"])
+            .stdout(full)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(err.contains("cannot write to standard output"), "{err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
+}
+
+#[test]
+fn check_gains_refuses_a_gain_given_twice() {
+    // --kp 20000 beside --set controller.kp=3e4 checked 20000 and dropped the --set.
+    for (option, set) in [
+        (["--kp", "20000"], "controller.kp=3e4"),
+        (["--kd", "10"], "controller={ kp = 5e4, kd = 12.0 }"),
+        (["--ki", "5"], "controller.integral_gain=4"),
+    ] {
+        bad_input(
+            &[&["check-gains"][..], &option, &["--set", set]].concat(),
+            &[
+                &format!(
+                    "--{} {} conflicts with --set {set}",
+                    &option[0][2..],
+                    option[1]
+                ),
+                "give the gain one way only",
+            ],
+        );
+    }
+}

@@ -494,6 +494,30 @@ fn a_field_set_twice_is_refused_not_half_dropped() {
 }
 
 #[test]
+fn a_grid_too_large_to_hold_is_refused() {
+    // Three axes of 1000 values: 1e9 scenarios built up front aborted on memory.
+    let values = (0..1000)
+        .map(|k| format!("{}", 400 + k))
+        .collect::<Vec<_>>()
+        .join(",");
+    let axis = |field: &str| format!("{field}={values}");
+    let (a, b, c) = (
+        axis("planner.object_gain"),
+        axis("planner.supervisor.transition_rate"),
+        axis("planner.constraint_gain"),
+    );
+    refused(
+        &[
+            &["sweep"][..],
+            &SHORT_PLAN,
+            &["--set", &a, "--set", &b, "--set", &c],
+        ]
+        .concat(),
+        &["the grid has 1000000000 points, more than 10000"],
+    );
+}
+
+#[test]
 fn a_field_no_plan_reads_is_refused_for_a_plan() {
     // Every kp gave the same plan: the sweep's rows differed only in the column that said so.
     for set in [

@@ -32,6 +32,33 @@ use pyo3::types::PyDict;
 
 mod stepping;
 
+/// Gravity (m/s²) as given, or a ValueError if it is not finite.
+fn gravity_vector(g: [f64; 3]) -> PyResult<Vector3<f64>> {
+    if g.iter().all(|x| x.is_finite()) {
+        Ok(Vector3::from(g))
+    } else {
+        Err(PyValueError::new_err(format!(
+            "gravity = {g:?} is not finite: give three finite numbers (m/s²)"
+        )))
+    }
+}
+
+/// `x` (model order) in file order, or a ValueError if it overflowed f64.
+fn finite(urdf: &UrdfModel, what: &str, x: &DVector<f64>) -> PyResult<Vec<f64>> {
+    if x.iter().all(|v| v.is_finite()) {
+        Ok(urdf.to_file_order(x))
+    } else {
+        Err(overflow(what))
+    }
+}
+
+/// The ValueError of a result that overflowed f64.
+fn overflow(what: &str) -> PyErr {
+    PyValueError::new_err(format!(
+        "the {what} is not finite: the inputs overflow f64 (values far beyond physical sizes)"
+    ))
+}
+
 /// Standard gravity along −z (m/s²), the default of `ambidex dynamics`.
 const DEFAULT_GRAVITY: [f64; 3] = [0.0, 0.0, -9.81];
 
@@ -552,6 +579,9 @@ impl Model {
         let q = self.to_model_order("q", &q)?;
         let mut data = DynamicsData::new(&self.urdf.model);
         crba(&self.urdf.model, &mut data, &q).map_err(value_error)?;
+        if !data.mass_matrix.iter().all(|x| x.is_finite()) {
+            return Err(overflow("mass matrix M(q)"));
+        }
         Ok(self.urdf.matrix_to_file_order(&data.mass_matrix))
     }
 
@@ -563,8 +593,8 @@ impl Model {
         let a = self.to_model_order("a", &a)?;
         let model = &self.urdf.model;
         let mut data = DynamicsData::new(model);
-        rnea(model, &mut data, &q, &v, &a, &Vector3::from(gravity)).map_err(value_error)?;
-        Ok(self.urdf.to_file_order(&data.tau))
+        rnea(model, &mut data, &q, &v, &a, &gravity_vector(gravity)?).map_err(value_error)?;
+        finite(&self.urdf, "inverse dynamics tau", &data.tau)
     }
 
     /// Forward dynamics: q̈ = M(q)⁻¹ (τ − C(q, v) v − g(q)), the simulator's (tree-sparse LᵀDL of
@@ -587,10 +617,10 @@ impl Model {
             &q,
             &v,
             &tau,
-            &Vector3::from(gravity),
+            &gravity_vector(gravity)?,
         )
         .map_err(value_error)?;
-        Ok(self.urdf.to_file_order(&data.ddq))
+        finite(&self.urdf, "forward dynamics acceleration", &data.ddq)
     }
 
     /// The bias b = C(q, v) v + g(q).
@@ -599,8 +629,8 @@ impl Model {
         let (q, v) = (self.to_model_order("q", &q)?, self.to_model_order("v", &v)?);
         let model = &self.urdf.model;
         let mut data = DynamicsData::new(model);
-        bias(model, &mut data, &q, &v, &Vector3::from(gravity)).map_err(value_error)?;
-        Ok(self.urdf.to_file_order(&data.bias))
+        bias(model, &mut data, &q, &v, &gravity_vector(gravity)?).map_err(value_error)?;
+        finite(&self.urdf, "bias", &data.bias)
     }
 
     /// The gravity torques g(q) of (40).
@@ -609,9 +639,9 @@ impl Model {
         let q = self.to_model_order("q", &q)?;
         let model = &self.urdf.model;
         let mut data = DynamicsData::new(model);
-        ambidex::dynamics::gravity(model, &mut data, &q, &Vector3::from(gravity))
+        ambidex::dynamics::gravity(model, &mut data, &q, &gravity_vector(gravity)?)
             .map_err(value_error)?;
-        Ok(self.urdf.to_file_order(&data.gravity))
+        finite(&self.urdf, "gravity torques g(q)", &data.gravity)
     }
 
     fn __repr__(&self) -> String {

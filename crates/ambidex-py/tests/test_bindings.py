@@ -216,6 +216,20 @@ class ScenarioErrors(unittest.TestCase):
         with self.assertRaisesRegex(ValueError, "expected a bool, an int, a float or TOML text"):
             ambidex.Scenario.paper(set={"controller.kp": [1, 2]})
 
+    def test_bad_dynamics_inputs_are_value_errors_not_nans(self):
+        m = ambidex.Scenario.paper().model()
+        q, z = [0.0] * m.nq, [0.0] * m.nq
+        with self.assertRaisesRegex(ValueError, "gravity = .* is not finite"):
+            m.rnea(q, z, z, gravity=[math.nan, 0.0, 0.0])
+        with self.assertRaisesRegex(ValueError, "gravity = .* is not finite"):
+            m.gravity_torques(q, gravity=[math.inf, 0.0, 0.0])
+        with self.assertRaisesRegex(ValueError, "the bias is not finite: the inputs overflow"):
+            m.bias(q, [1e200] * m.nq)
+        with self.assertRaisesRegex(ValueError, "forward dynamics acceleration is not finite"):
+            m.forward_dynamics(q, z, [1e308] * m.nq)
+        with self.assertRaisesRegex(ValueError, "every = 0 is invalid"):
+            ambidex.Scenario.paper().check_gains(phi=0.001, every=0)
+
     def test_a_bad_duration_is_refused(self):
         s = ambidex.Scenario.paper()
         for d in (0.0, -1.0, math.nan, math.inf, 0.0015, 1e30):

@@ -6,12 +6,13 @@ use thiserror::Error;
 #[derive(Debug, Error)]
 pub enum ReportError {
     /// A file could not be read or written.
-    #[error("{path}: {source}")]
+    #[error("{path}: {reason}")]
     Io {
         /// The file or folder.
         path: PathBuf,
-        /// The operating system's reason.
-        source: std::io::Error,
+        /// The operating system's reason (in the message, so not also a `source`: an error
+        /// chain would print it twice).
+        reason: std::io::Error,
     },
     /// A time-history CSV is malformed.
     #[error("{file}, line {line}: {message}; hint: the file should be a `timeseries.csv` written by `ambidex run`")]
@@ -73,7 +74,7 @@ impl ReportError {
     pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         Self::Io {
             path: path.into(),
-            source,
+            reason: source,
         }
     }
 

@@ -15,6 +15,7 @@ pub mod control;
 pub mod dynamics;
 pub mod grasp;
 pub mod hazards;
+pub mod input;
 pub mod kinematics;
 pub mod model;
 pub mod planner;

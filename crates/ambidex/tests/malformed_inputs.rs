@@ -1137,13 +1137,32 @@ fn a_layered_file_with_a_bad_base_or_overrides() {
     layered_message(
         "nobase",
         "base = \"missing.toml\"\n",
-        &["missing.toml (the base of", "not a readable scenario file"],
+        &["missing.toml (the base of", "No such file"],
     );
     layered_message(
         "device",
         "base = \"/dev/zero\"\n",
-        &["/dev/zero (the base of", "not a readable scenario file"],
+        &["/dev/zero (the base of", "not a regular file"],
     );
+    // The scenario and a URDF themselves: /dev/zero filled the memory.
+    if Path::new("/dev/zero").exists() {
+        let e = match Scenario::from_path(Path::new("/dev/zero")) {
+            Ok(_) => panic!("/dev/zero read as a scenario"),
+            Err(e) => e.to_string(),
+        };
+        assert!(
+            e.contains("/dev/zero") && e.contains("not a regular file"),
+            "{e}"
+        );
+        let e = match model_from_urdf_file(Path::new("/dev/zero")) {
+            Ok(_) => panic!("/dev/zero read as a URDF"),
+            Err(e) => e.to_string(),
+        };
+        assert!(
+            e.contains("/dev/zero") && e.contains("not a regular file"),
+            "{e}"
+        );
+    }
     layered_message("notstring", "base = 3\n", &["base = 3", "in quotes"]);
     layered_message(
         "beside",
@@ -1264,6 +1283,28 @@ fn a_duration_that_is_not_a_whole_number_of_periods_or_too_long() {
                     && e.contains("simulation.record_every = 1"),
                 "{e}"
             );
+        }
+    }
+    // A run of more RK4 steps than `simulate` takes is refused before it starts (1e-300 s
+    // steps validated and then ran 2e296 steps per control period).
+    let tiny =
+        FieldOverride::parse("simulation.step=1e-300", "test").unwrap_or_else(|e| panic!("{e}"));
+    let e = match Scenario::paper_with(&[tiny]) {
+        Ok(_) => panic!("a 1e-300 s step was accepted"),
+        Err(e) => e.to_string(),
+    };
+    assert!(
+        e.contains("simulation.step = 1e-300 is invalid: expected at most 10000 RK4 steps per control period"),
+        "{e}"
+    );
+    let fine_steps = ["simulation.step=0.000004", "simulation.record_every=1000"]
+        .map(|o| FieldOverride::parse(o, "test").unwrap_or_else(|e| panic!("{e}")));
+    let fine_steps = Scenario::paper_with(&fine_steps).unwrap_or_else(|e| panic!("{e}"));
+    match closed_loop::run(&fine_steps, &long) {
+        Ok(_) => panic!("5e6 controls of 50 steps ran"),
+        Err(e) => {
+            let e = e.to_string();
+            assert!(e.contains("the run would take 250000000 RK4 steps"), "{e}");
         }
     }
     // The closed loop takes the same rule (it ran 1e30 s forever, 0.0015 s to 0.0016 s).

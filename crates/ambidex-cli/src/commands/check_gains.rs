@@ -6,12 +6,13 @@
 use std::process::ExitCode;
 
 use ambidex::control::GainConditionReport;
-use ambidex::scenario::Scenario;
+use ambidex::scenario::{FieldOverride, Scenario};
 use ambidex::sim::gain_check::{
     check_gains, GainCheckError, GainCheckOptions, DEFAULT_SAMPLE_EVERY,
 };
 use clap::Args;
 
+use super::say;
 use super::scenario_source::ScenarioSource;
 use crate::cli_error::CliError;
 
@@ -75,6 +76,22 @@ pub fn run(args: &CheckGainsArgs) -> Result<ExitCode, CliError> {
                 least.bound()
             )));
         }
+        // --kp beside --set controller.kp: one would silently replace the other.
+        let gain = FieldOverride {
+            path: field.into(),
+            value: String::new(),
+        };
+        let set = args
+            .source
+            .set
+            .iter()
+            .find(|text| FieldOverride::parse(text, "").is_ok_and(|o| o.overlaps(&gain)));
+        if let (Some(x), Some(text)) = (value, set) {
+            return Err(CliError::input(anyhow::anyhow!(
+                "--{name} {x} conflicts with --set {text}: both give {field}, and --{name} would \
+                 silently replace the --set value; give the gain one way only"
+            )));
+        }
     }
     if args.every == 0 {
         return Err(CliError::input(anyhow::anyhow!(
@@ -100,15 +117,15 @@ pub fn run(args: &CheckGainsArgs) -> Result<ExitCode, CliError> {
     })?;
     let json = report_json(&scenario.name, &checked.to_json(), &checked.report)?;
     if args.json {
-        println!(
+        say!(
             "{}",
             serde_json::to_string_pretty(&json).map_err(CliError::input)?
-        );
+        )?;
     } else {
-        println!(
+        say!(
             "{}",
             describe(&scenario, &checked.report, &checked.phi_source)
-        );
+        )?;
     }
     Ok(if checked.holds() {
         ExitCode::SUCCESS

@@ -8,6 +8,7 @@ use ambidex::scenario::Scenario;
 use clap::Args;
 use serde_json::json;
 
+use super::say;
 use super::scenario_source::ScenarioSource;
 use crate::cli_error::CliError;
 
@@ -77,12 +78,12 @@ pub fn run(args: &ClassifyArgs) -> Result<ExitCode, CliError> {
     if args.json {
         let mut doc = serde_json::to_value(&class).map_err(CliError::input)?;
         doc["scenario"] = json!(s.file.name);
-        println!(
+        say!(
             "{}",
             serde_json::to_string_pretty(&doc).map_err(CliError::input)?
-        );
+        )?;
     } else {
-        println!("{}", describe(&s, &class));
+        say!("{}", describe(&s, &class))?;
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -12,6 +12,7 @@ use serde_json::json;
 
 use super::finite::{on_urdf, require_finite};
 use super::fk::joint_values;
+use super::say;
 use crate::cli_error::CliError;
 use crate::parse;
 
@@ -154,7 +155,7 @@ pub fn run(args: &DynamicsArgs) -> Result<ExitCode, CliError> {
         )?;
         doc["acceleration"] = json!(acceleration);
     }
-    println!("{}", serde_json::to_string(&doc).map_err(CliError::input)?);
+    say!("{}", serde_json::to_string(&doc).map_err(CliError::input)?)?;
     Ok(ExitCode::SUCCESS)
 }
 

@@ -10,6 +10,7 @@ use nalgebra::{DVector, Matrix6xX};
 use serde_json::{json, Map, Value};
 
 use super::finite::{on_urdf, require_finite};
+use super::say;
 use crate::cli_error::CliError;
 use crate::parse;
 
@@ -112,6 +113,6 @@ pub fn run(args: &FkArgs) -> Result<ExitCode, CliError> {
         );
     }
     let doc = json!({ "joints": urdf.joint_names(), "frames": Value::Object(out) });
-    println!("{}", serde_json::to_string(&doc).map_err(CliError::input)?);
+    say!("{}", serde_json::to_string(&doc).map_err(CliError::input)?)?;
     Ok(ExitCode::SUCCESS)
 }

@@ -47,6 +47,25 @@ pub enum Command {
 const MAX_THREADS: usize = 256;
 
 /// The worker threads of a batch (`--threads N`, 1 to [`MAX_THREADS`]; default one per core).
+/// Writes `text` to standard output, a newline after it if `newline`, and flushes it; an
+/// output that cannot be written is an error ([`CliError::stdout`]), not a panic.
+fn write_out(text: impl std::fmt::Display, newline: bool) -> Result<(), CliError> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    let end = if newline { "\n" } else { "" };
+    write!(out, "{text}{end}")
+        .and_then(|()| out.flush())
+        .map_err(CliError::stdout)
+}
+
+/// `println!` that returns an error instead of panicking (see [`write_out`]).
+macro_rules! say {
+    ($($arg:tt)*) => {
+        $crate::commands::write_out(format_args!($($arg)*), true)
+    };
+}
+pub(crate) use say;
+
 fn worker_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, CliError> {
     if let Some(n) = threads.filter(|n| !(1..=MAX_THREADS).contains(n)) {
         return Err(CliError::input(anyhow::anyhow!(

@@ -8,6 +8,7 @@ use clap::Args;
 use rayon::prelude::*;
 
 use super::run::{prepare, How};
+use super::say;
 use super::scenario_source::ScenarioSource;
 use crate::cli_error::CliError;
 
@@ -42,7 +43,7 @@ pub fn run(args: &RobustnessArgs) -> Result<ExitCode, CliError> {
             .map(|fault| run_fault(&scenario, fault, args.seed))
             .collect()
     });
-    println!("{}", table(&outcomes));
+    say!("{}", table(&outcomes))?;
     Ok(ExitCode::SUCCESS)
 }
 

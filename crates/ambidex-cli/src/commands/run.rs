@@ -15,6 +15,7 @@ use clap::Args;
 use serde_json::{json, Map, Value};
 
 use super::report_files;
+use super::say;
 use super::scenario_source::ScenarioSource;
 use crate::cli_error::CliError;
 use ambidex::claims::{planner_claims, run_claims, Claim, ClaimSettings};
@@ -95,31 +96,33 @@ pub fn run(args: &RunArgs) -> Result<ExitCode, CliError> {
         } else {
             "closed loop (planner online)"
         };
-        println!("{}", text_summary(label, &series, &events, wall, &out));
+        say!("{}", text_summary(label, &series, &events, wall, &out))?;
         if let Some(cl) = summary.get("closed_loop") {
-            println!(
+            say!(
                 "closed loop: final object error {} m, {} rad; contact breaks {}; largest |tau| {} N m; wall {} s",
                 cl["final_object_error_pos"], cl["final_object_error_ori"], cl["contact_breaks"].as_array().map_or(0, |a| a.len()), cl["max_abs_tau_overall"], cl["wall_time_s"]
-            );
+            )?;
         }
-        println!(
+        say!(
             "  report: {} ({} figure files, animation {})",
             files.report.display(),
             files.figures.len(),
             files.animation.display()
-        );
+        )?;
         let unmet: Vec<_> = claims.iter().filter(|c| !c.pass).collect();
         if !unmet.is_empty() && scenario.file.name != "paper" {
-            println!(
+            say!(
                 "  (the Fig. claims are the paper's case study's, CASE-STUDY.md; scenario '{}' is another task)",
                 scenario.file.name
-            );
+            )?;
         }
         for c in unmet {
-            println!(
+            say!(
                 "  claim not met: {}: {} (measured {})",
-                c.figure, c.statement, c.measured
-            );
+                c.figure,
+                c.statement,
+                c.measured
+            )?;
         }
     }
     Ok(ExitCode::SUCCESS)

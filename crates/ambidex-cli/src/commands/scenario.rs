@@ -7,6 +7,7 @@ use ambidex::model::model_to_urdf;
 use anyhow::Context;
 use clap::{Args, Subcommand};
 
+use super::say;
 use super::scenario_source::ScenarioSource;
 use crate::cli_error::CliError;
 
@@ -62,25 +63,25 @@ pub fn run(args: &ScenarioArgs) -> Result<ExitCode, CliError> {
             };
             let s = source.load()?;
             s.validate()?;
-            println!(
+            say!(
                 "{}: ok ({} joints, {} fingers, {} free contact variables)",
                 file.display(),
                 s.model.nq(),
                 s.grasp.fingers.len(),
                 s.grasp.n_free()
-            );
+            )?;
         }
         ScenarioCommand::Show { source } => {
             let s = source.load()?;
             let text = toml::to_string(&s.file).map_err(CliError::input)?;
-            print!("{text}");
+            super::write_out(&text, false)?;
         }
         ScenarioCommand::Export { source, urdf } => {
             let s = source.load()?;
             std::fs::write(urdf, model_to_urdf(&s.model))
                 .with_context(|| format!("cannot write {}", urdf.display()))
                 .map_err(CliError::input)?;
-            println!("{}: {} joints written", urdf.display(), s.model.nq());
+            say!("{}: {} joints written", urdf.display(), s.model.nq())?;
         }
     }
     Ok(ExitCode::SUCCESS)

@@ -14,6 +14,7 @@ use ambidex::dynamics::DynamicsData;
 
 use super::dynamics::{mass_matrix_and_bias, LoadedState, RobotState};
 use super::finite::on_urdf;
+use super::say;
 use crate::cli_error::CliError;
 
 /// Arguments of `ambidex simulate`.
@@ -94,7 +95,7 @@ pub fn run(args: &SimulateArgs) -> Result<ExitCode, CliError> {
         "q": qs,
         "v": vs,
     });
-    println!("{}", serde_json::to_string(&doc).map_err(CliError::input)?);
+    say!("{}", serde_json::to_string(&doc).map_err(CliError::input)?)?;
     Ok(ExitCode::SUCCESS)
 }
 

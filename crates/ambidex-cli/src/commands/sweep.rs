@@ -11,6 +11,7 @@ use rayon::prelude::*;
 use serde_json::{json, Value};
 
 use super::run::{execute, prepare, write_outcome, How, Prepared, RunOutcome};
+use super::say;
 use super::scenario_source::{
     load_scenario, require_distinct_fields, require_one_duration, require_plan_reads, scenario_name,
 };
@@ -52,6 +53,9 @@ pub struct SweepArgs {
     threads: Option<usize>,
 }
 
+/// The most points a grid may have (each point's scenario is built and held before the runs).
+const MAX_POINTS: usize = 10_000;
+
 /// One axis of the grid: a field and its values.
 #[derive(Debug)]
 struct Axis {
@@ -78,6 +82,16 @@ pub fn run(args: &SweepArgs) -> Result<ExitCode, CliError> {
         format!("give every value of a field in one axis, e.g. --set {path}=V1,V2,...")
     })?;
     require_one_duration(&name, args.duration, &sets)?;
+    let size = axes
+        .iter()
+        .fold(1usize, |n, a| n.saturating_mul(a.values.len()));
+    if size > MAX_POINTS {
+        return Err(CliError::input(anyhow::anyhow!(
+            "{name}: the grid has {size} points, more than {MAX_POINTS}: every point's scenario \
+             is built before the runs start; sweep fewer values, or split the grid into \
+             several sweeps"
+        )));
+    }
     let pool = super::worker_pool(args.threads)?;
     let how = How {
         planner_only: args.planner_only,
@@ -112,7 +126,7 @@ pub fn run(args: &SweepArgs) -> Result<ExitCode, CliError> {
             .collect()
     });
     let table = table(&axes, &points, &outcomes);
-    println!("{table}");
+    say!("{table}")?;
     if let Some(out) = &args.out {
         for (k, (scenario, outcome)) in scenarios.iter().zip(&outcomes).enumerate() {
             if let Ok(run) = outcome {

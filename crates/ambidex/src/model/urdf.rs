@@ -83,9 +83,9 @@ impl UrdfModel {
 /// Reads a URDF file.
 pub fn model_from_urdf_file(path: &Path) -> Result<UrdfModel, ModelError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| ModelError::Urdf {
+    let text = crate::input::read_text(path).map_err(|message| ModelError::Urdf {
         file: file.clone(),
-        message: e.to_string(),
+        message,
     })?;
     model_from_urdf_str(&text, &file)
 }

@@ -1,7 +1,7 @@
 //! The controller (40), the simulated world and the hazard policy of a scenario, from its
 //! `[controller]`, `[simulation]` and `[hazards]` tables, every value checked.
 
-use super::build::Check;
+use super::build::{number, Check};
 use super::file::{OnHazardName, PoseName};
 use super::{Scenario, ScenarioError};
 use crate::control::{
@@ -19,18 +19,33 @@ impl Scenario {
     /// The timing of a simulated run from `[simulation]` (the paper's 0.2 ms RK4 step with
     /// control at every step if the table is missing).
     pub fn simulation_settings(&self) -> Result<SimulationSettings, ScenarioError> {
+        /// The most RK4 steps in one control period (the case study takes one).
+        const MAX_STEPS_PER_CONTROL: usize = 10_000;
         let c = Check { file: &self.name };
         let Some(s) = &self.file.simulation else {
             return Ok(SimulationSettings::PAPER);
         };
         c.positive("simulation.step", s.step)?;
         c.positive("simulation.control_period", s.control_period)?;
-        if whole_multiple(s.control_period, s.step).is_none() {
-            return Err(c.invalid(
-                "simulation.control_period",
-                s.control_period,
-                format!("a whole multiple of simulation.step = {} s", s.step),
-            ));
+        match whole_multiple(s.control_period, s.step) {
+            None => {
+                return Err(c.invalid(
+                    "simulation.control_period",
+                    number(s.control_period),
+                    format!("a whole multiple of simulation.step = {} s", number(s.step)),
+                ))
+            }
+            Some(steps) if steps > MAX_STEPS_PER_CONTROL => {
+                return Err(c.invalid(
+                    "simulation.step",
+                    number(s.step),
+                    format!(
+                        "at most {MAX_STEPS_PER_CONTROL} RK4 steps per control period (simulation.control_period = {} s)",
+                        number(s.control_period)
+                    ),
+                ))
+            }
+            Some(_) => {}
         }
         if s.record_every == 0 {
             return Err(c.invalid("simulation.record_every", 0, "a count >= 1"));

@@ -125,9 +125,9 @@ impl Scenario {
     /// [`Self::from_path`] with fields overridden first (see [`FieldOverride`]).
     pub fn from_path_with(path: &Path, overrides: &[FieldOverride]) -> Result<Self, ScenarioError> {
         let name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
+        let text = crate::input::read_text(path).map_err(|message| ScenarioError::Io {
             file: name.clone(),
-            message: e.to_string(),
+            message,
         })?;
         let base = path.parent().unwrap_or(Path::new("."));
         Self::from_toml_with(&text, &name, base, overrides)

@@ -523,11 +523,7 @@ impl Layered {
             file: format!("{} (the base of {file})", base_path.display()),
             message,
         };
-        // A regular file only: not a folder, nor a device that never ends (/dev/zero).
-        if !std::fs::metadata(&base_path).is_ok_and(|m| m.is_file()) {
-            return Err(io_error("not a readable scenario file".into()));
-        }
-        let base_text = std::fs::read_to_string(&base_path).map_err(|e| io_error(e.to_string()))?;
+        let base_text = crate::input::read_text(&base_path).map_err(io_error)?;
         Ok(Some(Self {
             base_dir: base_path.parent().unwrap_or(Path::new(".")).to_path_buf(),
             base_path,

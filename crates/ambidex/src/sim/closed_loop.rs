@@ -197,6 +197,14 @@ pub enum ClosedLoopError {
         /// Control periods per recorded row.
         every: usize,
     },
+    /// The run would take more integration steps than [`MAX_INTEGRATION_STEPS`].
+    #[error("the run would take {steps} RK4 steps of {step} s, more than {max:e}; hint: shorten the duration or lengthen simulation.step", max = MAX_INTEGRATION_STEPS)]
+    TooManySteps {
+        /// Steps the run would take.
+        steps: usize,
+        /// The integration step (s).
+        step: f64,
+    },
     /// The planner's trajectory is not of the kind it was planned with, so object feedback
     /// cannot shift it.
     #[error("object feedback needs the planner's object trajectory to keep its kind and size")]
@@ -333,6 +341,13 @@ pub fn run_with_progress(
     };
     let controls = (duration / settings.control_period).round() as usize;
     let every = options.record_every.unwrap_or(settings.record_every).max(1);
+    let steps = controls.saturating_mul(steps_per_control);
+    if steps > MAX_INTEGRATION_STEPS {
+        return Err(ClosedLoopError::TooManySteps {
+            steps,
+            step: settings.step,
+        });
+    }
 
     // The simulated world at rest in the initial grasp.
     let mut data = SimData::new(&world);
@@ -626,6 +641,10 @@ fn log_sim_hazards(
     }
     Ok(())
 }
+
+/// The most RK4 steps a closed-loop run takes (the case study takes 20,000; about 15 minutes
+/// of computing at the case study's 9 µs a step), as `ambidex simulate` allows.
+pub const MAX_INTEGRATION_STEPS: usize = 100_000_000;
 
 /// The most values a closed-loop record holds (8 bytes each: 400 MB), allocated at the start.
 /// The case study records 4,000 rows of about 200 columns.

@@ -154,6 +154,13 @@ pub fn check_gains(
             });
         }
     }
+    if options.sample_every == 0 {
+        return Err(GainCheckError::Option {
+            field: "every",
+            value: 0.0,
+            expected: "at least 1 (the bounds use every N-th planner sample)",
+        });
+    }
     scenario.require_determinate()?;
     let planner = scenario.planner()?;
     let record = plan(
