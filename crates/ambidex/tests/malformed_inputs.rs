@@ -1346,6 +1346,27 @@ fn repeated_names_in_a_list_or_one_tip_for_two_fingers() {
         &paper_with("tip_frame = \"tip2\"", "tip_frame = \"tip1\""),
         &["contacts[1].tip_frame", "contacts[0] touches with it"],
     );
+    // A joint twice in one simplified index, and lists that would make a task of nothing
+    // (an empty group's w_i stayed 0 below its w_d; all validated).
+    let groups = "groups = [[\"j2\", \"j3\", \"j4\", \"j5\"],";
+    scenario_message(
+        &paper_with(groups, "groups = [[\"j2\", \"j3\", \"j3\", \"j5\"],"),
+        &["planner.tasks[2].groups[0][2]", "a joint not listed above"],
+    );
+    scenario_message(
+        &paper_with(groups, "groups = [[],"),
+        &[
+            "planner.tasks[2].groups[0] = [] is invalid",
+            "at least one joint",
+        ],
+    );
+    scenario_message(
+        &paper_with(
+            "fingers = [\"finger3\", \"finger4\"]\ndesired = [-0.03, 0.0845]\nthresholds = [0.0, 0.0]",
+            "fingers = []\ndesired = []\nthresholds = []",
+        ),
+        &["planner.tasks[1].fingers = [] is invalid", "at least one sliding finger"],
+    );
 }
 
 #[test]

@@ -370,6 +370,13 @@ impl Scenario {
                     c.non_negative(format!("{field}.thresholds[{r}]"), *x)?;
                 }
                 c.no_repeat(&format!("{field}.fingers"), fingers, "a finger")?;
+                if fingers.is_empty() {
+                    return Err(c.invalid(
+                        format!("{field}.fingers"),
+                        "[]",
+                        "at least one sliding finger (a task of no finger does nothing)",
+                    ));
+                }
                 let mut idx = Vec::new();
                 for (r, name) in fingers.iter().enumerate() {
                     let f = format!("{field}.fingers[{r}]");
@@ -401,6 +408,13 @@ impl Scenario {
                 gain,
             } => {
                 c.positive(format!("{field}.gain"), *gain)?;
+                if groups.is_empty() {
+                    return Err(c.invalid(
+                        format!("{field}.groups"),
+                        "[]",
+                        "at least one index (a task of no index does nothing)",
+                    ));
+                }
                 lengths("desired", desired.len(), groups.len())?;
                 lengths("thresholds", thresholds.len(), groups.len())?;
                 c.finite_all(&format!("{field}.desired"), desired)?;
@@ -411,6 +425,15 @@ impl Scenario {
                     "simplified" => {
                         let mut out = Vec::new();
                         for (g, group) in groups.iter().enumerate() {
+                            let f = format!("{field}.groups[{g}]");
+                            c.no_repeat(&f, group, "a joint")?;
+                            if group.is_empty() {
+                                return Err(c.invalid(
+                                    f,
+                                    "[]",
+                                    "at least one joint (the index (73) of no joint is 0, below any w_d)",
+                                ));
+                            }
                             let mut ids = Vec::new();
                             for (r, name) in group.iter().enumerate() {
                                 let f = format!("{field}.groups[{g}][{r}]");
