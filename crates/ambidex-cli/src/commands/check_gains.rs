@@ -13,7 +13,7 @@ use ambidex::sim::gain_check::{
 use clap::Args;
 
 use super::say;
-use super::scenario_source::ScenarioSource;
+use super::scenario_source::{self, ScenarioSource};
 use crate::cli_error::CliError;
 
 /// Arguments of `ambidex check-gains`.
@@ -77,10 +77,7 @@ pub fn run(args: &CheckGainsArgs) -> Result<ExitCode, CliError> {
             )));
         }
         // --kp beside --set controller.kp: one would silently replace the other.
-        let gain = FieldOverride {
-            path: field.into(),
-            value: String::new(),
-        };
+        let gain = scenario_source::field(field);
         let set = args
             .source
             .set

@@ -63,6 +63,8 @@ pub fn run(args: &FkArgs) -> Result<ExitCode, CliError> {
     forward_kinematics(model, &mut data, &q).map_err(|e| on_urdf(&args.urdf, e))?;
     let mut jac = Matrix6xX::zeros(model.nq());
     let mut out = Map::new();
+    let joints = urdf.joint_names();
+    let n = joints.len().max(1);
     for f in frames {
         frame_jacobian(model, &data, f, &mut jac);
         let placement = &data.frame_placements[f.0];
@@ -88,8 +90,6 @@ pub fn run(args: &FkArgs) -> Result<ExitCode, CliError> {
             |k| format!("entry ({}, {})", k % 3, k / 3),
             inputs,
         )?;
-        let joints = urdf.joint_names();
-        let n = joints.len().max(1);
         require_finite(
             &args.urdf,
             &format!("Jacobian of frame '{name}'"),
@@ -112,7 +112,7 @@ pub fn run(args: &FkArgs) -> Result<ExitCode, CliError> {
             }),
         );
     }
-    let doc = json!({ "joints": urdf.joint_names(), "frames": Value::Object(out) });
+    let doc = json!({ "joints": joints, "frames": Value::Object(out) });
     say!("{}", serde_json::to_string(&doc).map_err(CliError::input)?)?;
     Ok(ExitCode::SUCCESS)
 }

@@ -72,7 +72,7 @@ pub fn load_scenario(
 }
 
 /// A `--set` path as an override (for comparing fields; the value does not matter).
-fn field(path: &str) -> FieldOverride {
+pub fn field(path: &str) -> FieldOverride {
     FieldOverride {
         path: path.to_string(),
         value: String::new(),
