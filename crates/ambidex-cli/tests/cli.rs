@@ -564,6 +564,10 @@ fn simulate_integrates_the_robot_alone() {
     };
     bad(&["--duration=1", "--every=0"], &["--every 0", "at least 1"]);
     bad(&["--duration=-1"], &["--duration -1", "> 0"]);
+    bad(
+        &["--duration=1e-300", "--step=3e-301"],
+        &["--duration 1e-300 is not a whole number of --step 3e-301"],
+    );
     bad(&["--duration=1", "--step=0"], &["--step 0", "> 0"]);
     bad(
         &["--duration=0.0101", "--step=0.001"],
@@ -1009,6 +1013,8 @@ fn check_gains_options_follow_the_scenario_fields_rules() {
     gains(&["--kp", "0"], &["--kp 0", "> 0", "controller.kp"]);
     gains(&["--kp=-2"], &["--kp -2", "> 0"]);
     gains(&["--kd", "nan"], &["--kd NaN", "finite"]);
+    // A value quoted back is short: 1e-200, not 201 digits.
+    gains(&["--kp=-1e-200"], &["--kp -1e-200 is invalid"]);
     gains(
         &["--ki=-1"],
         &["--ki -1", ">= 0", "controller.integral_gain"],
@@ -1024,6 +1030,19 @@ fn check_gains_options_follow_the_scenario_fields_rules() {
             "left side is inf",
         ],
     );
+}
+
+#[test]
+fn check_gains_text_writes_extreme_numbers_in_exponent_form() {
+    // k_I = 1e200 puts (56)'s right side at 1e203: its margin is a 200-digit percentage in
+    // plain notation, and k_I itself 201 digits.
+    let out = run(&["check-gains", "--ki", "1e200", "--every", "100"]);
+    let stdout = text(&out.stdout);
+    assert!(
+        stdout.contains("k_I = 1e200") && stdout.contains("margin -2.00e200%"),
+        "{stdout}"
+    );
+    assert!(stdout.lines().all(|l| l.len() < 400), "{stdout}");
 }
 
 #[test]

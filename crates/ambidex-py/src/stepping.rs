@@ -15,6 +15,7 @@ use ambidex::control::{
 };
 use ambidex::grasp::Grasp;
 use ambidex::hazards::HazardLog;
+use ambidex::input::number;
 use ambidex::model::Model as RsModel;
 use ambidex::planner::{log_step_hazards, Planner as RsPlanner, PlannerState, PlannerWorkspace};
 use ambidex::scenario::Scenario as RsScenario;
@@ -69,9 +70,31 @@ fn read_vector3(d: &Bound<'_, PyDict>, i: usize, key: &str) -> PyResult<Vector3<
     }
 }
 
+/// The keys of a contact dict `Controller.step` takes: those `Simulator.contacts` gives
+/// (`in_contact` and `compression` are accepted and not read).
+const CONTACT_KEYS: [&str; 6] = [
+    "finger",
+    "in_contact",
+    "force",
+    "normal",
+    "normal_force",
+    "compression",
+];
+
 /// Contact `i`'s dict (finger `name`) as the controller reads it: `force`, `normal` (unit),
-/// `normal_force` (≥ 0) and, if given, `finger` (must be `name`).
+/// `normal_force` (≥ 0) and, if given, `finger` (must be `name`); any key not in
+/// [`CONTACT_KEYS`] (a misspelling) is refused.
 fn read_contact(d: &Bound<'_, PyDict>, i: usize, name: &str) -> PyResult<TipForce> {
+    for key in d.keys() {
+        let key: String = key.extract()?;
+        if !CONTACT_KEYS.contains(&key.as_str()) {
+            return Err(PyValueError::new_err(format!(
+                "contacts[{i}] has the key {key:?}: expected only {} (those of \
+                 Simulator.contacts)",
+                CONTACT_KEYS.join(", ")
+            )));
+        }
+    }
     if let Some(finger) = d.get_item("finger")? {
         let finger: String = finger.extract()?;
         if finger != name {
@@ -229,6 +252,8 @@ pub(crate) struct Reference {
     names: Vec<String>,
     q: DVector<f64>,
     v: DVector<f64>,
+    /// The time of the last push, which the next must follow.
+    last_push: Option<f64>,
 }
 
 impl Reference {
@@ -249,6 +274,7 @@ impl Reference {
             names: s.model.joints.iter().map(|j| j.name.clone()).collect(),
             q: q0.clone(),
             v: DVector::zeros(q0.len()),
+            last_push: None,
         })
     }
 }
@@ -256,14 +282,23 @@ impl Reference {
 #[pymethods]
 impl Reference {
     /// A planner sample: `t` (κT), `q` (q_d(κ)) and `v` (q̇_d(κ)), as `Planner.step` gives
-    /// them; the active segment starts at `t`.
+    /// them, each later than the last; the active segment starts at `t`.
     fn push(&mut self, t: f64, q: Vec<f64>, v: Vec<f64>) -> PyResult<()> {
         if !t.is_finite() {
             return Err(PyValueError::new_err(format!("t = {t} is not finite")));
         }
+        if let Some(last) = self.last_push.filter(|last| t <= *last) {
+            return Err(PyValueError::new_err(format!(
+                "t = {} is not after the last push (t = {}): push the planner's samples in \
+                 order, one per period",
+                number(t),
+                number(last)
+            )));
+        }
         read_joints("q", &q, &self.names, &mut self.q)?;
         read_joints("v", &v, &self.names, &mut self.v)?;
         self.generator.push(t, &self.q, &self.v);
+        self.last_push = Some(t);
         Ok(())
     }
 

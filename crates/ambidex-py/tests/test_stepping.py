@@ -151,6 +151,13 @@ class SteppingParts(unittest.TestCase):
             ref.sample(math.inf)
         with self.assertRaisesRegex(ValueError, r"v has 2 values"):
             ref.push(0.0, q, [0.0, 0.0])
+        # The samples must come in time order: a repeated or earlier t would rebuild the
+        # segment from the wrong neighbours.
+        ref.push(0.001, q, v)
+        for t in (0.001, 0.0):
+            with self.assertRaisesRegex(ValueError, r"t = .* is not after the last push \(t = 0.001\)"):
+                ref.push(t, q, v)
+        ref.push(0.002, q, v)
 
     def test_bad_contact_readings_are_refused_by_name(self):
         sim, ctrl = self.scenario.simulator(), self.scenario.controller()
@@ -171,6 +178,9 @@ class SteppingParts(unittest.TestCase):
                 lambda c: c[3].update(normal_force=-0.1))
         refused(r"contacts\[0\] is finger \"finger4\", expected \"finger1\"",
                 lambda c: c.reverse())
+        # A misspelt key is refused, not ignored (the reading it meant would be missing).
+        refused(r"contacts\[2\] has the key \"normal_forces\": expected only finger, in_contact",
+                lambda c: c[2].update(normal_forces=0.3))
         # Without the `finger` key the order is the caller's word.
         contacts = [{k: x for k, x in c.items() if k != "finger"} for c in sim.contacts]
         self.assertEqual(ctrl.step(q, v, q, v, contacts),

@@ -1,6 +1,6 @@
 //! Reading the files a user names (scenarios, their bases, URDFs): a regular file of bounded
 //! size only, so a device that never ends (`/dev/zero`) or a huge file is an error, not a
-//! process that fills the memory.
+//! process that fills the memory. And [`number`], for quoting a user's value in a message.
 
 use std::path::Path;
 
@@ -22,4 +22,14 @@ pub(crate) fn read_text(path: &Path) -> Result<String, String> {
         ));
     }
     std::fs::read_to_string(path).map_err(|e| e.to_string())
+}
+
+/// A number for a message: plain, or in exponent notation when that is much shorter
+/// (1e308 rather than 309 digits, 1e-300 rather than 301).
+pub fn number(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() || (1e-4..1e9).contains(&x.abs()) {
+        x.to_string()
+    } else {
+        format!("{x:e}")
+    }
 }

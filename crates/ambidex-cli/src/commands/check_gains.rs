@@ -12,6 +12,8 @@ use ambidex::sim::gain_check::{
 };
 use clap::Args;
 
+use ambidex::input::number;
+
 use super::say;
 use super::scenario_source::{self, ScenarioSource};
 use crate::cli_error::CliError;
@@ -71,6 +73,7 @@ pub fn run(args: &CheckGainsArgs) -> Result<ExitCode, CliError> {
         ),
     ] {
         if let Some(x) = value.filter(|x| !least.admits(*x)) {
+            let x = number(x);
             return Err(CliError::input(anyhow::anyhow!(
                 "--{name} {x} is invalid: expected a finite number {} ({unit}), as {field} in a scenario",
                 least.bound()
@@ -84,6 +87,7 @@ pub fn run(args: &CheckGainsArgs) -> Result<ExitCode, CliError> {
             .iter()
             .find(|text| FieldOverride::parse(text, "").is_ok_and(|o| o.overlaps(&gain)));
         if let (Some(x), Some(text)) = (value, set) {
+            let x = number(x);
             return Err(CliError::input(anyhow::anyhow!(
                 "--{name} {x} conflicts with --set {text}: both give {field}, and --{name} would \
                  silently replace the --set value; give the gain one way only"
@@ -287,6 +291,16 @@ fn yes(b: bool) -> &'static str {
     }
 }
 
+/// A margin as a percentage: one decimal, or exponent notation beyond ±10⁶ %.
+fn percent(margin: f64) -> String {
+    let p = 100.0 * margin;
+    if p.is_finite() && p.abs() >= 1e6 {
+        format!("{p:.2e}%")
+    } else {
+        format!("{p:.1}%")
+    }
+}
+
 /// The report as text.
 fn describe(s: &Scenario, r: &GainConditionReport, phi_source: &str) -> String {
     let mut out = format!(
@@ -298,20 +312,20 @@ fn describe(s: &Scenario, r: &GainConditionReport, phi_source: &str) -> String {
         let c = &f.check;
         out += &format!(
             "  {}: K_P = {:.4e}, K_D = {:.4e}, k_F = {}, k_I = {}, k = {}\n    bounds over {} planned samples: lambda_m = {:.4e} kg (t = {:.3} s), lambda_M = {:.4e} kg (t = {:.3} s), k_c = {:.4e} kg/m, k_n = {:.4e} 1/m, Phi = {:.4e}\n",
-            b.finger, f.gains.kp, f.gains.kd, f.gains.kf, f.gains.ki, f.gains.k,
+            b.finger, f.gains.kp, f.gains.kd, number(f.gains.kf), number(f.gains.ki), number(f.gains.k),
             b.samples, b.lambda_min.0, b.lambda_min.1, b.lambda_max.0, b.lambda_max.1, b.k_c, b.k_n, f.phi
         );
         out += &format!(
-            "    best rho = {:.4e}: (56) {} ({:.4e} > {:.4e}, margin {:.1}%), (65) {} ({:.4e} >= {:.4e}, margin {:.1}%)\n",
+            "    best rho = {:.4e}: (56) {} ({:.4e} > {:.4e}, margin {}), (65) {} ({:.4e} >= {:.4e}, margin {})\n",
             c.best.rho,
             yes(c.best.c56.holds()),
             c.best.c56.lhs,
             c.best.c56.rhs,
-            100.0 * c.best.c56.margin(),
+            percent(c.best.c56.margin()),
             yes(c.best.c65.holds()),
             c.best.c65.lhs,
             c.best.c65.rhs,
-            100.0 * c.best.c65.margin(),
+            percent(c.best.c65.margin()),
         );
         out += &match c.rho_interval {
             Some((lo, hi)) => format!("    both hold for rho in [{lo:.3e}, {hi:.3e}]"),
@@ -327,7 +341,7 @@ fn describe(s: &Scenario, r: &GainConditionReport, phi_source: &str) -> String {
     let sd = &r.sampled;
     out += &format!(
         "  sampled data (torques held over T = {} s, rigid robot, no contact): worst spectral radius {:.4} at planner sample {} ({}; slowest decay rate {:.1} 1/s)\n",
-        sd.period,
+        number(sd.period),
         sd.spectral_radius,
         sd.at,
         if sd.spectral_radius < 1.0 { "stable" } else { "UNSTABLE" },

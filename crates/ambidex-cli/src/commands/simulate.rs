@@ -4,6 +4,7 @@
 
 use std::process::ExitCode;
 
+use ambidex::input::number;
 use ambidex::sim::{forward, step, EndStops, SimData, SimState, World};
 use ambidex::spatial::placement;
 use clap::Args;
@@ -109,6 +110,7 @@ fn step_count(args: &SimulateArgs) -> Result<usize, CliError> {
     let bad = |text: String| Err(CliError::input(anyhow::anyhow!(text)));
     for (name, x) in [("duration", args.duration), ("step", args.step)] {
         if !(x.is_finite() && x > 0.0) {
+            let x = number(x);
             return bad(format!(
                 "--{name} {x} is invalid: expected a finite time > 0 (s)"
             ));
@@ -121,14 +123,17 @@ fn step_count(args: &SimulateArgs) -> Result<usize, CliError> {
     if steps > MAX_STEPS {
         return bad(format!(
             "--duration {} / --step {} is {steps:e} steps: at most {MAX_STEPS:e} per call",
-            args.duration, args.step
+            number(args.duration),
+            number(args.step)
         ));
     }
     let whole = steps.round();
     if whole < 1.0 || (steps - whole).abs() > 1e-6 * whole {
         return bad(format!(
-            "--duration {} is not a whole number of --step {} (it is {steps} steps): give a duration that is",
-            args.duration, args.step
+            "--duration {} is not a whole number of --step {} (it is {} steps): give a duration that is",
+            number(args.duration),
+            number(args.step),
+            number(steps)
         ));
     }
     let steps = whole as usize;

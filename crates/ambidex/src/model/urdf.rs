@@ -13,6 +13,7 @@ use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 use super::tree::positive_semi_definite;
 use super::{Inertia, JointId, JointKind, JointLimits, Model, ModelBuilder, ModelError};
+use crate::input::number;
 use crate::spatial::{euler_xyz, placement, Placement};
 
 /// A model read from URDF, with the URDF file's order of its movable joints.
@@ -522,14 +523,4 @@ fn check_vec3(v: &[f64; 3], bad: impl Fn() -> ModelError) -> Result<(), ModelErr
 
 fn vec3_text(v: &[f64; 3]) -> String {
     format!("{} {} {}", number(v[0]), number(v[1]), number(v[2]))
-}
-
-/// A number for a message: plain, or in exponent notation when that is much shorter
-/// (1e308 rather than 309 digits).
-fn number(x: f64) -> String {
-    if x == 0.0 || !x.is_finite() || (1e-4..1e9).contains(&x.abs()) {
-        x.to_string()
-    } else {
-        format!("{x:e}")
-    }
 }

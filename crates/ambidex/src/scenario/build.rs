@@ -14,6 +14,7 @@ use crate::contact::{
     ContactMask, ContactVariable, ElasticPad, ExtendedFinger, PadReference, Schedule,
 };
 use crate::grasp::{initial_contacts, solve_grasp_configuration, Grasp, GraspState};
+use crate::input::number;
 use crate::kinematics::{forward_kinematics, KinematicsData, MotionSpace};
 use crate::model::{
     model_from_urdf_file, Inertia, Joint, JointKind, JointLimits, Model, ModelBuilder,
@@ -141,16 +142,6 @@ impl Check<'_> {
         self.finite_all(&format!("{field}.xyz"), &o.xyz)?;
         self.finite_all(&format!("{field}.rpy"), &o.rpy)?;
         Ok(origin_placement(o))
-    }
-}
-
-/// A number for a message: plain, or in exponent notation when that is much shorter
-/// (1e308 rather than 309 digits).
-pub(crate) fn number(x: f64) -> String {
-    if x == 0.0 || !x.is_finite() || (1e-4..1e9).contains(&x.abs()) {
-        x.to_string()
-    } else {
-        format!("{x:e}")
     }
 }
 

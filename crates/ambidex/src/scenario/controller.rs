@@ -1,7 +1,7 @@
 //! The controller (40), the simulated world and the hazard policy of a scenario, from its
 //! `[controller]`, `[simulation]` and `[hazards]` tables, every value checked.
 
-use super::build::{number, Check};
+use super::build::Check;
 use super::file::{OnHazardName, PoseName};
 use super::{Scenario, ScenarioError};
 use crate::control::{
@@ -9,6 +9,7 @@ use crate::control::{
     ORIENTATION_LENGTH,
 };
 use crate::hazards::{HazardPolicy, OnHazard};
+use crate::input::number;
 use crate::model::JointId;
 use crate::sim::{
     whole_multiple, EndStops, Friction, PadContact, RigidObject, SimError, SimulationSettings,

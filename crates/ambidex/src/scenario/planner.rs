@@ -2,9 +2,10 @@
 
 use nalgebra::DVector;
 
-use super::build::{number, Check};
+use super::build::Check;
 use super::file::{ConstraintSection, TaskSection, TrajectorySection};
 use super::{Scenario, ScenarioError};
+use crate::input::number;
 use crate::kinematics::MotionSpace;
 use crate::planner::constraints::{
     Constraint, FingerCollision, FingerPoints, JointLimitCost, ObjectClearance,
