@@ -110,6 +110,33 @@ fn joint_columns(model: &Model, grasp: &Grasp) -> Vec<String> {
     c
 }
 
+/// The most values a plan keeps (8 bytes each: 1.6 GB), checked before it allocates them: its
+/// record and every step's q̃_d and q̃̇_d. The case study's longest plan (1e6 steps, the most a
+/// scenario allows) keeps 1e8.
+pub const MAX_PLAN_VALUES: usize = 200_000_000;
+
+/// Refuses a plan of `steps` kept steps of `n_tilde` values each (twice: q̃_d and q̃̇_d) and
+/// `rows` recorded rows of `columns` columns, if it would hold more than [`MAX_PLAN_VALUES`].
+fn check_plan_size(
+    steps: usize,
+    rows: usize,
+    columns: usize,
+    n_tilde: usize,
+) -> Result<(), PlannerError> {
+    // In f64: a huge model's product must not wrap.
+    let values = rows as f64 * columns as f64 + steps as f64 * 2.0 * n_tilde as f64;
+    if values > MAX_PLAN_VALUES as f64 {
+        return Err(PlannerError::PlanTooLarge {
+            values,
+            rows,
+            columns,
+            n_tilde,
+            steps,
+        });
+    }
+    Ok(())
+}
+
 /// Runs the planner from `start` over its duration, recording every `record_every`-th
 /// sample (and the last one).
 pub fn plan(
@@ -122,6 +149,7 @@ pub fn plan(
     let steps = (planner.duration / planner.period).round() as usize;
     let every = record_every.max(1);
     let columns = plan_columns(model, grasp, planner);
+    check_plan_size(steps + 1, steps / every + 2, columns.len(), grasp.n_tilde())?;
     let mut row = vec![0.0; columns.len()];
     let mut recorder = PlanRow::new(model, grasp, planner);
     let mut series = TimeSeries::new(columns, steps / every + 2);
@@ -328,5 +356,34 @@ impl PlanRow {
             put(at.q_tilde[k]);
         }
         put(FingerCollision::min_distance(&ctx));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_plan_too_large_to_keep_is_refused_before_it_allocates() {
+        // The case study at the longest duration a scenario allows: 1e6 steps of 60 columns
+        // and q̃ of 20 values.
+        assert!(check_plan_size(1_000_001, 1_000_002, 60, 20).is_ok());
+        // A 100-joint robot over as many steps would keep 4e8 values.
+        let err = check_plan_size(1_000_001, 1_000_002, 200, 100).unwrap_err();
+        let text = err.to_string();
+        assert!(
+            matches!(
+                err,
+                PlannerError::PlanTooLarge {
+                    columns: 200,
+                    n_tilde: 100,
+                    ..
+                }
+            ) && text.contains("more than 2e8")
+                && text.contains("shorten the duration"),
+            "{text}"
+        );
+        // A product beyond usize does not wrap into a small number.
+        assert!(check_plan_size(usize::MAX / 2, usize::MAX / 2, 1 << 20, 1 << 20).is_err());
     }
 }
