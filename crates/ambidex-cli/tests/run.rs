@@ -534,6 +534,18 @@ fn a_field_no_plan_reads_is_refused_for_a_plan() {
             &[&said, &field],
         );
     }
+    // Refused after the first point loads and before the others do: a large grid is refused
+    // at once, not after every point's scenario is built. Here the second point could not
+    // load (kp < 0); that error would come first if every point loaded before the check.
+    refused(
+        &[
+            &["sweep"][..],
+            &SHORT_PLAN,
+            &["--set", "controller.kp=1e4,-5"],
+        ]
+        .concat(),
+        &["--set controller.kp=1e4,-5 does not change a --planner-only run"],
+    );
     let out = out_dir("plan_ignores_run");
     refused(
         &[

@@ -100,18 +100,24 @@ pub fn run(args: &SweepArgs) -> Result<ExitCode, CliError> {
     };
     // Every point's scenario is built and checked before any run starts.
     let points: Vec<Vec<FieldOverride>> = grid(&axes);
-    let (scenarios, prepared): (Vec<Scenario>, Vec<Prepared>) = points
-        .iter()
-        .map(|o| {
-            let s = load_scenario(args.scenario.as_ref(), o)?;
-            let p = prepare(&s, &how)?;
-            Ok((s, p))
-        })
+    let load = |o: &Vec<FieldOverride>| {
+        let s = load_scenario(args.scenario.as_ref(), o)?;
+        let p = prepare(&s, &how)?;
+        Ok((s, p))
+    };
+    // The first point, then the fields a plan ignores: after a load, so a field that does not
+    // exist is named as such, and before the rest, so a large grid is refused at once.
+    // (The grid has a point at least: every axis has a value.)
+    let (head, rest) = points.split_first().unzip();
+    let first = head.map(load).transpose()?;
+    require_plan_reads(&name, args.planner_only, &sets)?;
+    let (scenarios, prepared): (Vec<Scenario>, Vec<Prepared>) = first
+        .map(Ok)
+        .into_iter()
+        .chain(rest.unwrap_or_default().iter().map(load))
         .collect::<Result<Vec<_>, CliError>>()?
         .into_iter()
         .unzip();
-    // After loading: a field that does not exist is named as such.
-    require_plan_reads(&name, args.planner_only, &sets)?;
     if let Some(out) = &args.out {
         std::fs::create_dir_all(out)
             .with_context(|| format!("cannot create the output folder {}", out.display()))
