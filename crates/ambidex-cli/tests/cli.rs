@@ -1043,6 +1043,14 @@ fn check_gains_text_writes_extreme_numbers_in_exponent_form() {
         "{stdout}"
     );
     assert!(stdout.lines().all(|l| l.len() < 400), "{stdout}");
+    // K_P = 1e100: the sampled loop's spectral radius is finite and huge.
+    let out = run(&["check-gains", "--kp", "1e100", "--every", "100"]);
+    let stdout = text(&out.stdout);
+    assert!(
+        stdout.contains("worst spectral radius ") && stdout.contains("e"),
+        "{stdout}"
+    );
+    assert!(stdout.lines().all(|l| l.len() < 400), "{stdout}");
 }
 
 #[test]

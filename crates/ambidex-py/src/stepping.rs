@@ -86,11 +86,13 @@ const CONTACT_KEYS: [&str; 6] = [
 /// [`CONTACT_KEYS`] (a misspelling) is refused.
 fn read_contact(d: &Bound<'_, PyDict>, i: usize, name: &str) -> PyResult<TipForce> {
     for key in d.keys() {
-        let key: String = key.extract()?;
-        if !CONTACT_KEYS.contains(&key.as_str()) {
+        if !key
+            .extract::<String>()
+            .is_ok_and(|k| CONTACT_KEYS.contains(&k.as_str()))
+        {
             return Err(PyValueError::new_err(format!(
-                "contacts[{i}] has the key {key:?}: expected only {} (those of \
-                 Simulator.contacts)",
+                "contacts[{i}] has the key {}: expected only {} (those of Simulator.contacts)",
+                key.repr()?,
                 CONTACT_KEYS.join(", ")
             )));
         }
@@ -110,14 +112,15 @@ fn read_contact(d: &Bound<'_, PyDict>, i: usize, name: &str) -> PyResult<TipForc
     let normal_force: f64 = item.extract()?;
     if !(normal_force.is_finite() && normal_force >= 0.0) {
         return Err(PyValueError::new_err(format!(
-            "contacts[{i}][\"normal_force\"] = {normal_force}: expected a finite value ≥ 0 (N)"
+            "contacts[{i}][\"normal_force\"] = {}: expected a finite value ≥ 0 (N)",
+            number(normal_force)
         )));
     }
     let normal = read_vector3(d, i, "normal")?;
     if (normal.norm() - 1.0).abs() > UNIT_TOLERANCE {
         return Err(PyValueError::new_err(format!(
             "contacts[{i}][\"normal\"] has length {}: expected a unit vector",
-            normal.norm()
+            number(normal.norm())
         )));
     }
     Ok(TipForce {
@@ -418,8 +421,9 @@ impl Controller {
     /// One control step: the joint torques τ from the references `q_d`, `v_d`, the measured `q`,
     /// `v` and, per finger in `fingers` order, a contact dict with `force` (3, N, the tip's force
     /// on the object), `normal` (3, the object's outward unit normal), `normal_force` (N, ≥ 0)
-    /// and optionally `finger` (checked against the order): what `Simulator.contacts` gives.
-    /// The desired forces: `forces` (|f_d| per finger, N) if given; else the scenario's
+    /// and optionally `finger` (checked against the order): what `Simulator.contacts` gives
+    /// (its `in_contact` and `compression` are accepted and not read; any other key is
+    /// refused). The desired forces: `forces` (|f_d| per finger, N) if given; else the scenario's
     /// schedule at `t` (s) if it has one (`scheduled_forces`; `t` is then required); else each
     /// law's constant f_d.
     #[pyo3(signature = (q_d, v_d, q, v, contacts, t = None, forces = None))]

@@ -179,8 +179,10 @@ class SteppingParts(unittest.TestCase):
         refused(r"contacts\[0\] is finger \"finger4\", expected \"finger1\"",
                 lambda c: c.reverse())
         # A misspelt key is refused, not ignored (the reading it meant would be missing).
-        refused(r"contacts\[2\] has the key \"normal_forces\": expected only finger, in_contact",
+        refused(r"contacts\[2\] has the key 'normal_forces': expected only finger, in_contact",
                 lambda c: c[2].update(normal_forces=0.3))
+        refused(r"contacts\[1\] has the key 7: expected only", lambda c: c[1].update({7: 0.3}))
+        refused(r"contacts\[3\]\[\"normal_force\"\] = -1e-300:", lambda c: c[3].update(normal_force=-1e-300))
         # Without the `finger` key the order is the caller's word.
         contacts = [{k: x for k, x in c.items() if k != "finger"} for c in sim.contacts]
         self.assertEqual(ctrl.step(q, v, q, v, contacts),

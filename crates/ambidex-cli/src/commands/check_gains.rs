@@ -291,14 +291,19 @@ fn yes(b: bool) -> &'static str {
     }
 }
 
-/// A margin as a percentage: one decimal, or exponent notation beyond ±10⁶ %.
-fn percent(margin: f64) -> String {
-    let p = 100.0 * margin;
-    if p.is_finite() && p.abs() >= 1e6 {
-        format!("{p:.2e}%")
+/// `x` with `decimals` decimals, or in exponent notation from 10⁶ on (a fixed-point number of
+/// that size would print every digit).
+fn fixed(x: f64, decimals: usize) -> String {
+    if x.is_finite() && x.abs() >= 1e6 {
+        format!("{x:.2e}")
     } else {
-        format!("{p:.1}%")
+        format!("{x:.decimals$}")
     }
+}
+
+/// A margin as a percentage with one decimal.
+fn percent(margin: f64) -> String {
+    format!("{}%", fixed(100.0 * margin, 1))
 }
 
 /// The report as text.
@@ -340,12 +345,12 @@ fn describe(s: &Scenario, r: &GainConditionReport, phi_source: &str) -> String {
     }
     let sd = &r.sampled;
     out += &format!(
-        "  sampled data (torques held over T = {} s, rigid robot, no contact): worst spectral radius {:.4} at planner sample {} ({}; slowest decay rate {:.1} 1/s)\n",
+        "  sampled data (torques held over T = {} s, rigid robot, no contact): worst spectral radius {} at planner sample {} ({}; slowest decay rate {} 1/s)\n",
         number(sd.period),
-        sd.spectral_radius,
+        fixed(sd.spectral_radius, 4),
         sd.at,
         if sd.spectral_radius < 1.0 { "stable" } else { "UNSTABLE" },
-        sd.decay_rate
+        fixed(sd.decay_rate, 1)
     );
     out += &format!(
         "  verdict: (56) and (65) {} for every finger; the sampled loop is {}. (Sufficient conditions: a failure proves nothing.)",

@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use ambidex::hazards::HazardLog;
-use ambidex::planner::{plan, Planner, StackEvent};
+use ambidex::planner::{check_plan_fits, plan, Planner, StackEvent};
 use ambidex::record::TimeSeries;
 use ambidex::scenario::Scenario;
 use anyhow::Context;
@@ -165,6 +165,8 @@ pub fn prepare(scenario: &Scenario, how: &How) -> Result<Prepared, CliError> {
     scenario.require_determinate()?;
     let planner = scenario.planner_for(how.duration)?;
     Ok(if how.planner_only {
+        check_plan_fits(&scenario.model, &scenario.grasp, &planner, 1)
+            .map_err(|e| CliError::input(anyhow::anyhow!("{}: planner: {e}", scenario.name)))?;
         Prepared::Plan(Box::new(planner))
     } else {
         Prepared::ClosedLoop(Box::new(LoopParts {

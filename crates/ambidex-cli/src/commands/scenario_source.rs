@@ -3,6 +3,7 @@
 
 use std::path::PathBuf;
 
+use ambidex::input::number;
 use ambidex::scenario::{FieldOverride, Scenario, PAPER_SCENARIO_NAME};
 use clap::Args;
 
@@ -139,9 +140,10 @@ pub fn require_one_duration(
     {
         None => Ok(()),
         Some((_, text)) => Err(CliError::input(anyhow::anyhow!(
-            "{file}: --duration {d} conflicts with --set {text}: both give the task duration \
+            "{file}: --duration {} conflicts with --set {text}: both give the task duration \
              (planner.duration), and --duration would silently replace the --set value; give \
-             the duration one way only"
+             the duration one way only",
+            number(d)
         ))),
     }
 }

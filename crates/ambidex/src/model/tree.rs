@@ -3,6 +3,7 @@ use std::collections::HashMap;
 use nalgebra::{Matrix3, Unit, Vector3};
 
 use super::{Inertia, ModelError};
+use crate::input::number;
 use crate::spatial::Placement;
 
 /// Index of a joint in [`Model::joints`]; also its index in q, q̇ and τ.
@@ -378,7 +379,7 @@ impl ModelBuilder {
                 element: "joint",
                 name: j.name.clone(),
                 field: "armature",
-                value: armature.to_string(),
+                value: number(armature),
                 expected: "a finite value >= 0 (kg m², or kg for a prismatic joint)",
             });
         }

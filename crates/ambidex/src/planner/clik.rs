@@ -194,18 +194,18 @@ pub enum PlannerError {
     #[error(transparent)]
     Stopped(#[from] HazardStop),
     /// A plan would keep more than [`super::plan::MAX_PLAN_VALUES`] values.
-    #[error("the plan would keep {values:e} values ({rows} recorded rows of {columns} columns, and q̃_d and q̃̇_d of {n_tilde} values at each of {steps} steps), more than {max:e}; hint: shorten the duration or lengthen planner.period", max = super::plan::MAX_PLAN_VALUES)]
+    #[error("the plan would keep {values:e} values (about {rows:e} recorded rows of {columns} columns, and q̃_d and q̃̇_d of {n_tilde} values at each of {samples:e} samples), more than {max:e}; hint: shorten the duration or lengthen planner.period", max = super::plan::MAX_PLAN_VALUES)]
     PlanTooLarge {
         /// Values asked for.
         values: f64,
         /// Recorded rows.
-        rows: usize,
+        rows: f64,
         /// Recorded columns.
         columns: usize,
-        /// Values of q̃_d per step.
+        /// Values of q̃_d per sample.
         n_tilde: usize,
-        /// Planner steps kept.
-        steps: usize,
+        /// Planner samples kept.
+        samples: f64,
     },
     /// The planner has not one pad reference per finger of the grasp.
     #[error("the planner has {got} pad references for a grasp of {expected} fingers: give one per finger (Planner::pad_references)")]

@@ -18,7 +18,9 @@ pub use clik::{
     StackEvent, StepReport, SupervisorSettings, RANK_TOLERANCE, SINGULAR_RATIO,
 };
 pub use main_task_qr::MainTaskQr;
-pub use plan::{log_step_hazards, plan, plan_columns, PlanRecord, PlanRow};
+pub use plan::{
+    check_plan_fits, log_step_hazards, plan, plan_columns, PlanRecord, PlanRow, MAX_PLAN_VALUES,
+};
 pub use row_space::RowSpace;
 pub use trajectory::{desired_placement, ObjectTrajectory};
 pub use transition::{TaskStatus, TransitionProfile};

@@ -115,23 +115,38 @@ fn joint_columns(model: &Model, grasp: &Grasp) -> Vec<String> {
 /// scenario allows) keeps 1e8.
 pub const MAX_PLAN_VALUES: usize = 200_000_000;
 
-/// Refuses a plan of `steps` kept steps of `n_tilde` values each (twice: q̃_d and q̃̇_d) and
-/// `rows` recorded rows of `columns` columns, if it would hold more than [`MAX_PLAN_VALUES`].
+/// Refuses, before anything is allocated, a plan of `planner` over its duration, recording
+/// every `record_every`-th sample, that would keep more than [`MAX_PLAN_VALUES`] values.
+/// [`plan`] checks this itself; a caller may check first, before it writes anything.
+pub fn check_plan_fits(
+    model: &Model,
+    grasp: &Grasp,
+    planner: &Planner,
+    record_every: usize,
+) -> Result<(), PlannerError> {
+    let samples = (planner.duration / planner.period).round() + 1.0;
+    let rows = (samples - 1.0) / record_every.max(1) as f64 + 2.0;
+    let columns = plan_columns(model, grasp, planner).len();
+    check_plan_size(samples, rows.floor(), columns, grasp.n_tilde())
+}
+
+/// Refuses a plan of `samples` kept samples of `n_tilde` values each (twice: q̃_d and q̃̇_d)
+/// and `rows` recorded rows of `columns` columns, if it would hold more than
+/// [`MAX_PLAN_VALUES`]. In f64 throughout: a huge model's or duration's product must not wrap.
 fn check_plan_size(
-    steps: usize,
-    rows: usize,
+    samples: f64,
+    rows: f64,
     columns: usize,
     n_tilde: usize,
 ) -> Result<(), PlannerError> {
-    // In f64: a huge model's product must not wrap.
-    let values = rows as f64 * columns as f64 + steps as f64 * 2.0 * n_tilde as f64;
-    if values > MAX_PLAN_VALUES as f64 {
+    let values = rows * columns as f64 + samples * 2.0 * n_tilde as f64;
+    if values.is_nan() || values > MAX_PLAN_VALUES as f64 {
         return Err(PlannerError::PlanTooLarge {
             values,
             rows,
             columns,
             n_tilde,
-            steps,
+            samples,
         });
     }
     Ok(())
@@ -146,10 +161,10 @@ pub fn plan(
     start: &GraspState,
     record_every: usize,
 ) -> Result<PlanRecord, PlannerError> {
+    check_plan_fits(model, grasp, planner, record_every)?;
     let steps = (planner.duration / planner.period).round() as usize;
     let every = record_every.max(1);
     let columns = plan_columns(model, grasp, planner);
-    check_plan_size(steps + 1, steps / every + 2, columns.len(), grasp.n_tilde())?;
     let mut row = vec![0.0; columns.len()];
     let mut recorder = PlanRow::new(model, grasp, planner);
     let mut series = TimeSeries::new(columns, steps / every + 2);
@@ -362,28 +377,36 @@ impl PlanRow {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scenario::Scenario;
 
     #[test]
     fn a_plan_too_large_to_keep_is_refused_before_it_allocates() {
-        // The case study at the longest duration a scenario allows: 1e6 steps of 60 columns
-        // and q̃ of 20 values.
-        assert!(check_plan_size(1_000_001, 1_000_002, 60, 20).is_ok());
-        // A 100-joint robot over as many steps would keep 4e8 values.
-        let err = check_plan_size(1_000_001, 1_000_002, 200, 100).unwrap_err();
+        // The case study at the longest duration a scenario allows (1e6 steps) keeps about
+        // 1e8 values, as the README says.
+        let s = Scenario::paper().unwrap_or_else(|e| panic!("{e}"));
+        let mut planner = s.planner_for(None).unwrap_or_else(|e| panic!("{e}"));
+        planner.duration = 1e6 * planner.period;
+        let columns = plan_columns(&s.model, &s.grasp, &planner).len();
+        let values = (1e6 + 2.0) * columns as f64 + (1e6 + 1.0) * 2.0 * s.grasp.n_tilde() as f64;
+        assert!((0.9e8..1.1e8).contains(&values), "{values:e}");
+        assert!(check_plan_fits(&s.model, &s.grasp, &planner, 1).is_ok());
+        // Twice as long would not fit.
+        planner.duration *= 2.0;
+        let err = check_plan_fits(&s.model, &s.grasp, &planner, 1).unwrap_err();
         let text = err.to_string();
         assert!(
-            matches!(
-                err,
-                PlannerError::PlanTooLarge {
-                    columns: 200,
-                    n_tilde: 100,
-                    ..
-                }
-            ) && text.contains("more than 2e8")
+            matches!(err, PlannerError::PlanTooLarge { .. })
+                && text.contains("more than 2e8")
                 && text.contains("shorten the duration"),
             "{text}"
         );
-        // A product beyond usize does not wrap into a small number.
-        assert!(check_plan_size(usize::MAX / 2, usize::MAX / 2, 1 << 20, 1 << 20).is_err());
+        // Recording less often does not shrink q̃_d and q̃̇_d, which every step keeps: 8e6
+        // steps of 2 × 20 values.
+        planner.duration *= 4.0;
+        assert!(check_plan_fits(&s.model, &s.grasp, &planner, 1000).is_err());
+        // Sizes whose usize product would wrap to 0, and a duration of no finite step count.
+        assert!(check_plan_size(1.0, (1u64 << 32) as f64, 1 << 32, 1).is_err());
+        planner.duration = f64::INFINITY;
+        assert!(check_plan_fits(&s.model, &s.grasp, &planner, 1).is_err());
     }
 }

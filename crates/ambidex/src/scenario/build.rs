@@ -660,7 +660,7 @@ fn build_shape(c: &Check, s: &ShapeSection) -> Result<Shape, ScenarioError> {
                 let f = BoxFace::from_name(face).ok_or_else(|| {
                     c.invalid(
                         format!("object.shape.face_origins.\"{face}\""),
-                        u0,
+                        number(*u0),
                         "a face name: \"+x\", \"-x\", \"+y\", \"-y\", \"+z\" or \"-z\"",
                     )
                 })?;
@@ -776,11 +776,11 @@ fn build_finger(
                 format!(
                     "a point of chart \"{}\": u in [{}, {}]{}, v in [{}, {}]",
                     s.chart,
-                    d.u_min,
-                    d.u_max,
+                    number(d.u_min),
+                    number(d.u_max),
                     if d.u_periodic { " (periodic)" } else { "" },
-                    d.v_min,
-                    d.v_max
+                    number(d.v_min),
+                    number(d.v_max)
                 ),
             ));
         }

@@ -25,6 +25,7 @@ use super::reference::{Interpolation, ReferenceGenerator};
 use super::{forward, step, SimData, SimError, SimEvent, SimState, SimulationSettings, World};
 use crate::control::{ControlError, Controller, Measurement, Reference, TipForce};
 use crate::hazards::{Hazard, HazardLog, HazardStop};
+use crate::input::number;
 use crate::kinematics::MotionSpace;
 use crate::planner::{desired_placement, log_step_hazards, Planner, PlannerError, StackEvent};
 use crate::record::TimeSeries;
@@ -166,7 +167,7 @@ pub enum ClosedLoopError {
         source: ControlError,
     },
     /// The periods do not nest.
-    #[error("the planner period {planner} s is not a whole multiple of the control period {control} s; hint: make planner.period a multiple of simulation.control_period")]
+    #[error("the planner period {} s is not a whole multiple of the control period {} s; hint: make planner.period a multiple of simulation.control_period", number(*.planner), number(*.control))]
     Periods {
         /// Planner period (s).
         planner: f64,
@@ -178,7 +179,7 @@ pub enum ClosedLoopError {
     #[error(transparent)]
     Stopped(#[from] HazardStop),
     /// An option of the run is out of range.
-    #[error("closed-loop option {field} = {value} is invalid: expected {expected}")]
+    #[error("closed-loop option {field} = {} is invalid: expected {expected}", number(*.value))]
     BadOption {
         /// The option.
         field: &'static str,

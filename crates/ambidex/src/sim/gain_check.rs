@@ -10,6 +10,7 @@ use crate::control::{
     evaluate_gain_conditions, Controller, GainConditionOptions, GainConditionReport,
 };
 use crate::dynamics::DynamicsError;
+use crate::input::number;
 use crate::planner::{plan, PlannerError};
 use crate::scenario::{Scenario, ScenarioError};
 use crate::sim::closed_loop::{run_with, ClosedLoopOptions, LoopParts};
@@ -68,7 +69,7 @@ pub enum GainCheckError {
     #[error(transparent)]
     Dynamics(#[from] DynamicsError),
     /// An option out of range.
-    #[error("{field} = {value} is invalid: expected {expected}")]
+    #[error("{field} = {} is invalid: expected {expected}", number(*.value))]
     Option {
         /// The option.
         field: &'static str,

@@ -2,11 +2,13 @@
 
 use thiserror::Error;
 
+use crate::input::number;
+
 /// A surface could not be built: a size or option was outside its valid range.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum SurfaceError {
     /// A scalar parameter was out of range (zero, negative, NaN or infinite size, ...).
-    #[error("invalid surface parameter `{parameter}` = {value}: expected {expected}")]
+    #[error("invalid surface parameter `{parameter}` = {}: expected {expected}", number(*.value))]
     InvalidParameter {
         /// Name of the parameter, e.g. `"radius"` or `"half_extents.x"`.
         parameter: &'static str,
