@@ -3,7 +3,10 @@
 //! (4001 steps, recorded). Target: 5 µs per step; measured 4.47-4.63 µs (median of each run,
 //! 2026-12-13, interleaved with ae86301's 4.97-5.31 µs: ratio 0.90). And one step of the 3D
 //! scenario `scenarios/ball.toml` (24 main-task rows, 23 joints, 16 contact variables): 11.1 µs
-//! (2026-12-14, with clik_step at 4.49 µs in the same run). Run:
+//! (2026-12-14, with clik_step at 4.49 µs in the same run). And of `scenarios/dual_hand.toml`
+//! (49 joints, two hands, 24 main-task rows, 16 contact variables, two tasks, three
+//! constraints): 26.1 µs (2026-12-22, with clik_step at 5.94 µs in the same run, on a machine
+//! about 1.2 times slower than the one of the figures above). Run:
 //! `cargo bench -p ambidex --bench planner -- --warm-up-time 1 --measurement-time 3`.
 
 // `criterion_group!` defines an undocumented public function.
@@ -41,6 +44,17 @@ fn warmed(s: &Scenario) -> (Planner, PlannerWorkspace, PlannerState) {
     (planner, ws, warm)
 }
 
+/// A scenario of `scenarios/`.
+fn scenario_file(name: &str) -> Scenario {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios")
+        .join(name);
+    match Scenario::from_path(&path) {
+        Ok(s) => s,
+        Err(e) => panic!("{e}"),
+    }
+}
+
 fn bench_planner(c: &mut Criterion) {
     let s = match Scenario::paper() {
         Ok(s) => s,
@@ -48,13 +62,10 @@ fn bench_planner(c: &mut Criterion) {
     };
     let (model, grasp) = (&s.model, &s.grasp);
     let (planner, mut ws, warm) = warmed(&s);
-    let ball_path =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/ball.toml");
-    let ball = match Scenario::from_path(&ball_path) {
-        Ok(s) => s,
-        Err(e) => panic!("{e}"),
-    };
+    let ball = scenario_file("ball.toml");
     let (ball_planner, mut ball_ws, ball_warm) = warmed(&ball);
+    let dual = scenario_file("dual_hand.toml");
+    let (dual_planner, mut dual_ws, dual_warm) = warmed(&dual);
 
     let mut group = c.benchmark_group("planner");
     group.bench_function("clik_step", |b| {
@@ -72,6 +83,16 @@ fn bench_planner(c: &mut Criterion) {
             || ball_warm.clone(),
             |mut st| {
                 let r = ball_planner.step(&ball.model, &ball.grasp, &mut ball_ws, &mut st);
+                (black_box(r), st)
+            },
+            BatchSize::SmallInput,
+        )
+    });
+    group.bench_function("clik_step_dual_hand", |b| {
+        b.iter_batched(
+            || dual_warm.clone(),
+            |mut st| {
+                let r = dual_planner.step(&dual.model, &dual.grasp, &mut dual_ws, &mut st);
                 (black_box(r), st)
             },
             BatchSize::SmallInput,

@@ -127,7 +127,8 @@ impl Scenario {
     /// the arm carries it: the joint carrying the palm frame is the wrist, the first joint of
     /// every branch on that palm, and the pose is taken in the body of the wrist's parent (see
     /// [`crate::control::parallel_force_position`]); the remaining joints (the arms) follow the
-    /// joint PD with the arm gains. The orientation length of the pose coordinates is
+    /// joint PD with the arm gains, but for those of a hand's idle fingers (carried by a
+    /// contact's wrist, in no contact's chain), which keep the posture PD alone. The orientation length of the pose coordinates is
     /// [`ORIENTATION_LENGTH`] and the force measurement is filtered with [`FORCE_FILTER_TIME`] (the
     /// file has no fields for them).
     pub fn controller(&self) -> Result<Controller, ScenarioError> {
@@ -165,6 +166,7 @@ impl Scenario {
         let period = self.simulation_settings()?.control_period;
 
         let mut finger_joints: Vec<JointId> = Vec::new();
+        let mut wrists: Vec<JointId> = Vec::new();
         let mut fingers = Vec::with_capacity(self.grasp.fingers.len());
         for (i, f) in self.grasp.fingers.iter().enumerate() {
             let tip = self.model.frame_support(f.tip_frame);
@@ -191,6 +193,7 @@ impl Scenario {
                 ));
             }
             finger_joints.extend(&joints);
+            wrists.extend(palm.last());
             fingers.push(ParallelForcePosition {
                 finger: f.name.clone(),
                 tip_frame: f.tip_frame,
@@ -205,9 +208,14 @@ impl Scenario {
                 rows,
             });
         }
+        // The arms: every joint no finger's law drives, but for the joints of a hand's idle
+        // fingers (beyond a contact's wrist, in no contact's chain). Those are finger joints
+        // too: they keep the posture PD toward the plan with g(q), as the contact fingers'
+        // joints do, since the arm's gains would overpower a phalanx held over a control period.
         let others = (0..self.model.nq())
             .map(JointId)
             .filter(|j| !finger_joints.contains(j))
+            .filter(|j| !wrists.iter().any(|w| self.model.supports(*w, *j)))
             .collect();
         Ok(Controller {
             fingers,

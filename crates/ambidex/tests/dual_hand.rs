@@ -1,0 +1,161 @@
+//! Beyond the paper: the case study's regrasp on a dual-arm humanoid in 3D
+//! (`scenarios/dual_hand.toml`: 49 joints, two four-fingered hands, 24 main-task rows), and the
+//! closed loop of a two-handed hold (`scenarios/dual_hand_hold.toml`), whose idle fingers (in
+//! no contact) keep the posture PD rather than the arms' gains.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use ambidex::model::JointId;
+use ambidex::planner::{plan, PlanRecord};
+use ambidex::scenario::Scenario;
+use ambidex::sim::closed_loop::{self, ClosedLoopOptions, ClosedLoopRecord};
+
+fn path(file: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios")
+        .join(file)
+}
+
+fn planned() -> &'static (Scenario, PlanRecord) {
+    static RUN: OnceLock<(Scenario, PlanRecord)> = OnceLock::new();
+    RUN.get_or_init(|| {
+        let s = Scenario::from_path(&path("dual_hand.toml")).unwrap();
+        let p = s.planner().unwrap();
+        let r = plan(&s.model, &s.grasp, &p, &s.initial_state, 1).unwrap();
+        (s, r)
+    })
+}
+
+fn column(r: &PlanRecord, name: &str) -> Vec<f64> {
+    r.series
+        .column(name)
+        .unwrap_or_else(|| panic!("no column {name}"))
+}
+
+#[test]
+fn the_right_pinch_slides_to_the_symmetric_force_closure_placement() {
+    let (s, r) = planned();
+    assert_eq!((s.model.nq(), s.grasp.task_rows()), (49, 24));
+    // Every extended finger agrees on the box's pose throughout (1e-4, the case study's bound)
+    // and at the end to round-off; no step singular, no hazard, no stack change.
+    for i in 1..=4 {
+        for name in [format!("obj_err_pos_{i}"), format!("obj_err_ori_{i}")] {
+            let v = column(r, &name);
+            let peak = v.iter().copied().fold(0.0, f64::max);
+            assert!(
+                peak < 1e-4 && *v.last().unwrap() < 1e-9,
+                "{name}: {peak}, {v:?}"
+            );
+        }
+    }
+    assert_eq!(r.hazards.singular_steps, 0);
+    assert!(r.hazards.hazards.is_empty(), "{:?}", r.hazards.hazards);
+    assert!(r.events.is_empty(), "{:?}", r.events);
+    // ε_m (68) converges: the right index and thumb end on one line through the box.
+    let eps_m = column(r, "eps_m");
+    assert!(eps_m[0] > 1e-4, "{}", eps_m[0]);
+    assert!(*eps_m.last().unwrap() < 1e-3 * eps_m[0], "{eps_m:?}");
+    // (71): both end at u = ∓90 mm, the place symmetric to the left pinch about the centre;
+    // they started 40 and 30 mm from it.
+    for (name, target, start) in [
+        ("eta_R_index.u", -0.09, -0.05),
+        ("eta_R_thumb.u", 0.09, 0.06),
+    ] {
+        let u = column(r, name);
+        assert!((u[0] - start).abs() < 1e-9, "{name} starts at {}", u[0]);
+        assert!(
+            (u.last().unwrap() - target).abs() < 5e-4,
+            "{name} ends at {:?}",
+            u.last()
+        );
+    }
+    // And on one line across the box: the same height on both faces (v is +z on either face),
+    // within ε_m's last 0.2 mm of moment arm.
+    let (vi, vt) = (column(r, "eta_R_index.v"), column(r, "eta_R_thumb.v"));
+    assert!(
+        (vi[0] - vt[0]).abs() > 0.01,
+        "the pinch starts off the line"
+    );
+    let gap = (vi.last().unwrap() - vt.last().unwrap()).abs();
+    assert!(gap < 5e-4, "{gap}");
+}
+
+#[test]
+fn the_joints_stay_in_range_and_the_finger_links_off_the_box() {
+    let (s, r) = planned();
+    for (k, j) in s.model.joints.iter().enumerate() {
+        let q = column(r, &format!("q_{}", k + 1));
+        assert!(
+            q.iter()
+                .all(|x| (j.limits.lower..=j.limits.upper).contains(x)),
+            "{} leaves [{}, {}]",
+            j.name,
+            j.limits.lower,
+            j.limits.upper
+        );
+    }
+    // The object-clearance constraint keeps the links 4 mm off the box (without it, 1.1 mm).
+    let clearance = column(r, "min_link_clearance");
+    let least = clearance.iter().copied().fold(f64::INFINITY, f64::min);
+    assert!(least > 0.0039, "{least}");
+}
+
+fn hold() -> &'static (Scenario, ClosedLoopRecord) {
+    static RUN: OnceLock<(Scenario, ClosedLoopRecord)> = OnceLock::new();
+    RUN.get_or_init(|| {
+        let s = Scenario::from_path(&path("dual_hand_hold.toml")).unwrap();
+        let r = closed_loop::run(&s, &ClosedLoopOptions::default()).unwrap();
+        (s, r)
+    })
+}
+
+#[test]
+fn the_idle_fingers_keep_the_posture_pd_not_the_arm_gains() {
+    let (s, _) = hold();
+    let c = s.controller().unwrap();
+    let names = |ids: &[JointId]| -> Vec<&str> {
+        ids.iter()
+            .map(|j| s.model.joints[j.0].name.as_str())
+            .collect()
+    };
+    let arm = names(&c.joint_pd.joints);
+    // The torso and the two arms (the wrists, joint 7, carry the palms: they are finger joints).
+    assert_eq!(arm.len(), 3 + 2 * 6, "{arm:?}");
+    assert!(arm
+        .iter()
+        .all(|n| n.starts_with("torso") || n.contains("_joint")));
+    assert!(!arm.contains(&"L_joint7") && !arm.contains(&"R_mf_j0"));
+    // With the arm gains on a middle finger's phalanx (k_d T / I far above 2) the loop diverged
+    // at 1.3 ms; the hold of 1 s below is the test that it no longer does.
+}
+
+#[test]
+fn both_hands_hold_the_box_in_the_closed_loop() {
+    let (s, r) = hold();
+    assert!(r.contact_breaks.is_empty(), "{:?}", r.contact_breaks);
+    let series = &r.series;
+    let last = |name: &str| series.last(name).unwrap();
+    // The box stays within 1 mm and 20 mrad of its planned pose (the plan holds it still).
+    let pos = series.column("obj_sim_err_pos").unwrap();
+    let ori = series.column("obj_sim_err_ori").unwrap();
+    let peak = |v: &[f64]| v.iter().copied().fold(0.0, f64::max);
+    assert!(
+        peak(&pos) < 3e-3 && last("obj_sim_err_pos") < 1e-3,
+        "{pos:?}"
+    );
+    assert!(
+        peak(&ori) < 0.05 && last("obj_sim_err_ori") < 0.02,
+        "{ori:?}"
+    );
+    // Every pad presses its f_d within 2 % at the end.
+    for (i, f_d) in s.desired_forces.iter().enumerate() {
+        let f = last(&format!("f_n_{}", i + 1));
+        assert!(
+            (f - f_d.abs()).abs() < 0.02 * f_d.abs(),
+            "finger {i}: {f} N"
+        );
+    }
+}
