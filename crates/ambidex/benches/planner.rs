@@ -55,49 +55,40 @@ fn scenario_file(name: &str) -> Scenario {
     }
 }
 
+/// One planner step of `s` from its warmed-up state, as `name`.
+fn bench_step(
+    group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    name: &str,
+    s: &Scenario,
+) {
+    let (planner, mut ws, warm) = warmed(s);
+    group.bench_function(name, |b| {
+        b.iter_batched(
+            || warm.clone(),
+            |mut st| {
+                let r = planner.step(&s.model, &s.grasp, &mut ws, &mut st);
+                (black_box(r), st)
+            },
+            BatchSize::SmallInput,
+        )
+    });
+}
+
 fn bench_planner(c: &mut Criterion) {
     let s = match Scenario::paper() {
         Ok(s) => s,
         Err(e) => panic!("{e}"),
     };
     let (model, grasp) = (&s.model, &s.grasp);
-    let (planner, mut ws, warm) = warmed(&s);
-    let ball = scenario_file("ball.toml");
-    let (ball_planner, mut ball_ws, ball_warm) = warmed(&ball);
-    let dual = scenario_file("dual_hand.toml");
-    let (dual_planner, mut dual_ws, dual_warm) = warmed(&dual);
-
+    let (planner, _, warm) = warmed(&s);
     let mut group = c.benchmark_group("planner");
-    group.bench_function("clik_step", |b| {
-        b.iter_batched(
-            || warm.clone(),
-            |mut st| {
-                let r = planner.step(model, grasp, &mut ws, &mut st);
-                (black_box(r), st)
-            },
-            BatchSize::SmallInput,
-        )
-    });
-    group.bench_function("clik_step_ball_3d", |b| {
-        b.iter_batched(
-            || ball_warm.clone(),
-            |mut st| {
-                let r = ball_planner.step(&ball.model, &ball.grasp, &mut ball_ws, &mut st);
-                (black_box(r), st)
-            },
-            BatchSize::SmallInput,
-        )
-    });
-    group.bench_function("clik_step_dual_hand", |b| {
-        b.iter_batched(
-            || dual_warm.clone(),
-            |mut st| {
-                let r = dual_planner.step(&dual.model, &dual.grasp, &mut dual_ws, &mut st);
-                (black_box(r), st)
-            },
-            BatchSize::SmallInput,
-        )
-    });
+    bench_step(&mut group, "clik_step", &s);
+    bench_step(&mut group, "clik_step_ball_3d", &scenario_file("ball.toml"));
+    bench_step(
+        &mut group,
+        "clik_step_dual_hand",
+        &scenario_file("dual_hand.toml"),
+    );
     let mut gk = GraspKinematics::new(model, grasp);
     group.bench_function("grasp_kinematics_update", |b| {
         b.iter(|| gk.update(model, grasp, black_box(&warm.grasp)))
