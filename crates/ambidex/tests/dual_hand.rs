@@ -1,13 +1,17 @@
 //! Beyond the paper: the case study's regrasp on a dual-arm humanoid in 3D
-//! (`scenarios/dual_hand.toml`: 49 joints, two four-fingered hands, 24 main-task rows), and the
+//! (`scenarios/dual_hand.toml`: 49 joints, two four-fingered hands, 24 main-task rows), the
 //! closed loop of a two-handed hold (`scenarios/dual_hand_hold.toml`), whose idle fingers (in
-//! no contact) keep the posture PD rather than the arms' gains.
+//! no contact) keep the posture PD rather than the arms' gains, and a hand-to-hand passing
+//! closed loop in 3D (`scenarios/dual_hand_passing.toml`).
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
+mod common;
+
+use ambidex::claims::{passing_claims, PassingSettings};
 use ambidex::model::JointId;
 use ambidex::planner::{plan, PlanRecord};
 use ambidex::scenario::Scenario;
@@ -103,13 +107,21 @@ fn the_joints_stay_in_range_and_the_finger_links_off_the_box() {
     assert!(least > 0.0039, "{least}");
 }
 
-fn hold() -> &'static (Scenario, ClosedLoopRecord) {
-    static RUN: OnceLock<(Scenario, ClosedLoopRecord)> = OnceLock::new();
-    RUN.get_or_init(|| {
-        let s = Scenario::from_path(&path("dual_hand_hold.toml")).unwrap();
+/// A scenario of `scenarios/` and its closed-loop run, run once per test binary.
+fn closed_loop_of(
+    cell: &'static OnceLock<(Scenario, ClosedLoopRecord)>,
+    file: &str,
+) -> &'static (Scenario, ClosedLoopRecord) {
+    cell.get_or_init(|| {
+        let s = Scenario::from_path(&path(file)).unwrap();
         let r = closed_loop::run(&s, &ClosedLoopOptions::default()).unwrap();
         (s, r)
     })
+}
+
+fn hold() -> &'static (Scenario, ClosedLoopRecord) {
+    static RUN: OnceLock<(Scenario, ClosedLoopRecord)> = OnceLock::new();
+    closed_loop_of(&RUN, "dual_hand_hold.toml")
 }
 
 #[test]
@@ -156,6 +168,88 @@ fn both_hands_hold_the_box_in_the_closed_loop() {
         assert!(
             (f - f_d.abs()).abs() < 0.02 * f_d.abs(),
             "finger {i}: {f} N"
+        );
+    }
+}
+
+fn passing() -> &'static (Scenario, ClosedLoopRecord) {
+    static RUN: OnceLock<(Scenario, ClosedLoopRecord)> = OnceLock::new();
+    closed_loop_of(&RUN, "dual_hand_passing.toml")
+}
+
+#[test]
+fn the_right_hand_takes_the_box_and_the_left_lets_go() {
+    let (s, r) = passing();
+    assert!(r.contact_breaks.is_empty(), "{:?}", r.contact_breaks);
+    // Both left fingers let go while they unload (1-1.5 s) or just after, as releases, and
+    // do not touch again; the right pinch ends at its 2 N.
+    let released: Vec<(&str, f64)> = r
+        .releases
+        .iter()
+        .map(|b| (b.finger.as_str(), b.t))
+        .collect();
+    assert_eq!(released.len(), 2, "{released:?}");
+    for (finger, t) in &released {
+        assert!(
+            finger.starts_with("L_") && (1.0..1.6).contains(t),
+            "{released:?}"
+        );
+    }
+    let settings = PassingSettings::of(s).unwrap();
+    let claims = passing_claims(r, &settings);
+    let lets_go = claims
+        .iter()
+        .find(|c| c.statement.contains("lets go"))
+        .unwrap();
+    assert!(lets_go.pass, "{lets_go:?}");
+    for i in [3, 4] {
+        let f = r.series.last(&format!("f_n_{i}")).unwrap();
+        assert!((f - 2.0).abs() < 0.02, "f_n_{i} = {f}");
+    }
+    // The box stays within 2 mm and 6 mrad of its planned pose throughout: the right pinch is
+    // an undamped pendulum about the line through its tips, and the carry's acceleration
+    // tilts it by a/g.
+    let peak = |name: &str| {
+        r.series
+            .column(name)
+            .unwrap()
+            .into_iter()
+            .fold(0.0, f64::max)
+    };
+    assert!(
+        peak("obj_sim_err_pos") < 2e-3,
+        "{}",
+        peak("obj_sim_err_pos")
+    );
+    assert!(
+        peak("obj_sim_err_ori") < 6e-3,
+        "{}",
+        peak("obj_sim_err_ori")
+    );
+    // It ends 40 mm away from the left hand and 30 mm lower, within 1.5 mm of the goal.
+    let end = [
+        r.series.last("obj_sim_x").unwrap(),
+        r.series.last("obj_sim_y").unwrap(),
+        r.series.last("obj_sim_z").unwrap(),
+    ];
+    let goal = [0.5, -0.04, 0.82];
+    let miss = end
+        .iter()
+        .zip(goal)
+        .map(|(a, b)| (a - b).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    assert!(miss < 1.5e-3, "{end:?}");
+    // The detached left fingertips stay where they let go while the box moves on: planned
+    // exactly (the torso under them turns with the carry; their arm makes up for it), and
+    // simulated within 3 mm (a free fingertip on the position law and the posture PD, 10 mm
+    // off the faces it left).
+    for finger in [0, 1] {
+        let planned = common::tip_travel(s, &r.series, "q_", finger, 2.1);
+        let simulated = common::tip_travel(s, &r.series, "q_sim_", finger, 2.1);
+        assert!(
+            planned < 1e-6 && simulated < 3e-3,
+            "finger {finger}: {planned}, {simulated} m"
         );
     }
 }

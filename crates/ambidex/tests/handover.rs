@@ -11,12 +11,10 @@ use std::path::Path;
 use std::sync::OnceLock;
 
 use ambidex::claims::{run_claims, ClaimSettings};
-use ambidex::kinematics::{forward_kinematics, KinematicsData};
 use ambidex::planner::{plan, PlanRecord};
 use ambidex::scenario::{FieldOverride, Scenario};
 use ambidex::sim::closed_loop::{self, ClosedLoopOptions, ClosedLoopRecord};
 use ambidex::sim::robustness::{run_fault, Fault};
-use nalgebra::DVector;
 
 fn path() -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/handover.toml")
@@ -283,7 +281,7 @@ fn after_the_passing_gripper_two_carries_the_box_away_and_gripper_one_stays() {
         assert!(span < 1e-5, "joint {j} moved {span} rad after detaching");
     }
     for finger in [0, 1] {
-        let travel = tip_travel(&s, &r.series, finger, 5.6);
+        let travel = common::tip_travel(&s, &r.series, "q_", finger, 5.6);
         assert!(travel < 1e-6, "finger {} moved {travel} m", finger + 1);
     }
     // The simulated box ends 10 mm up (measured 9.63 mm: gripper 2's compliance under its
@@ -305,34 +303,13 @@ fn after_the_passing_gripper_two_carries_the_box_away_and_gripper_one_stays() {
         fed.final_object_error
     );
     for finger in [0, 1] {
-        let travel = tip_travel(&s, &fed.series, finger, 5.6);
+        let travel = common::tip_travel(&s, &fed.series, "q_", finger, 5.6);
         assert!(
             travel < 1e-6,
             "finger {} moved {travel} m (feedback)",
             finger + 1
         );
     }
-}
-
-/// How far (m) finger `finger`'s planned tip frame (forward kinematics of the recorded q_d)
-/// gets from where it is at time `from`.
-fn tip_travel(s: &Scenario, series: &ambidex::record::TimeSeries, finger: usize, from: f64) -> f64 {
-    let t = column(series, "t");
-    let q: Vec<Vec<f64>> = (1..=s.model.nq())
-        .map(|j| column(series, &format!("q_{j}")))
-        .collect();
-    let frame = s.grasp.fingers[finger].tip_frame;
-    let mut kin = KinematicsData::new(&s.model);
-    let mut start = None;
-    let mut worst = 0.0_f64;
-    for (k, _) in t.iter().enumerate().filter(|(_, t)| **t >= from) {
-        let qk = DVector::from_fn(s.model.nq(), |j, _| q[j][k]);
-        forward_kinematics(&s.model, &mut kin, &qk).unwrap();
-        let p = kin.frame_placements[frame.0].translation.vector;
-        let p0 = *start.get_or_insert(p);
-        worst = worst.max((p - p0).norm());
-    }
-    worst
 }
 
 #[test]

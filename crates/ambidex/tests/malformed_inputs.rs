@@ -1367,6 +1367,23 @@ fn repeated_names_in_a_list_or_one_tip_for_two_fingers() {
         ),
         &["planner.tasks[1].fingers = [] is invalid", "at least one sliding finger"],
     );
+    // (71) on v needs v free (the case study's tips slide along u only), and a coordinate is
+    // u or v, not an angle.
+    let fingers = "fingers = [\"finger3\", \"finger4\"]";
+    scenario_message(
+        &paper_with(fingers, &format!("coordinate = \"v\"\n{fingers}")),
+        &[
+            "planner.tasks[1].fingers[0] = \"finger3\" is invalid",
+            "contact variable \"v\" is free",
+        ],
+    );
+    scenario_message(
+        &paper_with(fingers, &format!("coordinate = \"theta1\"\n{fingers}")),
+        &[
+            "planner.tasks[1].coordinate = \"theta1\" is invalid",
+            "\"u\" or \"v\"",
+        ],
+    );
 }
 
 #[test]

@@ -248,6 +248,43 @@ fn symmetric_placement_jacobian_matches_differences_and_formula_71() {
 }
 
 #[test]
+fn symmetric_placement_on_v_places_the_second_chart_coordinate() {
+    // Beyond the paper: (71) on ξ_i = v, for fingers sliding on a 2D chart (the right pinch of
+    // scenarios/dual_hand.toml, u and v free).
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/dual_hand.toml");
+    let s = Scenario::from_path(&path).unwrap();
+    let st = &s.initial_state;
+    let task = SymmetricPlacement::new(vec![2, 3], vec![0.02, -0.03], vec![0.0, 0.0], 1.0)
+        .on(ContactVariable::V);
+    let (sigma, jac) = task_eval(&s.model, &s.grasp, &task, st);
+    for (row, (i, target)) in [(2usize, 0.02), (3, -0.03)].into_iter().enumerate() {
+        let d = target - st.eta[i][1];
+        assert!((sigma[row] - d.abs()).abs() < 1e-15, "{sigma:?}");
+        let f = &s.grasp.fingers[i];
+        let v_column = s.grasp.eta_offset(i) + f.mask.free_indices().position(|k| k == 1).unwrap();
+        assert_eq!(jac[(row, v_column)], -d.signum());
+    }
+    let fd = fd_jacobian(&s.grasp, st, 2, |x| {
+        task_eval(&s.model, &s.grasp, &task, x).0
+    });
+    assert_eq!(assert_jacobian("symmetric placement on v", &jac, &fd, 2), 2);
+    // Its recorded columns are its own, beside a task on u of the same fingers.
+    assert_eq!(task.channels(), ["sigma_s3_v", "sigma_s4_v"]);
+    let gk = kinematics(&s.model, &s.grasp, st);
+    let ctx = TaskContext {
+        model: &s.model,
+        grasp: &s.grasp,
+        state: st,
+        kinematics: &gk,
+        object_targets: &[],
+    };
+    let mut recorded = [0.0; 2];
+    task.record(&ctx, &mut recorded);
+    assert_eq!(recorded.to_vec(), sigma);
+}
+
+#[test]
 fn activation_thresholds_switch_rows_off_inside_the_band() {
     // (71), (74): σ = 0 and no Jacobian while |σ_d − σ| ≤ threshold, |·| above it.
     let s = scenario();

@@ -29,6 +29,16 @@ impl ContactVariable {
         ContactVariable::Theta3,
     ];
 
+    /// u, the first chart coordinate (a serde default).
+    pub fn first() -> Self {
+        ContactVariable::U
+    }
+
+    /// Whether this is u (for serde's `skip_serializing_if`).
+    pub fn is_first(&self) -> bool {
+        *self == ContactVariable::U
+    }
+
     /// Index in η_i.
     pub fn index(self) -> usize {
         self as usize

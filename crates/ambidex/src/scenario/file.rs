@@ -6,6 +6,8 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
+use crate::contact::ContactVariable;
+
 /// A whole scenario file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -404,7 +406,14 @@ pub enum TaskSection {
     SymmetricPlacement {
         /// The sliding fingers.
         fingers: Vec<String>,
-        /// ξ_d per finger (first chart coordinate, m).
+        /// The chart coordinate ξ_i the task places: "u" (the default, the case study's) or
+        /// "v" (beyond the paper: a second task on a 2D chart places the other coordinate).
+        #[serde(
+            default = "ContactVariable::first",
+            skip_serializing_if = "ContactVariable::is_first"
+        )]
+        coordinate: ContactVariable,
+        /// ξ_d per finger (that chart coordinate, m).
         desired: Vec<f64>,
         /// Activation thresholds ξ̄ (m).
         thresholds: Vec<f64>,

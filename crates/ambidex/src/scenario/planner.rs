@@ -5,6 +5,7 @@ use nalgebra::DVector;
 use super::build::Check;
 use super::file::{ConstraintSection, TaskSection, TrajectorySection};
 use super::{Scenario, ScenarioError};
+use crate::contact::ContactVariable;
 use crate::input::number;
 use crate::kinematics::MotionSpace;
 use crate::planner::constraints::{
@@ -359,11 +360,19 @@ impl Scenario {
             }
             TaskSection::SymmetricPlacement {
                 fingers,
+                coordinate,
                 desired,
                 thresholds,
                 gain,
             } => {
                 c.positive(format!("{field}.gain"), *gain)?;
+                if !matches!(coordinate, ContactVariable::U | ContactVariable::V) {
+                    return Err(c.invalid(
+                        format!("{field}.coordinate"),
+                        format!("\"{}\"", coordinate.name()),
+                        "a chart coordinate: \"u\" or \"v\"",
+                    ));
+                }
                 lengths("desired", desired.len(), fingers.len())?;
                 lengths("thresholds", thresholds.len(), fingers.len())?;
                 c.finite_all(&format!("{field}.desired"), desired)?;
@@ -382,24 +391,22 @@ impl Scenario {
                 for (r, name) in fingers.iter().enumerate() {
                     let f = format!("{field}.fingers[{r}]");
                     let i = self.finger_index(c, &f, name)?;
-                    if !self.grasp.fingers[i]
-                        .mask
-                        .is_free(crate::contact::ContactVariable::U)
-                    {
+                    if !self.grasp.fingers[i].mask.is_free(*coordinate) {
                         return Err(c.invalid(
                             f,
                             format!("\"{name}\""),
-                            "a finger whose contact variable \"u\" is free (a sliding finger)",
+                            format!(
+                                "a finger whose contact variable \"{}\" is free (a sliding finger)",
+                                coordinate.name()
+                            ),
                         ));
                     }
                     idx.push(i);
                 }
-                Box::new(SymmetricPlacement::new(
-                    idx,
-                    desired.clone(),
-                    thresholds.clone(),
-                    *gain,
-                ))
+                Box::new(
+                    SymmetricPlacement::new(idx, desired.clone(), thresholds.clone(), *gain)
+                        .on(*coordinate),
+                )
             }
             TaskSection::Manipulability {
                 index,

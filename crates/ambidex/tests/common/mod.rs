@@ -67,3 +67,37 @@ pub fn planner_setup_error(path: &Path, sets: &[FieldOverride]) -> String {
         Err(e) => e.to_string(),
     }
 }
+
+/// How far (m) finger `finger`'s tip frame gets from where it is at time `from`, by forward
+/// kinematics of the joint columns `<prefix>1`, `<prefix>2`, ... of `series` (`"q_"` the
+/// planned q_d, `"q_sim_"` the simulated q).
+pub fn tip_travel(
+    s: &Scenario,
+    series: &ambidex::record::TimeSeries,
+    prefix: &str,
+    finger: usize,
+    from: f64,
+) -> f64 {
+    let column = |name: &str| {
+        series
+            .column(name)
+            .unwrap_or_else(|| panic!("no column {name}"))
+    };
+    let t = column("t");
+    let q: Vec<Vec<f64>> = (1..=s.model.nq())
+        .map(|j| column(&format!("{prefix}{j}")))
+        .collect();
+    let frame = s.grasp.fingers[finger].tip_frame;
+    let mut kin = ambidex::kinematics::KinematicsData::new(&s.model);
+    let mut start = None;
+    let mut worst = 0.0_f64;
+    for (k, _) in t.iter().enumerate().filter(|(_, t)| **t >= from) {
+        let qk = nalgebra::DVector::from_fn(s.model.nq(), |j, _| q[j][k]);
+        ambidex::kinematics::forward_kinematics(&s.model, &mut kin, &qk)
+            .unwrap_or_else(|e| panic!("{e}"));
+        let p = kin.frame_placements[frame.0].translation.vector;
+        let p0 = *start.get_or_insert(p);
+        worst = worst.max((p - p0).norm());
+    }
+    worst
+}

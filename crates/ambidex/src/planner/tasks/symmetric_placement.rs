@@ -1,14 +1,17 @@
 use nalgebra::DMatrix;
 
 use super::{thresholded_distance, SecondaryTask, TaskContext};
+use crate::contact::ContactVariable;
 
 /// Grasp quality by symmetric placement (71): for each sliding finger i,
 /// σ_{s_i} = |ξ_{d_i} − ξ_i| above the threshold ξ̄_i (else 0), desired 0; ξ_i is the finger's
-/// first chart coordinate u.
+/// first chart coordinate u (the paper's), or v ([`Self::on`]).
 #[derive(Debug, Clone)]
 pub struct SymmetricPlacement {
     /// The fingers (grasp indices).
     pub fingers: Vec<usize>,
+    /// The chart coordinate placed: u or v.
+    pub coordinate: ContactVariable,
     /// ξ_{d_i} (m).
     pub targets: Vec<f64>,
     /// ξ̄_i (m).
@@ -23,11 +26,20 @@ impl SymmetricPlacement {
         let n = fingers.len();
         Self {
             fingers,
+            coordinate: ContactVariable::U,
             targets,
             thresholds,
             desired: vec![0.0; n],
             gain: vec![gain; n],
         }
+    }
+}
+
+impl SymmetricPlacement {
+    /// The same task on chart coordinate `coordinate` (u or v; the fingers must have it free).
+    pub fn on(mut self, coordinate: ContactVariable) -> Self {
+        self.coordinate = coordinate;
+        self
     }
 }
 
@@ -42,12 +54,13 @@ impl SecondaryTask for SymmetricPlacement {
 
     fn evaluate(&self, ctx: &TaskContext, sigma: &mut [f64], jacobian: &mut DMatrix<f64>) {
         for (row, &i) in self.fingers.iter().enumerate() {
-            let d = self.targets[row] - ctx.state.eta[i][0];
+            let k = self.coordinate.index();
+            let d = self.targets[row] - ctx.state.eta[i][k];
             let (value, slope) = thresholded_distance(d, self.thresholds[row]);
             sigma[row] = value;
-            // ξ_i = u is a column of q̃ only if it is free (checked when the task is built).
+            // ξ_i is a column of q̃ only if it is free (checked when the task is built).
             let finger = &ctx.grasp.fingers[i];
-            if let Some(pos) = finger.mask.free_indices().position(|k| k == 0) {
+            if let Some(pos) = finger.mask.free_indices().position(|free| free == k) {
                 jacobian[(row, ctx.grasp.eta_offset(i) + pos)] = slope;
             }
         }
@@ -61,16 +74,22 @@ impl SecondaryTask for SymmetricPlacement {
         &self.gain
     }
 
+    /// `sigma_s<i>` per finger i (the paper's, on u); `sigma_s<i>_v` on v.
     fn channels(&self) -> Vec<String> {
+        let suffix = match self.coordinate {
+            ContactVariable::U => "",
+            _ => "_v",
+        };
         self.fingers
             .iter()
-            .map(|i| format!("sigma_s{}", i + 1))
+            .map(|i| format!("sigma_s{}{suffix}", i + 1))
             .collect()
     }
 
     fn record(&self, ctx: &TaskContext, out: &mut [f64]) {
+        let k = self.coordinate.index();
         for (row, &i) in self.fingers.iter().enumerate() {
-            out[row] = (self.targets[row] - ctx.state.eta[i][0]).abs();
+            out[row] = (self.targets[row] - ctx.state.eta[i][k]).abs();
         }
     }
 }
