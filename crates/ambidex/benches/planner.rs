@@ -4,7 +4,7 @@
 //! 2026-12-13, interleaved with ae86301's 4.97-5.31 µs: ratio 0.90). And one step of the 3D
 //! scenario `scenarios/ball.toml` (24 main-task rows, 23 joints, 16 contact variables): 11.1 µs
 //! (2026-12-14, with clik_step at 4.49 µs in the same run). And of `scenarios/dual_hand.toml`
-//! (49 joints, two hands, 24 main-task rows, 16 contact variables, two tasks, three
+//! (49 joints, two hands, 24 main-task rows, 15 contact variables, two tasks, three
 //! constraints): 26.1 µs (2026-12-22, with clik_step at 5.94 µs in the same run, on a machine
 //! about 1.2 times slower than the one of the figures above). Run:
 //! `cargo bench -p ambidex --bench planner -- --warm-up-time 1 --measurement-time 3`.

@@ -14,7 +14,7 @@ mod common;
 use ambidex::claims::{passing_claims, PassingSettings};
 use ambidex::model::JointId;
 use ambidex::planner::{plan, PlanRecord};
-use ambidex::scenario::Scenario;
+use ambidex::scenario::{FieldOverride, Scenario};
 use ambidex::sim::closed_loop::{self, ClosedLoopOptions, ClosedLoopRecord};
 
 fn path(file: &str) -> PathBuf {
@@ -141,7 +141,71 @@ fn the_idle_fingers_keep_the_posture_pd_not_the_arm_gains() {
         .all(|n| n.starts_with("torso") || n.contains("_joint")));
     assert!(!arm.contains(&"L_joint7") && !arm.contains(&"R_mf_j0"));
     // With the arm gains on a middle finger's phalanx (k_d T / I far above 2) the loop diverged
-    // at 1.3 ms; the hold of 1 s below is the test that it no longer does.
+    // at 1.3 ms; the hold of 1 s below is the test that it no longer does. There the idle
+    // joints follow the plan within 5 mrad.
+    let (_, r) = hold();
+    for (k, j) in s.model.joints.iter().enumerate() {
+        if j.name.contains("_mf_") || j.name.contains("_rf_") {
+            let (q_d, q) = (
+                r.series.column(&format!("q_{}", k + 1)).unwrap(),
+                r.series.column(&format!("q_sim_{}", k + 1)).unwrap(),
+            );
+            let off = q_d
+                .iter()
+                .zip(&q)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            assert!(off < 5e-3, "{}: {off} rad off the plan", j.name);
+        }
+    }
+}
+
+/// `dual_hand_hold.toml` with `overrides`: the controller it would build, or why not.
+fn hold_controller(overrides: &[(&str, &str)]) -> Result<(), String> {
+    let o: Vec<FieldOverride> = overrides
+        .iter()
+        .map(|(p, v)| FieldOverride {
+            path: p.to_string(),
+            value: v.to_string(),
+        })
+        .collect();
+    let s =
+        Scenario::from_path_with(&path("dual_hand_hold.toml"), &o).map_err(|e| e.to_string())?;
+    s.controller().map(|_| ()).map_err(|e| e.to_string())
+}
+
+#[test]
+fn light_joints_under_unstable_gains_are_refused_at_load() {
+    // Idle fingers with no posture PD would hold on gravity compensation alone.
+    let e = hold_controller(&[("controller.posture_kd", "0.0")]).unwrap_err();
+    assert!(
+        e.contains("posture PD") && e.contains("'L_mf_j0'") && e.contains("'R_rf_j3'"),
+        "{e}"
+    );
+    // A hand with no contact keeps the arm PD on its fingers: the lightest one's k_d T / M_jj
+    // is far above 2 (it diverged at 1.5 ms).
+    let left_only = r#"[
+        { finger = "L_index", tip_frame = "L_ff_tip", palm_frame = "L_palm", chart = "-y", pad = { rest_length = 0.01, stiffness = 500.0, damping = 5.0 }, desired_force = 2.0, free = ["theta1", "theta2"], xi = [0.09, 0.0] },
+        { finger = "L_thumb", tip_frame = "L_th_tip", palm_frame = "L_palm", chart = "+y", pad = { rest_length = 0.01, stiffness = 500.0, damping = 5.0 }, desired_force = 2.0, free = ["theta1", "theta2", "theta3"], xi = [-0.09, 0.0] }
+    ]"#;
+    let e = hold_controller(&[
+        ("contacts", left_only),
+        ("controller.force_gains", "[1.0, 1.0]"),
+    ])
+    .unwrap_err();
+    assert!(
+        e.contains("controller.arm_kd = 20 is invalid")
+            && e.contains("joint 'R_")
+            && e.contains("k_d T / M_jj"),
+        "{e}"
+    );
+    // The same with arm gains the lightest finger joint tolerates builds.
+    hold_controller(&[
+        ("contacts", left_only),
+        ("controller.force_gains", "[1.0, 1.0]"),
+        ("controller.arm_kd", "0.001"),
+    ])
+    .unwrap();
 }
 
 #[test]
@@ -150,7 +214,8 @@ fn both_hands_hold_the_box_in_the_closed_loop() {
     assert!(r.contact_breaks.is_empty(), "{:?}", r.contact_breaks);
     let series = &r.series;
     let last = |name: &str| series.last(name).unwrap();
-    // The box stays within 1 mm and 20 mrad of its planned pose (the plan holds it still).
+    // The box peaks below 3 mm and 50 mrad off its planned pose (the plan holds it still) and
+    // ends within 1 mm and 20 mrad.
     let pos = series.column("obj_sim_err_pos").unwrap();
     let ori = series.column("obj_sim_err_ori").unwrap();
     let peak = |v: &[f64]| v.iter().copied().fold(0.0, f64::max);
@@ -252,4 +317,37 @@ fn the_right_hand_takes_the_box_and_the_left_lets_go() {
             "finger {finger}: {planned}, {simulated} m"
         );
     }
+}
+
+#[test]
+fn a_symmetric_placement_on_v_places_the_pinch_height_from_the_file() {
+    // The regrasp with a third task placing v (the height on both faces) at 10 mm: read from
+    // TOML, recorded in its own columns, and reached. The moment task already fixes the two
+    // heights' difference, so one of its rows is dependent: at task damping 1e-4 the successive
+    // inverse of that row diverged (a tip left its face at 85 ms), at 1e-3 it converges.
+    let task = r#"{ kind = "symmetric_placement", coordinate = "v", fingers = ["R_index", "R_thumb"], desired = [0.01, 0.01], thresholds = [0.0, 0.0], gain = 20.0 }"#;
+    let o = [
+        FieldOverride {
+            path: "planner.tasks[2]".into(),
+            value: task.into(),
+        },
+        FieldOverride {
+            path: "planner.task_damping".into(),
+            value: "1e-3".into(),
+        },
+    ];
+    let s = Scenario::from_path_with(&path("dual_hand.toml"), &o).unwrap();
+    let p = s.planner().unwrap();
+    let r = plan(&s.model, &s.grasp, &p, &s.initial_state, 1).unwrap();
+    for (finger, sigma) in [("R_index", "sigma_s3_v"), ("R_thumb", "sigma_s4_v")] {
+        let v = column(&r, &format!("eta_{finger}.v"));
+        assert!(
+            (v.last().unwrap() - 0.01).abs() < 1e-4,
+            "{finger}: v ends at {:?}",
+            v.last()
+        );
+        assert!(*column(&r, sigma).last().unwrap() < 1e-4);
+    }
+    // The task on u still reaches its targets beside it.
+    assert!(*column(&r, "sigma_s3").last().unwrap() < 2e-3);
 }

@@ -34,11 +34,6 @@ impl ContactVariable {
         ContactVariable::U
     }
 
-    /// Whether this is u (for serde's `skip_serializing_if`).
-    pub fn is_first(&self) -> bool {
-        *self == ContactVariable::U
-    }
-
     /// Index in η_i.
     pub fn index(self) -> usize {
         self as usize

@@ -8,6 +8,7 @@ use crate::control::{
     Controller, JointPd, ParallelForcePosition, PoseRows, Posture, FORCE_FILTER_TIME,
     ORIENTATION_LENGTH,
 };
+use crate::dynamics::{crba, DynamicsData};
 use crate::hazards::{HazardPolicy, OnHazard};
 use crate::input::number;
 use crate::model::JointId;
@@ -128,7 +129,10 @@ impl Scenario {
     /// every branch on that palm, and the pose is taken in the body of the wrist's parent (see
     /// [`crate::control::parallel_force_position`]); the remaining joints (the arms) follow the
     /// joint PD with the arm gains, but for those of a hand's idle fingers (carried by a
-    /// contact's wrist, in no contact's chain), which keep the posture PD alone. The orientation length of the pose coordinates is
+    /// contact's wrist, in no contact's chain), which keep the posture PD alone (so a palm frame
+    /// must be the hand's: one high in the tree would make other limbs idle fingers). The arm
+    /// damping is checked against the lightest joint it drives, and idle fingers need a posture
+    /// PD. The orientation length of the pose coordinates is
     /// [`ORIENTATION_LENGTH`] and the force measurement is filtered with [`FORCE_FILTER_TIME`] (the
     /// file has no fields for them).
     pub fn controller(&self) -> Result<Controller, ScenarioError> {
@@ -212,11 +216,21 @@ impl Scenario {
         // fingers (beyond a contact's wrist, in no contact's chain). Those are finger joints
         // too: they keep the posture PD toward the plan with g(q), as the contact fingers'
         // joints do, since the arm's gains would overpower a phalanx held over a control period.
-        let others = (0..self.model.nq())
+        let (idle, others): (Vec<JointId>, Vec<JointId>) = (0..self.model.nq())
             .map(JointId)
             .filter(|j| !finger_joints.contains(j))
-            .filter(|j| !wrists.iter().any(|w| self.model.supports(*w, *j)))
-            .collect();
+            .partition(|j| wrists.iter().any(|w| self.model.supports(*w, *j)));
+        if !idle.is_empty() && (s.posture_kp == 0.0 || s.posture_kd == 0.0) {
+            return Err(c.invalid(
+                "controller.posture_kp",
+                number(s.posture_kp),
+                format!(
+                    "a posture PD (posture_kp and posture_kd > 0) for the idle finger joints {}: they touch nothing, so only it holds them (0.5 N m/rad and 0.005 N m s/rad, as in scenarios/ball_carry.toml)",
+                    self.joint_list(&idle)
+                ),
+            ));
+        }
+        self.check_arm_damping(&c, s.arm_kd, period, &others)?;
         Ok(Controller {
             fingers,
             joint_pd: JointPd {
@@ -234,6 +248,52 @@ impl Scenario {
             torque_limit: s.torque_limit,
             force_filter: FORCE_FILTER_TIME,
         })
+    }
+
+    /// Refuses an arm damping that the control period makes unstable on one of `joints`: a PD
+    /// torque held over T acts on a joint of inertia M_jj like explicit Euler, which diverges
+    /// once k_d T / M_jj ≥ 2 (M at the initial q, its diagonal: a light joint under the arm's
+    /// gains, such as the fingers of a hand with no contact, diverges within milliseconds).
+    fn check_arm_damping(
+        &self,
+        c: &Check,
+        kd: f64,
+        period: f64,
+        joints: &[JointId],
+    ) -> Result<(), ScenarioError> {
+        let mut data = DynamicsData::new(&self.model);
+        crba(&self.model, &mut data, &self.initial_state.q)
+            .map_err(|e| c.invalid("initial.q", "(the mass matrix)", e.to_string()))?;
+        // The lightest joint bounds the damping.
+        let lightest = joints
+            .iter()
+            .map(|j| (data.mass_matrix[(j.0, j.0)], j))
+            .min_by(|a, b| a.0.total_cmp(&b.0));
+        if let Some((inertia, j)) = lightest {
+            if kd * period >= 2.0 * inertia {
+                return Err(c.invalid(
+                    "controller.arm_kd",
+                    number(kd),
+                    format!(
+                        "a damping below {} for joint '{}': its inertia is {} kg m² at the initial q, and held over the control period T = {} s the arm PD diverges once k_d T / M_jj ≥ 2; lower arm_kd, or give the joint's finger a contact (a hand's idle fingers then take the posture PD)",
+                        number(2.0 * inertia / period),
+                        self.model.joints[j.0].name,
+                        number(inertia),
+                        number(period)
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The names of `joints`, quoted and comma-separated.
+    fn joint_list(&self, joints: &[JointId]) -> String {
+        joints
+            .iter()
+            .map(|j| format!("'{}'", self.model.joints[j.0].name))
+            .collect::<Vec<_>>()
+            .join(", ")
     }
 
     fn sim_error(&self, e: SimError) -> ScenarioError {

@@ -408,10 +408,7 @@ pub enum TaskSection {
         fingers: Vec<String>,
         /// The chart coordinate ξ_i the task places: "u" (the default, the case study's) or
         /// "v" (beyond the paper: a second task on a 2D chart places the other coordinate).
-        #[serde(
-            default = "ContactVariable::first",
-            skip_serializing_if = "ContactVariable::is_first"
-        )]
+        #[serde(default = "ContactVariable::first")]
         coordinate: ContactVariable,
         /// ξ_d per finger (that chart coordinate, m).
         desired: Vec<f64>,
