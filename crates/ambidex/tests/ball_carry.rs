@@ -34,13 +34,7 @@ fn carry() -> &'static Scenario {
 }
 
 fn with(overrides: &[(&str, &str)]) -> Scenario {
-    let o: Vec<FieldOverride> = overrides
-        .iter()
-        .map(|(p, v)| FieldOverride {
-            path: p.to_string(),
-            value: v.to_string(),
-        })
-        .collect();
+    let o = common::overrides(overrides);
     Scenario::from_path_with(&path(), &o).unwrap()
 }
 

@@ -162,13 +162,7 @@ fn the_idle_fingers_keep_the_posture_pd_not_the_arm_gains() {
 
 /// `dual_hand_hold.toml` with `overrides`: the controller it would build, or why not.
 fn hold_controller(overrides: &[(&str, &str)]) -> Result<(), String> {
-    let o: Vec<FieldOverride> = overrides
-        .iter()
-        .map(|(p, v)| FieldOverride {
-            path: p.to_string(),
-            value: v.to_string(),
-        })
-        .collect();
+    let o = common::overrides(overrides);
     let s =
         Scenario::from_path_with(&path("dual_hand_hold.toml"), &o).map_err(|e| e.to_string())?;
     s.controller().map(|_| ()).map_err(|e| e.to_string())

@@ -101,3 +101,14 @@ pub fn tip_travel(
     }
     worst
 }
+
+/// Field overrides from `(path, TOML value)` pairs.
+pub fn overrides(pairs: &[(&str, &str)]) -> Vec<FieldOverride> {
+    pairs
+        .iter()
+        .map(|(p, v)| FieldOverride {
+            path: p.to_string(),
+            value: v.to_string(),
+        })
+        .collect()
+}
