@@ -1035,22 +1035,26 @@ fn check_gains_options_follow_the_scenario_fields_rules() {
 #[test]
 fn check_gains_text_writes_extreme_numbers_in_exponent_form() {
     // k_I = 1e200 puts (56)'s right side at 1e203: its margin is a 200-digit percentage in
-    // plain notation, and k_I itself 201 digits.
-    let out = run(&["check-gains", "--ki", "1e200", "--every", "100"]);
-    let stdout = text(&out.stdout);
+    // plain notation, and k_I itself 201 digits. K_P = 1e100 makes the sampled loop's spectral
+    // radius finite and huge (4.1e94).
+    let report = |gain: &str, value: &str| {
+        let out = run(&["check-gains", gain, value, "--every", "100"]);
+        let stdout = text(&out.stdout);
+        assert!(stdout.lines().all(|l| l.len() < 400), "{stdout}");
+        stdout
+    };
+    let stdout = report("--ki", "1e200");
     assert!(
         stdout.contains("k_I = 1e200") && stdout.contains("margin -2.00e200%"),
         "{stdout}"
     );
-    assert!(stdout.lines().all(|l| l.len() < 400), "{stdout}");
-    // K_P = 1e100: the sampled loop's spectral radius is finite and huge.
-    let out = run(&["check-gains", "--kp", "1e100", "--every", "100"]);
-    let stdout = text(&out.stdout);
-    assert!(
-        stdout.contains("worst spectral radius ") && stdout.contains("e"),
-        "{stdout}"
-    );
-    assert!(stdout.lines().all(|l| l.len() < 400), "{stdout}");
+    let stdout = report("--kp", "1e100");
+    let radius = stdout
+        .split("worst spectral radius ")
+        .nth(1)
+        .and_then(|rest| rest.split_whitespace().next())
+        .unwrap_or_else(|| panic!("{stdout}"));
+    assert!(radius.contains("e9"), "{radius}: {stdout}");
 }
 
 #[test]
