@@ -173,7 +173,10 @@ fn light_joints_under_unstable_gains_are_refused_at_load() {
     // Idle fingers with no posture PD would hold on gravity compensation alone.
     let e = hold_controller(&[("controller.posture_kd", "0.0")]).unwrap_err();
     assert!(
-        e.contains("posture PD") && e.contains("'L_mf_j0'") && e.contains("'R_rf_j3'"),
+        e.contains("controller.posture_kd = 0 is invalid")
+            && e.contains("posture PD")
+            && e.contains("'L_mf_j0'")
+            && e.contains("'R_rf_j3'"),
         "{e}"
     );
     // A hand with no contact keeps the arm PD on its fingers: the lightest one's k_d T / M_jj

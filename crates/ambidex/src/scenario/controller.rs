@@ -220,10 +220,13 @@ impl Scenario {
             .map(JointId)
             .filter(|j| !finger_joints.contains(j))
             .partition(|j| wrists.iter().any(|w| self.model.supports(*w, *j)));
-        if !idle.is_empty() && (s.posture_kp == 0.0 || s.posture_kd == 0.0) {
+        let unset = [("posture_kp", s.posture_kp), ("posture_kd", s.posture_kd)]
+            .into_iter()
+            .find(|(_, gain)| *gain == 0.0);
+        if let Some((name, gain)) = unset.filter(|_| !idle.is_empty()) {
             return Err(c.invalid(
-                "controller.posture_kp",
-                number(s.posture_kp),
+                format!("controller.{name}"),
+                number(gain),
                 format!(
                     "a posture PD (posture_kp and posture_kd > 0) for the idle finger joints {}: they touch nothing, so only it holds them (0.5 N m/rad and 0.005 N m s/rad, as in scenarios/ball_carry.toml)",
                     self.joint_list(&idle)
@@ -275,7 +278,7 @@ impl Scenario {
                     "controller.arm_kd",
                     number(kd),
                     format!(
-                        "a damping below {} for joint '{}': its inertia is {} kg m² at the initial q, and held over the control period T = {} s the arm PD diverges once k_d T / M_jj ≥ 2; lower arm_kd, or give the joint's finger a contact (a hand's idle fingers then take the posture PD)",
+                        "a damping below {} for joint '{}': its inertia is {} kg m² (kg if prismatic) at the initial q, and held over the control period T = {} s the arm PD diverges once k_d T / M_jj ≥ 2; lower arm_kd, or give the joint's finger a contact (a hand's idle fingers then take the posture PD)",
                         number(2.0 * inertia / period),
                         self.model.joints[j.0].name,
                         number(inertia),
