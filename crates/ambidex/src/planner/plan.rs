@@ -124,10 +124,20 @@ pub fn check_plan_fits(
     planner: &Planner,
     record_every: usize,
 ) -> Result<(), PlannerError> {
+    let columns = plan_columns(model, grasp, planner).len();
+    check_record_fits(planner, record_every, columns, grasp.n_tilde())
+}
+
+/// [`check_plan_fits`] for a record of `columns` columns and q̃ of `n_tilde` values.
+fn check_record_fits(
+    planner: &Planner,
+    record_every: usize,
+    columns: usize,
+    n_tilde: usize,
+) -> Result<(), PlannerError> {
     let samples = (planner.duration / planner.period).round() + 1.0;
     let rows = (samples - 1.0) / record_every.max(1) as f64 + 2.0;
-    let columns = plan_columns(model, grasp, planner).len();
-    check_plan_size(samples, rows.floor(), columns, grasp.n_tilde())
+    check_plan_size(samples, rows.floor(), columns, n_tilde)
 }
 
 /// Refuses a plan of `samples` kept samples of `n_tilde` values each (twice: q̃_d and q̃̇_d)
@@ -161,10 +171,10 @@ pub fn plan(
     start: &GraspState,
     record_every: usize,
 ) -> Result<PlanRecord, PlannerError> {
-    check_plan_fits(model, grasp, planner, record_every)?;
+    let columns = plan_columns(model, grasp, planner);
+    check_record_fits(planner, record_every, columns.len(), grasp.n_tilde())?;
     let steps = (planner.duration / planner.period).round() as usize;
     let every = record_every.max(1);
-    let columns = plan_columns(model, grasp, planner);
     let mut row = vec![0.0; columns.len()];
     let mut recorder = PlanRow::new(model, grasp, planner);
     let mut series = TimeSeries::new(columns, steps / every + 2);
