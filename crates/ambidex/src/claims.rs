@@ -253,11 +253,23 @@ pub fn planner_claims(
                 )
             })
             .collect();
+        let list = if list.is_empty() {
+            "no stack change".into()
+        } else {
+            list.join(" ")
+        };
+        let reinserted = (2..=4).all(|h| inserted(h) == removed(h));
         out.push(claim(
             "Fig. 6(a)",
-            "tasks 2 and 4 are removed and reinserted, task 3 never removed; the main task is never removed",
-            if list.is_empty() { "no stack change".into() } else { list.join(" ") },
-            removed(2) >= 1 && inserted(2) == removed(2) && removed(4) >= 1 && inserted(4) == removed(4) && removed(3) == 0,
+            "the main task is never removed; secondary tasks are removed as a constraint nears violation (its cost positive) and all reinserted",
+            list.clone(),
+            !events.is_empty() && reinserted && removals_under_a_constraint(&c, events),
+        ));
+        out.push(claim(
+            "Fig. 6(a) pattern",
+            "tasks 2 and 4 are removed and reinserted, task 3 never removed",
+            list,
+            removed(2) >= 1 && removed(4) >= 1 && removed(3) == 0 && reinserted,
         ));
     }
     if let (Some((k, peak)), Some(first), Some(end)) = (
@@ -338,6 +350,26 @@ pub fn planner_claims(
         ));
     }
     out
+}
+
+/// Whether every removal in `events` happened where a constraint cost (the `cost_*` columns, at
+/// the recorded sample nearest the removal) was positive: the supervisor (32)-(35) removed the
+/// task because a constraint was about to be violated.
+fn removals_under_a_constraint(c: &Columns, events: &[StackEvent]) -> bool {
+    let Some(t) = c.get("t") else {
+        return false;
+    };
+    let costs: Vec<Vec<f64>> =
+        c.0.columns()
+            .iter()
+            .filter(|n| n.starts_with("cost_"))
+            .filter_map(|n| c.get(n))
+            .collect();
+    events.iter().filter(|e| e.removed).all(|e| {
+        let nearest =
+            (0..t.len()).min_by(|&a, &b| (t[a] - e.t).abs().total_cmp(&(t[b] - e.t).abs()));
+        nearest.is_some_and(|k| costs.iter().any(|v| v[k] > 0.0))
+    })
 }
 
 /// Whether the recorded joints `{prefix}_1`, `{prefix}_2`, ... stay inside their mechanical
@@ -665,4 +697,58 @@ fn efforts_claim(c: &Columns, joints: &[JointLimits]) -> Option<Claim> {
         format!("largest |τ_j| / effort_j {ratio:.3} (joint {joint})"),
         ratio <= 1.0,
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Fig. 6(a)'s two claims on a hand-built history: samples at t = 0, 1, 2, 3 ms, a
+    /// joint-limit cost `cost`, and `events`.
+    fn fig6a(cost: [f64; 4], events: &[(usize, f64, bool)]) -> (bool, bool) {
+        let mut series = TimeSeries::new(
+            ["t", "stack_2", "cost_joint_limits"]
+                .map(String::from)
+                .to_vec(),
+            4,
+        );
+        for (k, c) in cost.iter().enumerate() {
+            series.push_row(&[k as f64 * 1e-3, 1.0, *c]);
+        }
+        let events: Vec<StackEvent> = events
+            .iter()
+            .map(|&(task, t, removed)| StackEvent { task, t, removed })
+            .collect();
+        let claims = planner_claims(&series, &events, &ClaimSettings::paper());
+        let pass = |figure: &str| claims.iter().find(|c| c.figure == figure).unwrap().pass;
+        (pass("Fig. 6(a)"), pass("Fig. 6(a) pattern"))
+    }
+
+    #[test]
+    fn fig6a_needs_removals_under_a_constraint_and_every_task_back_its_pattern_tasks_2_and_4() {
+        let up = [0.0, 1e-3, 1e-3, 0.0];
+        // The paper's pattern.
+        let paper = [
+            (2, 1e-3, true),
+            (4, 2e-3, true),
+            (4, 3e-3, false),
+            (2, 3e-3, false),
+        ];
+        assert_eq!(fig6a(up, &paper), (true, true));
+        // Tasks 2 and 3: the supervisor works, the pattern is not the paper's.
+        let other = [
+            (2, 1e-3, true),
+            (3, 2e-3, true),
+            (2, 3e-3, false),
+            (3, 3e-3, false),
+        ];
+        assert_eq!(fig6a(up, &other), (true, false));
+        // A removal with every constraint cost zero is not the supervisor's doing (the pattern
+        // is only which tasks).
+        assert_eq!(fig6a([0.0; 4], &paper), (false, true));
+        // A task never reinserted fails both.
+        assert_eq!(fig6a(up, &paper[..3]), (false, false));
+        // No stack change at all.
+        assert_eq!(fig6a(up, &[]), (false, false));
+    }
 }

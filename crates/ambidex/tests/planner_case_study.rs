@@ -191,10 +191,10 @@ fn the_claims_table_agrees_with_these_tests() {
     use ambidex::claims::{planner_claims, ClaimSettings};
     let (_, r) = case_study();
     let claims = planner_claims(&r.series, &r.events, &ClaimSettings::paper());
-    assert_eq!(claims.len(), 8, "{claims:#?}");
+    assert_eq!(claims.len(), 9, "{claims:#?}");
     for c in &claims {
-        // Fig. 6(c)'s "first rises" is the one claim this reconstruction does not give (see
-        // the README); its "returns to zero" half is asserted above.
+        // Fig. 6(c)'s "first rises" is the one claim this start does not give (see the README;
+        // scenarios/paper_collision.toml gives it): its "returns to zero" half is asserted above.
         let expected = c.figure != "Fig. 6(c)";
         assert_eq!(c.pass, expected, "{c:?}");
     }
