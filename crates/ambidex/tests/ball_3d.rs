@@ -313,7 +313,7 @@ fn the_case_study_claims_about_tasks_a_scenario_lacks_are_left_out() {
             .collect()
     };
     let ball = figures(ball());
-    for absent in ["Fig. 6(a)", "Fig. 6(d)", "Fig. 6(e)"] {
+    for absent in ["Fig. 6(a)", "Fig. 6(a) pattern", "Fig. 6(d)", "Fig. 6(e)"] {
         assert!(!ball.contains(&absent), "{absent} in {ball:?}");
     }
     for present in ["Fig. 5", "Fig. 6(b)", "Fig. 6(c)", "no violation"] {
@@ -321,5 +321,8 @@ fn the_case_study_claims_about_tasks_a_scenario_lacks_are_left_out() {
     }
     let egg = figures(egg());
     assert!(egg.contains(&"Fig. 6(d)"), "{egg:?}");
-    assert!(!egg.contains(&"Fig. 6(a)"), "{egg:?}");
+    assert!(
+        !egg.contains(&"Fig. 6(a)") && !egg.contains(&"Fig. 6(a) pattern"),
+        "{egg:?}"
+    );
 }
