@@ -30,6 +30,19 @@ fn the_default_run_writes_data_figures_animation_and_report_without_progress_on_
         stdout.contains("closed loop:") && stdout.contains("report:"),
         "{stdout}"
     );
+    // The one claim the built-in start does not meet, and where the other start is.
+    let unmet: Vec<&str> = stdout
+        .lines()
+        .filter(|l| l.starts_with("  claim not met:"))
+        .collect();
+    assert!(
+        unmet.len() == 1 && unmet[0].contains("Fig. 6(c)"),
+        "{unmet:?}"
+    );
+    assert!(
+        stdout.contains("scenarios/paper_collision.toml"),
+        "{stdout}"
+    );
     for f in [
         "timeseries.csv",
         "summary.json",

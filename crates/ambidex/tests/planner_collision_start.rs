@@ -64,11 +64,24 @@ fn fig6c_the_collision_cost_starts_at_zero_rises_then_returns_to_zero() {
     let closest = gap.iter().copied().fold(f64::INFINITY, f64::min);
     assert!(closest < 0.045, "{closest}");
     assert!(*cost.last().unwrap() < 1e-3 * max);
-    // The rise reached C̄: the weighted cost, γ C_CA, passed the removal threshold.
+    // The rise reached C̄: C_Σ = γ_JL C_JL + γ_CA C_CA of (30), recorded as `c_sigma`, passed
+    // the removal threshold.
     let planner = s.planner().unwrap();
-    let collision = &planner.constraints[1];
-    assert_eq!(collision.name(), "collision");
-    assert!(collision.weight() * max > planner.supervisor.remove_threshold);
+    let (limits, collision) = (&planner.constraints[0], &planner.constraints[1]);
+    assert_eq!(
+        (limits.name(), collision.name()),
+        ("joint_limits", "collision")
+    );
+    let c_sigma = column(r, "c_sigma");
+    for ((c, jl), ca) in c_sigma
+        .iter()
+        .zip(column(r, "cost_joint_limits"))
+        .zip(&cost)
+    {
+        let sum = limits.weight() * jl + collision.weight() * ca;
+        assert!((c - sum).abs() <= 1e-15 * sum, "{c} vs {sum}");
+    }
+    assert!(peak(&c_sigma).1 > planner.supervisor.remove_threshold);
 }
 
 #[test]

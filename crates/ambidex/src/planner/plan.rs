@@ -36,6 +36,9 @@ pub fn plan_columns(model: &Model, grasp: &Grasp, planner: &Planner) -> Vec<Stri
             .iter()
             .map(|k| format!("cost_{}", k.name())),
     ));
+    if !planner.constraints.is_empty() {
+        c.push("c_sigma".into());
+    }
     c.extend(numbered(
         planner.constraints.iter().flat_map(|k| k.channels()),
     ));
@@ -355,8 +358,16 @@ impl PlanRow {
             kinematics: &ws.kinematics,
             object_targets: &ws.object_targets,
         };
+        // Each C_c unweighted, then C_Σ = Σ γ_c C_c of (30), what the supervisor compares with
+        // C̄ and C̲ (32)-(37) (there predicted one step ahead).
+        let mut c_sigma = 0.0;
         for k in &planner.constraints {
-            put(k.cost(&ctx));
+            let cost = k.cost(&ctx);
+            c_sigma += k.weight() * cost;
+            put(cost);
+        }
+        if !planner.constraints.is_empty() {
+            put(c_sigma);
         }
         for (k, &nc) in planner.constraints.iter().zip(&self.constraint_channels) {
             k.record(&ctx, &mut self.scratch[..nc]);
