@@ -353,8 +353,8 @@ pub fn planner_claims(
 }
 
 /// Whether every removal in `events` happened where a constraint cost (the `cost_*` columns, at
-/// the recorded sample nearest the removal) was positive: the supervisor (32)-(35) removed the
-/// task because a constraint was about to be violated.
+/// the removal's sample, or the first recorded after it) was positive: the supervisor (32)-(35)
+/// removed the task because a constraint was about to be violated.
 fn removals_under_a_constraint(c: &Columns, events: &[StackEvent]) -> bool {
     let Some(t) = c.get("t") else {
         return false;
@@ -366,9 +366,9 @@ fn removals_under_a_constraint(c: &Columns, events: &[StackEvent]) -> bool {
             .filter_map(|n| c.get(n))
             .collect();
     events.iter().filter(|e| e.removed).all(|e| {
-        let nearest =
-            (0..t.len()).min_by(|&a, &b| (t[a] - e.t).abs().total_cmp(&(t[b] - e.t).abs()));
-        nearest.is_some_and(|k| costs.iter().any(|v| v[k] > 0.0))
+        t.iter()
+            .position(|x| *x >= e.t - 1e-9)
+            .is_some_and(|k| costs.iter().any(|v| v[k] > 0.0))
     })
 }
 
@@ -746,6 +746,17 @@ mod tests {
         // A removal with every constraint cost zero is not the supervisor's doing (the pattern
         // is only which tasks).
         assert_eq!(fig6a([0.0; 4], &paper), (false, true));
+        // The cost positive elsewhere, but zero where the task was removed.
+        assert_eq!(fig6a([0.0, 0.0, 1e-3, 0.0], &paper), (false, true));
+        // A removal between samples reads the sample after it.
+        let between = [
+            (2, 0.5e-3, true),
+            (4, 1.5e-3, true),
+            (4, 3e-3, false),
+            (2, 3e-3, false),
+        ];
+        assert_eq!(fig6a([0.0, 1e-3, 1e-3, 0.0], &between), (true, true));
+        assert_eq!(fig6a([1e-3, 0.0, 1e-3, 0.0], &between), (false, true));
         // A task never reinserted fails both.
         assert_eq!(fig6a(up, &paper[..3]), (false, false));
         // No stack change at all.

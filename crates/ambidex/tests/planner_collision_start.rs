@@ -88,6 +88,7 @@ fn fig6c_the_collision_cost_starts_at_zero_rises_then_returns_to_zero() {
 fn the_rise_is_task_4s_doing_without_it_the_cost_stays_zero() {
     // The manipulability task moves gripper 2's joints; with the box held that slides tip 4
     // towards tip 2 while the moment and symmetric-placement tasks would move it away.
+    assert!(peak(&column(&planned().1, "cost_collision")).1 > 1.0);
     let (_, r) = load(&common::overrides(&[("planner.tasks[2].gain", "1e-9")]));
     let cost = column(&r, "cost_collision");
     assert!(cost.iter().all(|c| *c == 0.0), "{:?}", peak(&cost));

@@ -118,7 +118,7 @@ pub fn run(args: &RunArgs) -> Result<ExitCode, CliError> {
         }
         if scenario.file.name == "paper" && unmet.iter().any(|c| c.figure == "Fig. 6(c)") {
             say!(
-                "  (this start of the case study cannot give Fig. 6(c)'s rise; scenarios/paper_collision.toml starts where it does: README, \"Fig. 6(c) from a start outside d_s\")"
+                "  (the built-in start of the case study does not give Fig. 6(c)'s rise; scenarios/paper_collision.toml starts where it does: README, \"Fig. 6(c) from a start outside d_s\")"
             )?;
         }
         for c in unmet {
