@@ -107,6 +107,29 @@ fn quiet_prints_nothing() {
 }
 
 #[test]
+fn fig_6f_draws_the_scenarios_own_desired_manipulabilities() {
+    let out = out_dir("desired_manipulability");
+    let run = Command::new(env!("CARGO_BIN_EXE_ambidex"))
+        .args(["run", "--planner-only", "--quiet", "--duration", "0.05"])
+        .args(["--set", "planner.tasks[2].desired=[1.7, 1.25, 1.7, 1.25]"])
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let svg = std::fs::read_to_string(out.join("figures/fig6f_manipulability.svg")).unwrap();
+    assert!(
+        svg.contains("w_d1, w_d3 = 1.70") && svg.contains("w_d2, w_d4 = 1.25"),
+        "the dashed references are not the scenario's"
+    );
+    assert!(!svg.contains("1.80"), "the paper's w_d is drawn");
+}
+
+#[test]
 fn the_plots_come_from_the_run_a_changed_scenario_changes_them() {
     let paper = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper.toml");
     let text = std::fs::read_to_string(&paper).unwrap();

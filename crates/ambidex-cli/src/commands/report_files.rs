@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use ambidex::claims::Claim;
+use ambidex::claims::{Claim, ClaimSettings};
 use ambidex::planner::StackEvent;
 use ambidex::record::TimeSeries;
 use ambidex::scenario::Scenario;
@@ -34,7 +34,12 @@ pub fn write(
     summary: &Value,
     out: &Path,
 ) -> Result<ReportFiles, CliError> {
-    let style = FigureStyle::default();
+    // Fig. 6(f)'s dashed references are the scenario's own w_d (none without a manipulability
+    // task), not the paper's: a `--set` of the task's `desired` moves them.
+    let style = FigureStyle {
+        desired_manipulability: ClaimSettings::for_scenario(scenario).desired_manipulability,
+        ..FigureStyle::default()
+    };
     let figures_dir = out.join("figures");
     let set = write_figures(series, events, &figures_dir, &style).map_err(CliError::input)?;
     let geometry = SceneGeometry::from_scenario(scenario);
