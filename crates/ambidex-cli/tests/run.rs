@@ -107,11 +107,12 @@ fn quiet_prints_nothing() {
 }
 
 #[test]
-fn fig_6f_draws_the_scenarios_own_desired_manipulabilities() {
+fn the_figures_draw_the_scenarios_own_references_w_d_and_the_supervisors_thresholds() {
     let out = out_dir("desired_manipulability");
     let run = Command::new(env!("CARGO_BIN_EXE_ambidex"))
         .args(["run", "--planner-only", "--quiet", "--duration", "0.05"])
         .args(["--set", "planner.tasks[2].desired=[1.7, 1.25, 1.7, 1.25]"])
+        .args(["--set", "planner.supervisor.remove_threshold=0.003"])
         .arg("--out")
         .arg(&out)
         .output()
@@ -127,6 +128,11 @@ fn fig_6f_draws_the_scenarios_own_desired_manipulabilities() {
         "the dashed references are not the scenario's"
     );
     assert!(!svg.contains("1.80"), "the paper's w_d is drawn");
+    let svg = std::fs::read_to_string(out.join("figures/fig6_supervisor.svg")).unwrap();
+    assert!(
+        svg.contains("= 3e-3") && svg.contains("= 2e-4") && !svg.contains("= 2e-3"),
+        "the thresholds drawn are not the scenario's"
+    );
 }
 
 #[test]

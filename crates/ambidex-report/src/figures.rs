@@ -224,6 +224,34 @@ fn panel_specs(series: &TimeSeries, style: &FigureStyle) -> Vec<PanelSpec> {
         scale: Scale::Linear,
         y_fixed: None,
     });
+    let (c_bar, c_low) = style.supervisor_thresholds;
+    specs.push(PanelSpec {
+        name: "fig6_supervisor",
+        paper_figure: "Fig. 6",
+        title: "Fig. 6(b)-(c) weighted: C_Σ (30) against the supervisor's thresholds".into(),
+        caption: "Beyond the paper's panels: the weighted constraint cost C_Σ = Σ γ_c C_c of (30) \
+                  that the supervisor (32)-(37) predicts one step ahead. A task is removed when \
+                  the prediction reaches C̄ and reinserted when its own prediction stays at or \
+                  below C̲ (both dashed).",
+        y_label: "C_Σ (–)",
+        curves: vec![
+            Curve::column("C_Σ", "c_sigma", finger_color(1)),
+            Curve {
+                label: format!("C̄ = {c_bar:e}"),
+                source: Source::Constant(c_bar),
+                color: RGBColor(90, 90, 90),
+                dashed: true,
+            },
+            Curve {
+                label: format!("C̲ = {c_low:e}"),
+                source: Source::Constant(c_low),
+                color: RGBColor(150, 150, 150),
+                dashed: true,
+            },
+        ],
+        scale: Scale::Linear,
+        y_fixed: None,
+    });
     specs.push(PanelSpec {
         name: "fig6d_eps_m",
         paper_figure: "Fig. 6",

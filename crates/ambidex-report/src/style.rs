@@ -59,6 +59,9 @@ pub struct FigureStyle {
     /// The desired manipulability w_di per finger, drawn dashed in Fig. 6(f) (the paper's
     /// 1.80, 1.30, 1.80, 1.30).
     pub desired_manipulability: Vec<f64>,
+    /// The supervisor's thresholds (C̄, C̲) of (32)-(37), drawn dashed over C_Σ (the paper
+    /// gives none: the case study's reconstruction chose 0.002 and 0.0002).
+    pub supervisor_thresholds: (f64, f64),
     /// Logarithmic y axis for the quantities that converge to zero over many decades: the
     /// planner's object pose errors (Fig. 5) and the moment residual ε_m (Fig. 6(d)). The
     /// closed-loop errors (Fig. 7) stay linear: their claim is a constant offset, read best on a
@@ -76,6 +79,7 @@ impl Default for FigureStyle {
             width: 1000,
             height: 560,
             desired_manipulability: vec![1.80, 1.30, 1.80, 1.30],
+            supervisor_thresholds: (0.002, 0.0002),
             log_scale_errors: true,
             max_points: 4000,
         }

@@ -22,6 +22,7 @@ fn every_panel_is_written_and_not_blank() {
         "fig6a_stack",
         "fig6b_joint_limits",
         "fig6c_collision",
+        "fig6_supervisor",
         "fig6d_eps_m",
         "fig6e_sigma",
         "fig6f_manipulability",
@@ -76,8 +77,9 @@ fn panels_without_their_columns_are_skipped_and_listed() {
             .all(|n| n.starts_with("fig5") || n.starts_with("fig6")),
         "{written:?}"
     );
-    assert_eq!(written.len(), 8);
-    assert_eq!(skipped.len(), figure_names().len() - 8);
+    // Figs. 5 (2 panels) and 6 (7: (a)-(f) and C_Σ).
+    assert_eq!(written.len(), 9);
+    assert_eq!(skipped.len(), figure_names().len() - 9);
     let fig8 = set
         .skipped
         .iter()

@@ -35,10 +35,18 @@ pub fn write(
     out: &Path,
 ) -> Result<ReportFiles, CliError> {
     // Fig. 6(f)'s dashed references are the scenario's own w_d (none without a manipulability
-    // task), not the paper's: a `--set` of the task's `desired` moves them.
+    // task), not the paper's: a `--set` of the task's `desired` moves them; so are C̄ and C̲.
+    let defaults = FigureStyle::default();
     let style = FigureStyle {
         desired_manipulability: ClaimSettings::for_scenario(scenario).desired_manipulability,
-        ..FigureStyle::default()
+        supervisor_thresholds: scenario
+            .file
+            .planner
+            .as_ref()
+            .map_or(defaults.supervisor_thresholds, |p| {
+                (p.supervisor.remove_threshold, p.supervisor.insert_threshold)
+            }),
+        ..defaults
     };
     let figures_dir = out.join("figures");
     let set = write_figures(series, events, &figures_dir, &style).map_err(CliError::input)?;
