@@ -67,8 +67,8 @@ fn the_report_holds_every_figure_the_claims_and_the_settings() {
     let html = std::fs::read_to_string(&path).unwrap();
     assert_eq!(
         names.len(),
-        19,
-        "17 panels of Figs. 5-9 and 2 of Fig. 10: {names:?}"
+        20,
+        "17 panels of Figs. 5-9, C_Σ beside Fig. 6 and 2 of Fig. 10: {names:?}"
     );
     for name in &names {
         assert!(
