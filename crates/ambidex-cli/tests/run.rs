@@ -109,19 +109,19 @@ fn quiet_prints_nothing() {
 #[test]
 fn the_figures_draw_the_scenarios_own_references_w_d_and_the_supervisors_thresholds() {
     let out = out_dir("desired_manipulability");
-    let run = Command::new(env!("CARGO_BIN_EXE_ambidex"))
-        .args(["run", "--planner-only", "--quiet", "--duration", "0.05"])
-        .args(["--set", "planner.tasks[2].desired=[1.7, 1.25, 1.7, 1.25]"])
-        .args(["--set", "planner.supervisor.remove_threshold=0.003"])
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    let args = [
+        "run",
+        "--planner-only",
+        "--quiet",
+        "--duration",
+        "0.05",
+        "--set",
+        "planner.tasks[2].desired=[1.7, 1.25, 1.7, 1.25]",
+        "--set",
+        "planner.supervisor.remove_threshold=0.003",
+        "--out",
+    ];
+    succeeding(args.iter().map(OsStr::new).chain([out.as_os_str()]));
     let svg = std::fs::read_to_string(out.join("figures/fig6f_manipulability.svg")).unwrap();
     assert!(
         svg.contains("w_d1, w_d3 = 1.70") && svg.contains("w_d2, w_d4 = 1.25"),
