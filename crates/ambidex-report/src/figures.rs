@@ -84,6 +84,16 @@ impl Curve {
             dashed: false,
         }
     }
+
+    /// A dashed horizontal reference at `value` (a desired value or a threshold).
+    fn reference(label: impl Into<String>, value: f64, color: RGBColor) -> Self {
+        Self {
+            label: label.into(),
+            source: Source::Constant(value),
+            color,
+            dashed: true,
+        }
+    }
 }
 
 /// A panel of a figure: its name, labels and curves.
@@ -236,18 +246,8 @@ fn panel_specs(series: &TimeSeries, style: &FigureStyle) -> Vec<PanelSpec> {
         y_label: "C_Σ (–)",
         curves: vec![
             Curve::column("C_Σ", "c_sigma", finger_color(1)),
-            Curve {
-                label: format!("C̄ = {c_bar:e}"),
-                source: Source::Constant(c_bar),
-                color: RGBColor(90, 90, 90),
-                dashed: true,
-            },
-            Curve {
-                label: format!("C̲ = {c_low:e}"),
-                source: Source::Constant(c_low),
-                color: RGBColor(150, 150, 150),
-                dashed: true,
-            },
+            Curve::reference(format!("C̄ = {c_bar:e}"), c_bar, RGBColor(90, 90, 90)),
+            Curve::reference(format!("C̲ = {c_low:e}"), c_low, RGBColor(150, 150, 150)),
         ],
         scale: Scale::Linear,
         y_fixed: None,
@@ -296,12 +296,11 @@ fn panel_specs(series: &TimeSeries, style: &FigureStyle) -> Vec<PanelSpec> {
     }
     for (w, fingers) in refs {
         let names: Vec<String> = fingers.iter().map(|i| format!("w_d{i}")).collect();
-        manip.push(Curve {
-            label: format!("{} = {w:.2}", names.join(", ")),
-            source: Source::Constant(w),
-            color: RGBColor(90, 90, 90),
-            dashed: true,
-        });
+        manip.push(Curve::reference(
+            format!("{} = {w:.2}", names.join(", ")),
+            w,
+            RGBColor(90, 90, 90),
+        ));
     }
     specs.push(PanelSpec {
         name: "fig6f_manipulability",

@@ -42,8 +42,8 @@ fn peak(v: &[f64]) -> (usize, f64) {
     )
 }
 
-/// The smallest distance from tip 4 to tip 2 along the bottom face (m): tip 2 is held at
-/// x = -30 mm, and the face's chart is u = x + 54.5 mm.
+/// The distance from tip 4 to tip 2 along the bottom face at every sample (m): tip 2 is held
+/// at x = -30 mm, and the face's chart is u = x + 54.5 mm.
 fn tip_4_to_tip_2(r: &PlanRecord) -> Vec<f64> {
     column(r, "eta_finger4.u")
         .iter()
